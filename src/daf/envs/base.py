@@ -1,0 +1,194 @@
+"""The Gymnasium base class every skill env (Tool-Use, Kitchen, a user's own) derives from.
+
+The contract, in the paper's terms:
+
+* an action is one parameterised skill ``(pi, theta)``: ``{"skill": int, "params": ndarray}``
+  with ``params`` normalised to ``[-1, 1]`` (see :mod:`daf.skills.library`);
+* ``step`` first decides the affordance ``a = A_{pi,theta}(s)`` (``info["feasible"]``); an
+  infeasible attempt costs a step and changes nothing; a feasible one is executed;
+* the reward is sparse: 1 on the step that reaches the task's goal set, else 0;
+  ``terminated`` on success, ``truncated`` when the step budget T is spent;
+* the observation is a dict with the task index under ``"task"`` and either ``"state"``
+  (low-dimensional) or ``"image"`` (RGB, uint8).
+
+Subclasses fill in a few hooks (``_reset_world``, ``_feasible``, ``_execute``, ...); the
+public methods validate, the private hooks implement.
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from daf.skills.library import InvalidActionError, SkillLibrary
+
+OBS_MODES = ("state", "image")
+
+
+class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
+    """A goal-conditioned env whose actions are parameterised skills."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    #: tasks that draw one of several library tasks at each reset (e.g. "tool-use").
+    task_mixtures: ClassVar[Mapping[str, tuple[str, ...]]] = {}
+    #: default step budget T per library task.
+    default_budgets: ClassVar[Mapping[str, int]] = {}
+
+    def __init__(
+        self,
+        task: str,
+        obs: str = "state",
+        step_budget: int | None = None,
+        image_size: int = 128,
+        render_mode: str | None = "rgb_array",
+    ) -> None:
+        super().__init__()
+        self.library: SkillLibrary = self._build_library()
+        self._check_task(task)
+        if obs not in OBS_MODES:
+            raise InvalidActionError(f"unknown obs mode {obs!r}; allowed: {', '.join(OBS_MODES)}")
+        if step_budget is not None and step_budget < 1:
+            raise InvalidActionError(f"step_budget must be a positive int, got {step_budget}")
+        if image_size < 16:
+            raise InvalidActionError(f"image_size must be at least 16, got {image_size}")
+        if render_mode not in (None, "rgb_array"):
+            raise InvalidActionError(f"render_mode must be 'rgb_array' or None, got {render_mode}")
+        self.render_mode = render_mode
+        self.task_name = task
+        self.obs_mode = obs
+        self.image_size = image_size
+        self._budget_override = step_budget
+        self.action_space = spaces.Dict(
+            {
+                "skill": spaces.Discrete(self.library.num_skills),
+                "params": spaces.Box(-1.0, 1.0, (self.library.max_params,), np.float32),
+            }
+        )
+        obs_spaces: dict[str, spaces.Space[Any]] = {
+            "task": spaces.Discrete(len(self.library.tasks))
+        }
+        if obs == "state":
+            dim = self._state_dim()
+            obs_spaces["state"] = spaces.Box(-np.inf, np.inf, (dim,), np.float32)
+        else:
+            obs_spaces["image"] = spaces.Box(0, 255, (image_size, image_size, 3), np.uint8)
+        self.observation_space = spaces.Dict(obs_spaces)
+        self.task: str = self.library.tasks[0]
+        self.steps = 0
+
+    # ------------------------------------------------------------------ tasks
+    @property
+    def task_names(self) -> tuple[str, ...]:
+        """Every name ``task=`` accepts: library tasks and mixtures."""
+        return tuple(self.library.tasks) + tuple(self.task_mixtures)
+
+    def _check_task(self, task: str) -> None:
+        if task not in self.task_names:
+            raise InvalidActionError(
+                f"unknown task {task!r}; allowed: {', '.join(self.task_names)}"
+            )
+
+    def _draw_task(self, name: str) -> str:
+        options = self.task_mixtures.get(name, (name,))
+        return options[int(self.np_random.integers(len(options)))]
+
+    @property
+    def step_budget(self) -> int:
+        """The task horizon T of the current episode."""
+        if self._budget_override is not None:
+            return self._budget_override
+        return self.default_budgets.get(self.task, 10)
+
+    # ------------------------------------------------------------ gym contract
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"task"}
+        if unknown:
+            raise InvalidActionError(f"unknown reset options {sorted(unknown)}; allowed: ['task']")
+        name = options.get("task", self.task_name)
+        self._check_task(name)
+        self.task = self._draw_task(name)
+        self.steps = 0
+        self._reset_world(self.np_random, self.task)
+        return self._observe(), self._info(feasible=True)
+
+    def step(
+        self, action: dict[str, Any]
+    ) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        skill, params = self.library.validate(action)
+        native = self.library.to_native(skill, params)
+        feasible = self._feasible(skill, native)
+        if feasible:
+            self._execute(skill, native)
+        self.steps += 1
+        success = self.goal_reached(self.task)
+        truncated = (not success) and self.steps >= self.step_budget
+        obs = self._observe()
+        return obs, float(success), success, truncated, self._info(feasible, success)
+
+    def render(self) -> np.ndarray:  # type: ignore[override]
+        """The RGB frame of the fixed camera, ``(H, W, 3)`` uint8."""
+        return self._render_rgb(self.image_size, self.image_size)
+
+    # -------------------------------------------------------------- affordance
+    def is_feasible(self, action: dict[str, Any]) -> bool:
+        """The affordance A_{pi,theta}(s) of ``action`` at the current state, without executing.
+
+        Never changes the world's state.
+        """
+        skill, params = self.library.validate(action)
+        return self._feasible(skill, self.library.to_native(skill, params))
+
+    def goal_reached(self, task: str) -> bool:
+        """Whether the goal skill of ``task`` is afforded in the current state."""
+        g = self.library.goal_skill(task)
+        return self._feasible(g, np.zeros(self.library.skills[g].dim))
+
+    # ------------------------------------------------------------------ helpers
+    def _observe(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"task": self.library.task_index(self.task)}
+        if self.obs_mode == "state":
+            out["state"] = self._state().astype(np.float32)
+        else:
+            out["image"] = self.render()
+        return out
+
+    def _info(self, feasible: bool, success: bool = False) -> dict[str, Any]:
+        return {"feasible": bool(feasible), "success": bool(success), "task": self.task,
+                "steps": self.steps}
+
+    # ------------------------------------------------------------------- hooks
+    @classmethod
+    @abstractmethod
+    def _build_library(cls) -> SkillLibrary:
+        """The env's skill library (same for every instance of the class)."""
+
+    @abstractmethod
+    def _state_dim(self) -> int: ...
+
+    @abstractmethod
+    def _state(self) -> np.ndarray:
+        """The low-dimensional observation of the current world state."""
+
+    @abstractmethod
+    def _reset_world(self, rng: np.random.Generator, task: str) -> None: ...
+
+    @abstractmethod
+    def _feasible(self, skill: int, native: np.ndarray) -> bool:
+        """Affordance of skill ``skill`` with native parameters; must not change the world."""
+
+    @abstractmethod
+    def _execute(self, skill: int, native: np.ndarray) -> None:
+        """Execute a feasible skill in the world."""
+
+    @abstractmethod
+    def _render_rgb(self, width: int, height: int) -> np.ndarray: ...
