@@ -1,0 +1,293 @@
+"""The Tool-Use domain: hook a red cube across a virtual wall, poke a blue cube out of a pipe.
+
+Tasks ``red``, ``blue``, ``stack`` and the mixture ``tool-use`` (red or blue drawn per
+episode, the paper's joint setting). The scene is in :mod:`daf.envs.tool_use_scene`, the
+skills in :mod:`daf.skills.tool_use`. Execution is physical: a free-floating gripper is
+driven along its planned path by a constraint, a grasp attaches the object overlapping the
+space between its fingers, and hooking, poking, dropping and stacking are left to the
+physics.
+
+State observation (30 floats): for tool, cube1, cube2 the position (3) and orientation
+quaternion xyzw with w >= 0 (4); the gripper's position (3) and (sin, cos) of its yaw (2);
+a one-hot of what is held (nothing, tool, cube1, cube2).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+import pybullet as p
+
+from daf.envs import tool_use_scene as S
+from daf.envs.base import SkillEnv
+from daf.sim.bodies import build_body
+from daf.sim.camera import Camera, render
+from daf.sim.collision import CollisionWorld
+from daf.sim.motion import MotionConfig, MotionPlanner
+from daf.sim.transforms import Transform, compose, invert, pose_to_transform, transform_to_pose
+from daf.skills import tool_use as K
+from daf.skills.library import SkillLibrary
+from daf.skills.motions import Close, Motion, Move, Release, Settle
+
+DT = 1.0 / 240.0
+HOME = np.array([0.1, 0.0, S.SAFE_Z, 0.0])
+HELD_ORDER = (None, "tool", "cube1", "cube2")
+CAMERA = Camera(eye=(1.05, 0.0, 0.85), target=(-0.05, 0.0, 0.0))
+
+
+@dataclass
+class Snapshot:
+    """A saved world state (privileged access for oracles)."""
+
+    state_id: int
+    held: str | None
+    held_tf: Transform | None
+    steps: int
+
+
+class ToolUseEnv(SkillEnv):
+    """Gymnasium env of the Tool-Use domain (see the module docstring)."""
+
+    task_mixtures: ClassVar[dict[str, tuple[str, ...]]] = {"tool-use": ("red", "blue")}
+    default_budgets: ClassVar[dict[str, int]] = {"red": 10, "blue": 10, "stack": 15}
+
+    def __init__(self, task: str = "tool-use", obs: str = "state",
+                 step_budget: int | None = None, image_size: int = 128,
+                 render_mode: str | None = "rgb_array",
+                 motion: MotionConfig | None = None) -> None:
+        super().__init__(task, obs, step_budget, image_size, render_mode)
+        self.client = p.connect(p.DIRECT)
+        c = self.client
+        p.setGravity(0, 0, -9.81, physicsClientId=c)
+        p.setTimeStep(DT, physicsClientId=c)
+        p.setPhysicsEngineParameter(numSolverIterations=150, physicsClientId=c)
+        specs = {s.name: s for s in (S.TABLE, S.PIPE, S.TARGET, S.TOOL, S.CUBE1, S.CUBE2)}
+        self.ids = {name: build_body(c, spec, (0.0, 0.0, -5.0 - i))
+                    for i, (name, spec) in enumerate(specs.items())}
+        p.resetBasePositionAndOrientation(self.ids["table"], (0, 0, 0), (0, 0, 0, 1),
+                                          physicsClientId=c)
+        p.resetBasePositionAndOrientation(self.ids["pipe"], (*S.PIPE_CENTER, 0.0), (0, 0, 0, 1),
+                                          physicsClientId=c)
+        p.resetBasePositionAndOrientation(self.ids["target"], (*S.TARGET_CENTER, S.TARGET_HALF[2]),
+                                          (0, 0, 0, 1), physicsClientId=c)
+        build_body(c, S.WALL_MARKER, (S.WALL_X, 0.0, 0.0006))
+        self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
+        tf = pose_to_transform(HOME)
+        self.drive = p.createConstraint(self.gripper, -1, -1, -1, p.JOINT_FIXED, (0, 0, 0),
+                                        (0, 0, 0), tf[0], childFrameOrientation=tf[1],
+                                        physicsClientId=c)
+        self.world = CollisionWorld(specs, S.GRIPPER, margin=0.001)
+        for name in ("table", "pipe", "target"):
+            self.world.sync({name: self._pose(name)})
+        self.sensor = self.world.add_sensor(S.GRASP_REGION)
+        self.planner = MotionPlanner(motion or MotionConfig())
+        self.held: str | None = None
+        self.held_tf: Transform | None = None
+        self.grasp_cid: int | None = None
+        self._plan_cache: tuple[tuple[int, bytes, int], list[Motion] | None] | None = None
+        self._version = 0
+        self.frame_sink: Callable[[np.ndarray], None] | None = None
+        """If set, receives an RGB frame every ``frame_every`` physics steps (for videos)."""
+        self.frame_every = 12
+        self.frame_size = 256
+        self.physics_steps = 0
+        self._masses = {s.name: s.mass for s in (S.TOOL, S.CUBE1, S.CUBE2)}
+
+    @classmethod
+    def _build_library(cls) -> SkillLibrary:
+        return K.build_library()
+
+    def close(self) -> None:
+        if getattr(self, "client", -1) >= 0:
+            p.disconnect(physicsClientId=self.client)
+            self.client = -1
+            self.world.close()
+        super().close()
+
+    # ------------------------------------------------------------------ state
+    def _pose(self, name: str) -> Transform:
+        pos, orn = p.getBasePositionAndOrientation(self.ids[name], physicsClientId=self.client)
+        return (tuple(pos), tuple(orn))  # type: ignore[return-value]
+
+    def poses(self) -> dict[str, Transform]:
+        """World poses of the objects (movable ones and the target)."""
+        return {name: self._pose(name) for name in (*S.MOVABLE, "target")}
+
+    def gripper_pose(self) -> np.ndarray:
+        pos, orn = p.getBasePositionAndOrientation(self.gripper, physicsClientId=self.client)
+        return transform_to_pose((tuple(pos), tuple(orn)))  # type: ignore[arg-type]
+
+    def _state_dim(self) -> int:
+        return 30
+
+    def _state(self) -> np.ndarray:
+        out: list[float] = []
+        for name in S.MOVABLE:
+            pos, orn = self._pose(name)
+            quat = np.asarray(orn) * (1.0 if orn[3] >= 0 else -1.0)
+            out += [*pos, *quat.tolist()]
+        q = self.gripper_pose()
+        out += [q[0], q[1], q[2], float(np.sin(q[3])), float(np.cos(q[3]))]
+        out += [1.0 if self.held == h else 0.0 for h in HELD_ORDER]
+        return np.asarray(out, dtype=np.float32)
+
+    def _reset_world(self, rng: np.random.Generator, task: str) -> None:
+        c = self.client
+        self._release()
+        tool_xy = np.asarray(S.TOOL_START) + rng.uniform(-0.02, 0.02, 2)
+        starts = {
+            "tool": ((*tool_xy, S.BAR + 1e-4), p.getQuaternionFromEuler(
+                (0, 0, rng.uniform(-0.1, 0.1)))),
+            "cube1": ((rng.uniform(*S.CUBE1_X), rng.uniform(*S.CUBE1_Y), S.CUBE1_HALF[2] + 1e-4),
+                      (0, 0, 0, 1)),
+            "cube2": ((rng.uniform(*S.CUBE2_X), S.CUBE2_Y, S.PIPE_WALL + S.CUBE2_HALF[2] + 1e-4),
+                      (0, 0, 0, 1)),
+        }
+        for name, (pos, orn) in starts.items():
+            p.resetBasePositionAndOrientation(self.ids[name], pos, orn, physicsClientId=c)
+            p.resetBaseVelocity(self.ids[name], (0, 0, 0), (0, 0, 0), physicsClientId=c)
+        self._set_gripper(HOME)
+        self._step_physics(10)
+        self._version += 1
+
+    # ------------------------------------------------------------ affordance
+    def _context(self) -> K.SkillContext:
+        poses = self.poses()
+        self.world.sync({n: poses[n] for n in S.MOVABLE})
+        return K.SkillContext(
+            poses=poses, q=self.gripper_pose(), held=self.held, held_tf=self.held_tf,
+            world=self.world, planner=self.planner,
+            grasped_at=lambda q: self.world.overlapping(self.sensor, q, S.MOVABLE),
+        )
+
+    def _plan(self, skill: int, native: np.ndarray) -> list[Motion] | None:
+        key = (skill, np.asarray(native, dtype=np.float64).tobytes(), self._version)
+        if self._plan_cache is not None and self._plan_cache[0] == key:
+            return self._plan_cache[1]
+        spec = self.library.skills[skill]
+        plan = K.PLANNERS[spec.skill_type](self._context(), spec.obj, native)
+        self._plan_cache = (key, plan)
+        return plan
+
+    def _feasible(self, skill: int, native: np.ndarray) -> bool:
+        spec = self.library.skills[skill]
+        if spec.is_goal:
+            return K.goal_holds(spec, self.poses(), self.held)
+        return self._plan(skill, native) is not None
+
+    def _execute(self, skill: int, native: np.ndarray) -> None:
+        if self.library.skills[skill].is_goal:
+            return
+        plan = self._plan(skill, native)
+        assert plan is not None, "_execute is only called on feasible skills"
+        for motion in plan:
+            self._run(motion)
+        self._version += 1
+
+    # ------------------------------------------------------------- execution
+    def _run(self, motion: Motion) -> None:
+        if isinstance(motion, Move):
+            radius = self.world.reach(self.held, self.held_tf)
+            for a, b in zip(motion.waypoints[:-1], motion.waypoints[1:], strict=True):
+                length = float(np.linalg.norm(b[:3] - a[:3])) + radius * abs(
+                    float(np.remainder(b[3] - a[3] + np.pi, 2 * np.pi) - np.pi))
+                n = max(1, int(np.ceil(length / (motion.speed * DT))))
+                for i in range(1, n + 1):
+                    s = i / n
+                    q = a + s * (b - a)
+                    q[3] = a[3] + s * (np.remainder(b[3] - a[3] + np.pi, 2 * np.pi) - np.pi)
+                    self._drive_to(q)
+                    self._step_physics(1)
+            self._step_physics(8)
+        elif isinstance(motion, Close):
+            q = self.gripper_pose()
+            self.world.sync({n: self._pose(n) for n in S.MOVABLE})
+            target = self.world.overlapping(self.sensor, q, S.MOVABLE)
+            if target is not None:
+                self._attach(target)
+        elif isinstance(motion, Release):
+            self._release()
+        elif isinstance(motion, Settle):
+            self._step_physics(motion.steps)
+
+    def _drive_to(self, q: np.ndarray) -> None:
+        tf = pose_to_transform(q)
+        p.changeConstraint(self.drive, tf[0], jointChildFrameOrientation=tf[1], maxForce=400,
+                           physicsClientId=self.client)
+
+    def _set_gripper(self, q: np.ndarray) -> None:
+        tf = pose_to_transform(q)
+        p.resetBasePositionAndOrientation(self.gripper, tf[0], tf[1], physicsClientId=self.client)
+        p.resetBaseVelocity(self.gripper, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+        self._drive_to(q)
+
+    def _attach(self, name: str) -> None:
+        c = self.client
+        g_tf = pose_to_transform(self.gripper_pose())
+        rel = compose(invert(g_tf), self._pose(name))
+        self.grasp_cid = p.createConstraint(
+            self.gripper, -1, self.ids[name], -1, p.JOINT_FIXED, (0, 0, 0), rel[0], (0, 0, 0),
+            parentFrameOrientation=rel[1], physicsClientId=c)
+        p.changeConstraint(self.grasp_cid, maxForce=2000, physicsClientId=c)
+        p.setCollisionFilterPair(self.gripper, self.ids[name], -1, -1, 0, physicsClientId=c)
+        self.held, self.held_tf = name, rel
+
+    def _release(self) -> None:
+        if self.grasp_cid is not None:
+            p.removeConstraint(self.grasp_cid, physicsClientId=self.client)
+            assert self.held is not None
+            p.setCollisionFilterPair(self.gripper, self.ids[self.held], -1, -1, 1,
+                                     physicsClientId=self.client)
+        self.grasp_cid, self.held, self.held_tf = None, None, None
+
+    def _step_physics(self, n: int) -> None:
+        c = self.client
+        mass = S.GRIPPER.mass + (self._masses[self.held] if self.held else 0.0)
+        lift = (0.0, 0.0, 9.81 * mass)
+        for _ in range(n):
+            # gravity compensation of the gripper and what it holds
+            p.applyExternalForce(self.gripper, -1, lift, (0, 0, 0), p.LINK_FRAME,
+                                 physicsClientId=c)
+            p.stepSimulation(physicsClientId=c)
+            self.physics_steps += 1
+            if self.frame_sink is not None and self.physics_steps % self.frame_every == 0:
+                self.frame_sink(self._render_rgb(self.frame_size, self.frame_size))
+
+    # ------------------------------------------------------------- rendering
+    def _render_rgb(self, width: int, height: int) -> np.ndarray:
+        return render(self.client, CAMERA, width, height)
+
+    # ------------------------------------------------------ privileged access
+    def save_state(self) -> Snapshot:
+        """Snapshot the world (for oracles and tests); restore with :meth:`restore_state`."""
+        sid = p.saveState(physicsClientId=self.client)
+        return Snapshot(sid, self.held, self.held_tf, self.steps)
+
+    def restore_state(self, snap: Snapshot) -> None:
+        self._release()
+        p.restoreState(stateId=snap.state_id, physicsClientId=self.client)
+        if snap.held is not None:
+            # the grasp constraint is not part of PyBullet's saved state: rebuild it
+            self.held = None
+            rel = snap.held_tf
+            assert rel is not None
+            c = self.client
+            self.grasp_cid = p.createConstraint(
+                self.gripper, -1, self.ids[snap.held], -1, p.JOINT_FIXED, (0, 0, 0), rel[0],
+                (0, 0, 0), parentFrameOrientation=rel[1], physicsClientId=c)
+            p.changeConstraint(self.grasp_cid, maxForce=2000, physicsClientId=c)
+            p.setCollisionFilterPair(self.gripper, self.ids[snap.held], -1, -1, 0,
+                                     physicsClientId=c)
+            self.held, self.held_tf = snap.held, rel
+        self._drive_to(self.gripper_pose())
+        self.steps = snap.steps
+        self._version += 1
+
+    def discard_state(self, snap: Snapshot) -> None:
+        p.removeState(snap.state_id, physicsClientId=self.client)
+
+    def info_extra(self) -> dict[str, Any]:
+        return {"held": self.held}

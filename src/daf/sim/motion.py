@@ -1,0 +1,139 @@
+"""Motion planning in the gripper's pose space q = (x, y, z, yaw) with OMPL's RRT-Connect.
+
+A query first tries two fixed candidates, cheap and deterministic: the straight motion (which
+RRT-Connect's connect step would find anyway) and a transit through a safe height (straight
+up, across while turning, straight down). Otherwise RRT-Connect searches in SE(2) x R (x, y,
+yaw and z) within a budget of validity checks, and every segment of the simplified path is
+re-checked by conservative advancement.
+
+OMPL's random generator is seeded once per process (:data:`OMPL_SEED`): runs of the same
+program are reproducible; within one process RRT results depend on the queries made before.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import ompl.base as ob
+import ompl.geometric as og
+import ompl.util as ou
+
+OMPL_SEED = 20210601
+ou.setLogLevel(ou.LOG_ERROR)
+_seeded = False
+
+
+def _seed_once() -> None:
+    global _seeded
+    if not _seeded:
+        ou.RNG.setSeed(OMPL_SEED)
+        _seeded = True
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    """Workspace bounds of the gripper and the RRT-Connect budget."""
+
+    low: tuple[float, float, float] = (-0.4, -0.7, 0.0)
+    """Lowest gripper x, y, z (x = -0.4 is the virtual wall)."""
+    high: tuple[float, float, float] = (1.0, 0.7, 0.4)
+    transit_z: float | None = 0.22
+    """Height of the fixed transit candidate (None: straight line, then RRT-Connect only)."""
+    max_checks: int = 2000
+    """Validity checks RRT-Connect may spend before the query is declared infeasible."""
+    resolution: float = 0.004
+    """OMPL's motion-check resolution, as a fraction of the space's extent."""
+    simplify: bool = True
+
+
+PoseOk = Callable[[np.ndarray], bool]
+SegmentOk = Callable[[np.ndarray, np.ndarray], bool]
+
+
+class MotionPlanner:
+    """Plans collision-free gripper motions; collision semantics come from the callbacks."""
+
+    def __init__(self, cfg: MotionConfig) -> None:
+        self.cfg = cfg
+        self.rrt_calls = 0
+
+    def in_bounds(self, q: np.ndarray) -> bool:
+        lo, hi = self.cfg.low, self.cfg.high
+        return all(lo[i] - 1e-9 <= q[i] <= hi[i] + 1e-9 for i in range(3))
+
+    def plan(
+        self, q0: np.ndarray, q1: np.ndarray, pose_ok: PoseOk, segment_ok: SegmentOk
+    ) -> list[np.ndarray] | None:
+        """Waypoints from q0 to q1 (both included), or None if no path was found."""
+        if not (self.in_bounds(q0) and self.in_bounds(q1)) or not pose_ok(q1):
+            return None
+        if segment_ok(q0, q1):
+            return [q0.copy(), q1.copy()]
+        if self.cfg.transit_z is not None:
+            a, b = q0.copy(), q1.copy()
+            a[2] = b[2] = max(self.cfg.transit_z, q0[2], q1[2])
+            via = [q0.copy(), a, b, q1.copy()]
+            if all(pose_ok(v) for v in (a, b)) and all(
+                segment_ok(u, v) for u, v in zip(via[:-1], via[1:], strict=True)
+            ):
+                return via
+        return self._rrt(q0, q1, pose_ok, segment_ok)
+
+    def _rrt(
+        self, q0: np.ndarray, q1: np.ndarray, pose_ok: PoseOk, segment_ok: SegmentOk
+    ) -> list[np.ndarray] | None:
+        _seed_once()
+        self.rrt_calls += 1
+        cfg = self.cfg
+        se2 = ob.SE2StateSpace()
+        b2 = ob.RealVectorBounds(2)
+        for i in range(2):
+            b2.setLow(i, cfg.low[i])
+            b2.setHigh(i, cfg.high[i])
+        se2.setBounds(b2)
+        rz = ob.RealVectorStateSpace(1)
+        bz = ob.RealVectorBounds(1)
+        bz.setLow(0, cfg.low[2])
+        bz.setHigh(0, cfg.high[2])
+        rz.setBounds(bz)
+        space = ob.CompoundStateSpace()
+        space.addSubspace(se2, 1.0)
+        space.addSubspace(rz, 1.0)
+        checks = [0]
+
+        def to_q(s: ob.State) -> np.ndarray:
+            a, z = s[0], s[1]
+            return np.array([a.getX(), a.getY(), z[0], a.getYaw()])
+
+        def valid(s: ob.State) -> bool:
+            checks[0] += 1
+            return bool(pose_ok(to_q(s)))
+
+        ss = og.SimpleSetup(space)
+        ss.setStateValidityChecker(valid)
+        si = ss.getSpaceInformation()
+        si.setStateValidityCheckingResolution(cfg.resolution)
+        ss.setPlanner(og.RRTConnect(si))
+        start, goal = space.allocState(), space.allocState()
+        for st, q in ((start, q0), (goal, q1)):
+            st[0].setX(float(q[0]))
+            st[0].setY(float(q[1]))
+            st[0].setYaw(float(math.remainder(q[3], 2 * math.pi)))
+            st[1][0] = float(q[2])
+        ss.setStartAndGoalStates(start, goal)
+        ptc = ob.PlannerTerminationCondition(lambda: checks[0] >= cfg.max_checks)
+        solved = ss.solve(ptc)
+        if not (solved and ss.haveExactSolutionPath()):
+            return None
+        if cfg.simplify:
+            ss.simplifySolution()
+        path = ss.getSolutionPath()
+        waypoints = [to_q(path.getState(i)) for i in range(path.getStateCount())]
+        waypoints[0], waypoints[-1] = q0.copy(), q1.copy()
+        for a, b in zip(waypoints[:-1], waypoints[1:], strict=True):
+            if not segment_ok(a, b):
+                return None
+        return waypoints
