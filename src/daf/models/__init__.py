@@ -1,0 +1,7 @@
+"""Learned models: f_enc, f_trans (MLP or recurrent), f_A, f_pi and a reward head."""
+
+from daf.models.config import ModelConfig
+from daf.models.errors import ModelConfigError
+from daf.models.world_model import DAFModel, LatentModel
+
+__all__ = ["DAFModel", "LatentModel", "ModelConfig", "ModelConfigError"]

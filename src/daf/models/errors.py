@@ -1,0 +1,5 @@
+"""Errors raised for bad model configurations."""
+
+
+class ModelConfigError(ValueError):
+    """A model configuration field outside what is allowed (one-line message)."""

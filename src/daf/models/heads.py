@@ -1,0 +1,44 @@
+"""Heads on the latent z: affordance f_A, skill proposal f_pi, task reward (GC-PlaNet)."""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from daf.models.config import ModelConfig
+from daf.models.mlp import mlp
+
+
+class AffordanceHead(nn.Module):
+    """f_A: the logit of P(a = 1 | z, pi, theta), i.e. that z affords the skill (pi, theta)."""
+
+    def __init__(self, cfg: ModelConfig, skill_dim: int) -> None:
+        super().__init__()
+        self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, 1, cfg.num_layers)
+
+    def forward(self, z: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat([z, u], dim=-1)).squeeze(-1)  # (B,)
+
+
+class SkillProposal(nn.Module):
+    """f_pi: logits of a categorical distribution over the discrete skills pi given z."""
+
+    def __init__(self, cfg: ModelConfig, num_skills: int) -> None:
+        super().__init__()
+        self.net = mlp(cfg.latent_dim, cfg.hidden_dim, num_skills, cfg.num_layers)
+
+    def forward(self, z: torch.Tensor) -> torch.Tensor:
+        return self.net(z)  # type: ignore[no-any-return]  # (B, S)
+
+
+class RewardHead(nn.Module):
+    """Task-conditioned reward logit r(z, g) for the GC-PlaNet baseline (not used by DAF)."""
+
+    def __init__(self, cfg: ModelConfig, num_tasks: int) -> None:
+        super().__init__()
+        self.num_tasks = num_tasks
+        self.net = mlp(cfg.latent_dim + num_tasks, cfg.hidden_dim, 1, cfg.num_layers)
+
+    def forward(self, z: torch.Tensor, task: torch.Tensor) -> torch.Tensor:
+        g = nn.functional.one_hot(task, self.num_tasks).to(z.dtype)  # (B, G)
+        return self.net(torch.cat([z, g], dim=-1)).squeeze(-1)  # (B,)

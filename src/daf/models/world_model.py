@@ -1,0 +1,113 @@
+"""The latent affordance model: f_enc, f_trans, f_A, f_pi behind one interface.
+
+Skills enter every network as ``u = [one_hot(pi), theta * mask(pi)]`` of size S + P (S
+discrete skills, P = ``max_params``), with theta normalised to ``[-1, 1]`` and masked by the
+skill's parameter mask so unused entries never carry information.
+
+:class:`LatentModel` is the interface the planner and the training loss rely on; the
+learned :class:`DAFModel` is one implementation, a hand-written oracle model in the tests
+is another.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+import torch
+from torch import nn
+
+from daf.models.config import ModelConfig
+from daf.models.dynamics import build_dynamics
+from daf.models.encoder import build_encoder
+from daf.models.heads import AffordanceHead, RewardHead, SkillProposal
+from daf.skills.library import SkillLibrary
+
+
+class LatentModel(Protocol):
+    """What planning and training need from a latent affordance model."""
+
+    num_skills: int
+
+    def encode(self, obs: torch.Tensor) -> torch.Tensor:
+        """z = f_enc(o): ``(B, *obs_shape) -> (B, D)``."""
+        ...
+
+    def initial(self, z: torch.Tensor) -> torch.Tensor:
+        """Dynamics state at the start of a rollout from z_1: ``(B, D) -> (B, S_dyn)``."""
+        ...
+
+    def transition(
+        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        """f_trans applied to skills ``(B,)`` with params ``(B, P)``: next state ``(B, S_dyn)``."""
+        ...
+
+    def latent(self, s: torch.Tensor) -> torch.Tensor:
+        """The latent z ``(B, D)`` of a dynamics state."""
+        ...
+
+    def affordance_logits(
+        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        """f_A logits ``(B,)`` that z affords (pi, theta)."""
+        ...
+
+    def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
+        """f_pi logits ``(B, S)`` over the discrete skills."""
+        ...
+
+
+class DAFModel(nn.Module):
+    """The learned model of Deep Affordance Foresight for one skill library."""
+
+    def __init__(
+        self, library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig
+    ) -> None:
+        super().__init__()
+        cfg.validate()
+        self.cfg = cfg
+        self.num_skills = library.num_skills
+        self.max_params = library.max_params
+        skill_dim = self.num_skills + self.max_params
+        self.register_buffer("param_mask", torch.from_numpy(library.param_mask()))  # (S, P)
+        self.encoder = build_encoder(obs_shape, cfg)
+        self.dynamics = build_dynamics(cfg, skill_dim)
+        self.affordance = AffordanceHead(cfg, skill_dim)
+        self.proposal = SkillProposal(cfg, self.num_skills)
+        self.reward = RewardHead(cfg, len(library.tasks)) if cfg.reward_head else None
+
+    def skill_vector(self, skill: torch.Tensor, params: torch.Tensor) -> torch.Tensor:
+        """u = [one_hot(pi), theta * mask(pi)]: ``(B,), (B, P) -> (B, S + P)``."""
+        one_hot = nn.functional.one_hot(skill, self.num_skills).to(params.dtype)  # (B, S)
+        mask: torch.Tensor = self.param_mask[skill]  # type: ignore[index]  # (B, P)
+        return torch.cat([one_hot, params * mask], dim=-1)
+
+    # ------------------------------------------------------------ LatentModel
+    def encode(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.encoder(obs)  # type: ignore[no-any-return]  # (B, D)
+
+    def initial(self, z: torch.Tensor) -> torch.Tensor:
+        return self.dynamics.initial(z)
+
+    def transition(
+        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        return self.dynamics.step(s, self.skill_vector(skill, params))
+
+    def latent(self, s: torch.Tensor) -> torch.Tensor:
+        return self.dynamics.latent(s)
+
+    def affordance_logits(
+        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        return self.affordance(z, self.skill_vector(skill, params))  # type: ignore[no-any-return]
+
+    def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
+        return self.proposal(z)  # type: ignore[no-any-return]
+
+
+def obs_array(obs: dict[str, object]) -> np.ndarray:
+    """The observation array the encoder reads: ``obs["state"]`` or else ``obs["image"]``."""
+    key = "state" if "state" in obs else "image"
+    return np.asarray(obs[key])

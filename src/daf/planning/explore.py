@@ -1,0 +1,51 @@
+"""Exploration that uses f_A: a uniformly random skill with the parameters f_A likes best.
+
+Before the first successes the goal skill's affordance is (correctly) predicted near zero
+in every state seen so far, so every goal-directed plan scores about the same and MPC
+prefers plans made of skills that are always feasible (no-ops), which never reach new
+states. An exploratory step therefore picks the discrete skill pi uniformly at random and,
+among several uniformly sampled theta, executes the one f_A predicts most likely afforded.
+Skills whose parameter windows are already learned then succeed when drawn, so progress
+through a chain of preconditions needs lucky skill choices only, not lucky parameters.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import torch
+
+from daf.models.world_model import LatentModel, obs_array
+from daf.skills.library import SkillLibrary
+
+
+class AffordanceExplorer:
+    """A uniformly random skill pi with the best of ``samples_per_skill`` random theta."""
+
+    def __init__(
+        self,
+        model: LatentModel,
+        library: SkillLibrary,
+        generator: torch.Generator,
+        samples_per_skill: int = 16,
+    ) -> None:
+        self.model = model
+        self.num_skills = library.num_skills
+        self.max_params = library.max_params
+        self.param_mask = torch.from_numpy(library.param_mask())  # (S, P)
+        self.generator = generator
+        self.samples_per_skill = samples_per_skill
+
+    @torch.no_grad()
+    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        m = self.samples_per_skill
+        skill = int(torch.randint(self.num_skills, (1,), generator=self.generator))
+        x = torch.as_tensor(obs_array(dict(obs)), dtype=torch.float32).unsqueeze(0)
+        z = self.model.encode(x).expand(m, -1)  # (M, D)
+        skills = torch.full((m,), skill, dtype=torch.long)  # (M,)
+        u = torch.rand(m, self.max_params, generator=self.generator)
+        params = (2.0 * u - 1.0) * self.param_mask[skills]  # (M, P)
+        best = int(self.model.affordance_logits(z, skills, params).argmax())
+        return {"skill": skill, "params": params[best].numpy().astype(np.float32)}

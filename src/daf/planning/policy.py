@@ -1,0 +1,67 @@
+"""Policies mapping an env observation to a skill action."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+import torch
+
+from daf.models.world_model import obs_array
+from daf.planning.shooting import ShootingPlanner
+from daf.skills.library import SkillLibrary
+
+Policy = Callable[[Mapping[str, Any]], dict[str, Any]]
+"""Maps an env observation to an action ``{"skill": int, "params": (P,) float32}``."""
+
+
+class PlannerPolicy:
+    """MPC: replan with :class:`ShootingPlanner` at every step, execute the first skill."""
+
+    def __init__(
+        self, planner: ShootingPlanner, library: SkillLibrary, generator: torch.Generator
+    ) -> None:
+        self.planner = planner
+        self.library = library
+        self.generator = generator
+
+    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        goal = self.library.goal_skill(self.library.tasks[int(obs["task"])])
+        plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
+        return {"skill": plan.skill, "params": plan.params}
+
+
+class RandomSkillPolicy:
+    """Uniformly random skill with uniform parameters (seeding data, epsilon exploration)."""
+
+    def __init__(self, library: SkillLibrary, rng: np.random.Generator) -> None:
+        self.library = library
+        self.rng = rng
+        self.mask = library.param_mask()  # (S, P)
+
+    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        skill = int(self.rng.integers(self.library.num_skills))
+        params = self.rng.uniform(-1.0, 1.0, self.library.max_params) * self.mask[skill]
+        return {"skill": skill, "params": params.astype(np.float32)}
+
+
+class EpsilonExplore:
+    """With probability epsilon per step ask ``explore`` instead of ``policy``."""
+
+    def __init__(
+        self,
+        policy: Policy,
+        explore: Policy,
+        epsilon: float,
+        rng: np.random.Generator,
+    ) -> None:
+        self.policy = policy
+        self.explore = explore
+        self.epsilon = epsilon
+        self.rng = rng
+
+    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        if self.epsilon > 0.0 and self.rng.random() < self.epsilon:
+            return self.explore(obs)
+        return self.policy(obs)

@@ -1,0 +1,148 @@
+"""PlanWithAffordance (Algorithm 2): shooting MPC over goal-directed skill plans.
+
+N plans are rolled out in parallel in the latent space: at each position i = 1..H a skill
+pi_i ~ f_pi(z_i) (mixed with a uniform distribution) and parameters theta_i ~ U[-1, 1] are
+sampled, the affordance a_i = f_A(z_i, pi_i, theta_i) is predicted and z_{i+1} =
+f_trans(z_i, pi_i, theta_i) is rolled forward.
+
+Goal-directed plans only (Definition 2): a plan must end with the task's goal skill g. Plans
+that reach the goal before H are allowed by forcing g at every position: for every sampled
+plan n and every end position i the candidate ``(pi_1..pi_{i-1}, g)`` has the approximate
+completion probability (Eq. 6)
+
+    C(n, i) = prod_{j < i} sigmoid(f_A(z_j, pi_j, theta_j)) * sigmoid(f_A(z_i, g, theta^g_i))
+
+computed in log space. The planner returns the first skill of the best of the N x H
+candidates; plans that do not end in g are never scored. Candidates are ranked by
+``log C(n, i) - length_penalty * i``: with receding-horizon control and a step budget, a
+plan padded with always-feasible no-op skills completes just as surely as the direct one,
+and without the penalty MPC keeps postponing progress (exact ties go to the shorter plan).
+All N plans are evaluated as batched tensor operations; the only Python loop is over H.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+
+from daf.models.world_model import LatentModel
+from daf.planning.config import PlannerConfig
+from daf.skills.library import SkillLibrary
+
+
+@dataclass(frozen=True)
+class PlanSamples:
+    """All N sampled plans of one decision with their goal-directed scores."""
+
+    skills: torch.Tensor
+    """``(N, H - 1)`` sampled skills pi_1..pi_{H-1} (position H only takes the goal skill)."""
+    params: torch.Tensor
+    """``(N, H - 1, P)`` their parameters theta, masked to each skill's dimensions."""
+    goal_params: torch.Tensor
+    """``(N, H, P)`` parameters of the goal skill forced at each position."""
+    log_scores: torch.Tensor
+    """``(H, N)`` log C(n, i): plan n truncated to i - 1 sampled skills then the goal skill."""
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The chosen goal-directed plan; MPC executes only its first step."""
+
+    skill: int
+    """pi* of the first step."""
+    params: np.ndarray
+    """theta* of the first step, ``(P,)`` float32 in [-1, 1]."""
+    skills: tuple[int, ...]
+    """The whole plan, ending in the goal skill."""
+    score: float
+    """Predicted completion probability of the whole plan."""
+
+
+class ShootingPlanner:
+    """Random shooting MPC over skill plans scored by predicted affordances."""
+
+    def __init__(self, model: LatentModel, library: SkillLibrary, cfg: PlannerConfig) -> None:
+        cfg.validate()
+        self.model = model
+        self.cfg = cfg
+        self.num_skills = library.num_skills
+        self.max_params = library.max_params
+        self.param_mask = torch.from_numpy(library.param_mask())  # (S, P)
+
+    def _uniform_params(
+        self, skills: torch.Tensor, generator: torch.Generator
+    ) -> torch.Tensor:
+        """theta ~ U[-1, 1] for each skill, zero where the skill has no parameter."""
+        u = torch.rand(skills.shape + (self.max_params,), generator=generator)
+        return (2.0 * u - 1.0) * self.param_mask[skills]  # (..., P)
+
+    def _sample_skills(self, z: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        """pi ~ (1 - eps) f_pi(z) + eps * uniform, one per row of z ``(N, D) -> (N,)``."""
+        probs = F.softmax(self.model.proposal_logits(z), dim=-1)  # (N, S)
+        eps = self.cfg.uniform_mix
+        probs = (1.0 - eps) * probs + eps / self.num_skills
+        return torch.multinomial(probs, 1, generator=generator).squeeze(-1)
+
+    @torch.no_grad()
+    def sample(self, obs: torch.Tensor, goal: int, generator: torch.Generator) -> PlanSamples:
+        """Sample and score N goal-directed plans from one observation ``obs`` (1, *obs)."""
+        n, h = self.cfg.num_samples, self.cfg.horizon
+        goal_skill = torch.full((n,), goal, dtype=torch.long)
+        goal_params = self._uniform_params(
+            torch.full((n, h), goal, dtype=torch.long), generator
+        )  # (N, H, P)
+        z1 = self.model.encode(obs)  # (1, D)
+        s = self.model.initial(z1.expand(n, -1))  # (N, S_dyn)
+        log_done = torch.zeros(n)  # log prod_{j<i} a_j, (N,)
+        log_scores = torch.empty(h, n)
+        skills, params = [], []
+        for i in range(h):
+            z = self.model.latent(s)  # (N, D)
+            if i == h - 1:
+                g = self.model.affordance_logits(z, goal_skill, goal_params[:, i])
+                log_scores[i] = log_done + F.logsigmoid(g)
+                break
+            pi = self._sample_skills(z, generator)  # (N,)
+            theta = self._uniform_params(pi, generator)  # (N, P)
+            # f_A for the sampled skill and the forced goal skill in one batched call.
+            logits = self.model.affordance_logits(
+                torch.cat([z, z]),
+                torch.cat([pi, goal_skill]),
+                torch.cat([theta, goal_params[:, i]]),
+            )  # (2N,)
+            log_scores[i] = log_done + F.logsigmoid(logits[n:])
+            log_done = log_done + F.logsigmoid(logits[:n])
+            s = self.model.transition(s, pi, theta)
+            skills.append(pi)
+            params.append(theta)
+        empty = torch.empty(n, 0, dtype=torch.long)
+        return PlanSamples(
+            skills=torch.stack(skills, dim=1) if skills else empty,
+            params=torch.stack(params, dim=1) if params else torch.empty(n, 0, self.max_params),
+            goal_params=goal_params,
+            log_scores=log_scores,
+        )
+
+    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
+        """The best goal-directed plan from observation ``obs`` for goal skill ``goal``."""
+        x = torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0)  # (1, *obs)
+        samples = self.sample(x, goal, generator)
+        n = self.cfg.num_samples
+        lengths = torch.arange(1, self.cfg.horizon + 1, dtype=torch.float32)[:, None]  # (H, 1)
+        ranked = samples.log_scores - self.cfg.length_penalty * lengths  # (H, N)
+        best = int(torch.argmax(ranked.reshape(-1)))  # first max: shortest plan
+        end, row = divmod(best, n)
+        plan_skills = (*samples.skills[row, :end].tolist(), goal)
+        if end == 0:
+            params = samples.goal_params[row, 0]
+        else:
+            params = samples.params[row, 0]
+        return Plan(
+            skill=int(plan_skills[0]),
+            params=params.numpy().astype(np.float32),
+            skills=tuple(int(k) for k in plan_skills),
+            score=float(samples.log_scores[end, row].exp()),
+        )

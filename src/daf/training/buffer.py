@@ -1,0 +1,136 @@
+"""Replay buffer D of skill episodes {(o_t, pi_t, theta_t, a_t)} and window sampling.
+
+Episodes are stored step by step in flat numpy arrays (one row per attempted skill) with the
+id of the episode each row belongs to. A training window of length H starts at a uniformly
+drawn row t and covers rows t..t+H-1; rows past the end of the episode are masked out, so
+short episodes (and the last steps of long ones) still give windows.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One episode: T attempted skills, the observation before each, and the outcomes."""
+
+    obs: np.ndarray
+    """``(T, *obs_shape)`` o_t observed before attempting skill t."""
+    skills: np.ndarray
+    """``(T,)`` int64 pi_t."""
+    params: np.ndarray
+    """``(T, P)`` float32 theta_t in [-1, 1]."""
+    feasible: np.ndarray
+    """``(T,)`` float32 affordance labels a_t (1 = executed, 0 = infeasible, nothing changed)."""
+    task: int
+    """Index of the episode's task in the skill library."""
+    success: bool
+    """Whether the episode reached its goal."""
+    env_steps: int
+    """Steps actually taken in the env (T minus the recorded goal step, if any)."""
+
+    def __len__(self) -> int:
+        return int(self.skills.shape[0])
+
+
+@dataclass(frozen=True)
+class Batch:
+    """B windows of length H for overshooting."""
+
+    obs: np.ndarray
+    """``(B, *obs_shape)`` o_1 of each window."""
+    skills: np.ndarray
+    """``(B, H)`` int64."""
+    params: np.ndarray
+    """``(B, H, P)`` float32."""
+    feasible: np.ndarray
+    """``(B, H)`` float32 labels a_1..a_H."""
+    mask: np.ndarray
+    """``(B, H)`` float32: 1 where the step lies inside the window's episode."""
+
+
+_FIELDS = ("obs", "skills", "params", "feasible", "episode")
+
+
+class ReplayBuffer:
+    """Episodes in flat arrays; FIFO eviction of whole episodes beyond ``capacity`` steps."""
+
+    def __init__(self, obs_shape: tuple[int, ...], max_params: int, capacity: int) -> None:
+        self.obs_shape = obs_shape
+        self.max_params = max_params
+        self.capacity = capacity
+        self.obs = np.zeros((0, *obs_shape), dtype=np.float32)
+        self.skills = np.zeros(0, dtype=np.int64)
+        self.params = np.zeros((0, max_params), dtype=np.float32)
+        self.feasible = np.zeros(0, dtype=np.float32)
+        self.episode = np.zeros(0, dtype=np.int64)
+        self.num_episodes = 0
+        """Episodes ever added (ids are 0, 1, ...), including evicted ones."""
+
+    def __len__(self) -> int:
+        return int(self.skills.shape[0])
+
+    def add(self, episodes: list[Episode]) -> None:
+        """Append episodes, then evict the oldest whole episodes beyond capacity."""
+        if not episodes:
+            return
+        ids = [np.full(len(e), self.num_episodes + i, np.int64) for i, e in enumerate(episodes)]
+        self.obs = np.concatenate([self.obs, *(e.obs.astype(np.float32) for e in episodes)])
+        self.skills = np.concatenate([self.skills, *(e.skills for e in episodes)])
+        self.params = np.concatenate([self.params, *(e.params for e in episodes)])
+        self.feasible = np.concatenate([self.feasible, *(e.feasible for e in episodes)])
+        self.episode = np.concatenate([self.episode, *ids])
+        self.num_episodes += len(episodes)
+        if len(self) > self.capacity:
+            # Drop every row of any episode that starts before the cut.
+            first_kept = self.episode[len(self) - self.capacity]
+            if self.episode[len(self) - self.capacity - 1] == first_kept:
+                first_kept += 1
+            keep = self.episode >= first_kept
+            for name in _FIELDS:
+                setattr(self, name, getattr(self, name)[keep])
+
+    def sample(self, batch_size: int, horizon: int, rng: np.random.Generator) -> Batch:
+        """B windows of H steps with uniformly drawn start rows."""
+        if len(self) == 0:
+            raise ValueError("cannot sample from an empty replay buffer")
+        start = rng.integers(len(self), size=batch_size)  # (B,)
+        idx = start[:, None] + np.arange(horizon)[None, :]  # (B, H)
+        inside = idx < len(self)
+        idx = np.minimum(idx, len(self) - 1)
+        inside &= self.episode[idx] == self.episode[start][:, None]
+        return Batch(
+            obs=self.obs[start],
+            skills=self.skills[idx],
+            params=self.params[idx],
+            feasible=self.feasible[idx],
+            mask=inside.astype(np.float32),
+        )
+
+    # --------------------------------------------------------------- checkpoint
+    def state_arrays(self) -> dict[str, np.ndarray]:
+        """Every array needed to restore the buffer (for checkpoints)."""
+        out = {name: getattr(self, name) for name in _FIELDS}
+        out["num_episodes"] = np.array(self.num_episodes, dtype=np.int64)
+        return out
+
+    def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
+        """Restore from :meth:`state_arrays`; raises ValueError on mismatched shapes."""
+        n = len(arrays["skills"])
+        expected = {
+            "obs": (n, *self.obs_shape),
+            "skills": (n,),
+            "params": (n, self.max_params),
+            "feasible": (n,),
+            "episode": (n,),
+        }
+        for name, shape in expected.items():
+            if tuple(arrays[name].shape) != shape:
+                raise ValueError(f"buffer array {name!r} has shape {arrays[name].shape}, "
+                                 f"expected {shape}")
+        for name in _FIELDS:
+            setattr(self, name, np.array(arrays[name]))
+        self.num_episodes = int(arrays["num_episodes"])

@@ -1,0 +1,156 @@
+"""Checkpoints: torch state dicts, numpy arrays (as tensors) and JSON strings in one file.
+
+A checkpoint holds the format version, the run config and skill library as JSON, the model
+and optimizer state dicts, the replay buffer arrays, every RNG state (numpy, torch global,
+the planner's torch generator, python's ``random``) and the loop counters. It is written to
+a temporary file and moved into place with ``os.replace``, so a crash never leaves a
+half-written checkpoint, and it is read back with ``torch.load(weights_only=True)``, which
+refuses anything but tensors and plain containers.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import random
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from daf.skills.library import SkillLibrary
+from daf.training.config import RunConfig, config_from_dict, config_to_dict
+
+FORMAT_VERSION = 1
+CHECKPOINT_DIR = "checkpoints"
+LATEST = "latest.pt"
+CONFIG_FILE = "config.json"
+
+
+class CheckpointError(ValueError):
+    """A run folder or checkpoint that cannot be read (one-line message)."""
+
+
+@dataclass(frozen=True)
+class RngState:
+    """Every random number generator a run draws from."""
+
+    numpy: dict[str, Any]
+    """``np.random.Generator.bit_generator.state``."""
+    torch_global: torch.Tensor
+    planner: torch.Tensor
+    """State of the planner's ``torch.Generator``."""
+    python: tuple[Any, ...]
+    """``random.getstate()``."""
+
+
+def capture_rng(rng: np.random.Generator, planner: torch.Generator) -> RngState:
+    return RngState(
+        numpy=dict(rng.bit_generator.state),
+        torch_global=torch.get_rng_state(),
+        planner=planner.get_state(),
+        python=random.getstate(),
+    )
+
+
+def restore_rng(state: RngState, rng: np.random.Generator, planner: torch.Generator) -> None:
+    rng.bit_generator.state = state.numpy
+    torch.set_rng_state(state.torch_global)
+    planner.set_state(state.planner)
+    random.setstate(state.python)
+
+
+@dataclass(frozen=True)
+class Checkpoint:
+    """The decoded contents of a checkpoint file."""
+
+    config: RunConfig
+    library: SkillLibrary
+    obs_shape: tuple[int, ...]
+    model: dict[str, torch.Tensor]
+    optimizer: dict[str, Any]
+    buffer: dict[str, np.ndarray]
+    rng: RngState
+    counters: dict[str, int]
+
+
+def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
+    """Write ``ckpt`` to ``path`` atomically (tmp file, then ``os.replace``)."""
+    payload = {
+        "format_version": FORMAT_VERSION,
+        "config": json.dumps(config_to_dict(ckpt.config)),
+        "library": json.dumps(ckpt.library.describe()),
+        "obs_shape": list(ckpt.obs_shape),
+        "model": ckpt.model,
+        "optimizer": ckpt.optimizer,
+        "buffer": {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in ckpt.buffer.items()},
+        "rng": {
+            "numpy": json.dumps(ckpt.rng.numpy),
+            "torch_global": ckpt.rng.torch_global,
+            "planner": ckpt.rng.planner,
+            "python": json.dumps(ckpt.rng.python),
+        },
+        "counters": dict(ckpt.counters),
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(payload, tmp)
+    os.replace(tmp, path)
+
+
+def _python_state(raw: str) -> tuple[Any, ...]:
+    version, internal, gauss = json.loads(raw)
+    return (version, tuple(internal), gauss)
+
+
+def load_checkpoint(path: Path) -> Checkpoint:
+    """Read a checkpoint; raises :class:`CheckpointError` if missing, corrupt or foreign."""
+    if not path.is_file():
+        raise CheckpointError(f"no checkpoint at {path}; expected a file written by daf train")
+    try:
+        raw = torch.load(path, map_location="cpu", weights_only=True)
+    except (RuntimeError, pickle.UnpicklingError, EOFError, OSError, ValueError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
+    if not isinstance(raw, dict) or "format_version" not in raw:
+        raise CheckpointError(f"corrupt checkpoint {path}: not a daf checkpoint")
+    if raw["format_version"] != FORMAT_VERSION:
+        raise CheckpointError(
+            f"checkpoint {path} has format version {raw['format_version']}; "
+            f"this daf reads version {FORMAT_VERSION}"
+        )
+    try:
+        rng = raw["rng"]
+        return Checkpoint(
+            config=config_from_dict(json.loads(raw["config"])),
+            library=SkillLibrary.from_description(json.loads(raw["library"])),
+            obs_shape=tuple(int(x) for x in raw["obs_shape"]),
+            model=raw["model"],
+            optimizer=raw["optimizer"],
+            buffer={k: v.numpy() for k, v in raw["buffer"].items()},
+            rng=RngState(
+                numpy=json.loads(rng["numpy"]),
+                torch_global=rng["torch_global"],
+                planner=rng["planner"],
+                python=_python_state(rng["python"]),
+            ),
+            counters={k: int(v) for k, v in raw["counters"].items()},
+        )
+    except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
+        raise CheckpointError(f"corrupt checkpoint {path}: bad or missing field {err}") from None
+
+
+def latest_checkpoint(run_dir: Path) -> Path:
+    """The checkpoint a resume reads; raises :class:`CheckpointError` if not a run folder."""
+    if not (run_dir / CONFIG_FILE).is_file():
+        raise CheckpointError(
+            f"{run_dir} is not a daf run folder (no {CONFIG_FILE}); "
+            "pass a folder created by daf train"
+        )
+    path = run_dir / CHECKPOINT_DIR / LATEST
+    if not path.is_file():
+        raise CheckpointError(f"run folder {run_dir} has no checkpoint {CHECKPOINT_DIR}/{LATEST}")
+    return path

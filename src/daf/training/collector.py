@@ -1,0 +1,82 @@
+"""Experience collection: run a policy in a SkillEnv and record episodes.
+
+The learner sees only what any :class:`~daf.envs.base.SkillEnv` offers: the skill library,
+the observation arrays, ``step`` and ``is_feasible``. :class:`Collector` is the one interface
+the training loop calls, so a parallel collector can replace :class:`SerialCollector`
+without touching the loop.
+
+Goal step. The env terminates as soon as the goal holds, so the goal skill is almost never
+attempted during an episode and f_A would never see it afforded. After a successful
+episode the collector therefore appends one extra step: the final observation, the task's
+goal skill with uniformly drawn parameters, and the label ``env.is_feasible(goal)`` (which
+is 1 in a goal state). The extra step does not count as an env step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+import numpy as np
+
+from daf.envs.base import SkillEnv
+from daf.models.world_model import obs_array
+from daf.planning.policy import Policy
+from daf.training.buffer import Episode
+
+
+class Collector(Protocol):
+    """Runs one episode per seed and returns them in seed order."""
+
+    def collect(
+        self, policy: Policy, seeds: Sequence[int], task: str | None = None
+    ) -> list[Episode]: ...
+
+
+class SerialCollector:
+    """Collects episodes one after another in a single env."""
+
+    def __init__(self, env: SkillEnv, record_goal_step: bool = True) -> None:
+        self.env = env
+        self.record_goal_step = record_goal_step
+
+    def collect(
+        self, policy: Policy, seeds: Sequence[int], task: str | None = None
+    ) -> list[Episode]:
+        return [self._episode(policy, int(seed), task) for seed in seeds]
+
+    def _episode(self, policy: Policy, seed: int, task: str | None) -> Episode:
+        env, lib = self.env, self.env.library
+        options = {"task": task} if task is not None else None
+        obs, _ = env.reset(seed=seed, options=options)
+        rows_obs, skills, params, feasible = [], [], [], []
+        success, done = False, False
+        while not done:
+            action = policy(obs)
+            rows_obs.append(obs_array(obs))
+            skills.append(int(action["skill"]))
+            params.append(np.asarray(action["params"], dtype=np.float32))
+            obs, _, terminated, truncated, info = env.step(action)
+            feasible.append(float(info["feasible"]))
+            success = bool(info["success"])
+            done = terminated or truncated
+        env_steps = len(skills)
+        if success and self.record_goal_step:
+            goal = lib.goal_skill(env.task)
+            rng = np.random.default_rng(seed)
+            theta = (rng.uniform(-1.0, 1.0, lib.max_params) * lib.param_mask()[goal]).astype(
+                np.float32
+            )
+            rows_obs.append(obs_array(obs))
+            skills.append(goal)
+            params.append(theta)
+            feasible.append(float(env.is_feasible({"skill": goal, "params": theta})))
+        return Episode(
+            obs=np.stack(rows_obs).astype(np.float32),
+            skills=np.asarray(skills, dtype=np.int64),
+            params=np.stack(params).astype(np.float32),
+            feasible=np.asarray(feasible, dtype=np.float32),
+            task=lib.task_index(env.task),
+            success=success,
+            env_steps=env_steps,
+        )

@@ -1,0 +1,161 @@
+"""Typed, frozen configuration of a DAF training run (Algorithm 1) and its validation.
+
+The tree is ``RunConfig(env, model, optim, planner, loop, seed)``. Nothing here is ever
+written back: derived values are computed where they are used. :func:`config_from_dict`
+reads the JSON written beside every run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from daf.models.config import ModelConfig
+from daf.models.errors import ModelConfigError
+from daf.planning.config import PlannerConfig, PlannerConfigError
+
+
+class ConfigError(ValueError):
+    """A configuration that cannot run; the message names the field and what is allowed."""
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Which env to learn in."""
+
+    domain: str = "synthetic"
+    """Env domain for ``daf.make`` ("synthetic", "tool-use", ...)."""
+    task: str = "chain"
+    """Task or task mixture trained on (e.g. "tool-use" draws red or blue per episode)."""
+    step_budget: int | None = None
+    """Task horizon T per episode (None: the env's default)."""
+    kwargs: dict[str, int | float | str | bool] = field(default_factory=dict)
+    """Extra keyword arguments of the env constructor (e.g. num_locks for "synthetic")."""
+
+
+@dataclass(frozen=True)
+class OptimConfig:
+    """Model fitting (the inner loop of Algorithm 1)."""
+
+    batch_size: int = 64
+    """B: windows per update."""
+    overshoot: int = 6
+    """H: length of each training window (overshooting length)."""
+    updates_per_iter: int = 50
+    """K: gradient updates per iteration."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    grad_clip: float = 100.0
+    """Gradient norm clip."""
+    proposal_weight: float = 1.0
+    """Weight of the f_pi maximum-likelihood loss next to the affordance BCE."""
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """Experience collection, evaluation and checkpoints."""
+
+    seed_episodes: int = 50
+    """Random-skill episodes that seed the replay buffer D."""
+    rollouts_per_iter: int = 10
+    """R: planner episodes collected per iteration."""
+    total_episodes: int = 1000
+    """Stop after this many env episodes (seed episodes included)."""
+    explore_epsilon: float = 0.1
+    """Per-step probability of an exploratory step (a random skill f_A predicts afforded)."""
+    eval_every: int = 100
+    """E: evaluate every E collected episodes (0: only at the end)."""
+    eval_episodes: int = 20
+    """Held-out evaluation episodes per task."""
+    eval_seed: int = 1_000_000
+    """First seed of the fixed held-out evaluation episodes."""
+    checkpoint_every: int = 200
+    """Write a checkpoint every this many episodes (and always at the end)."""
+    buffer_capacity: int = 1_000_000
+    """Replay buffer capacity in steps (oldest episodes are evicted first)."""
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that determines a training run."""
+
+    env: EnvConfig = field(default_factory=EnvConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    loop: LoopConfig = field(default_factory=LoopConfig)
+    seed: int = 0
+    """Seed of every random number generator of the run."""
+
+
+def _positive(section: str, obj: Any, names: tuple[str, ...], allow_zero: bool = False) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        low = 0 if allow_zero else 1
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            kind = "a non-negative" if allow_zero else "a positive"
+            raise ConfigError(f"{section}.{name} must be {kind} int, got {value!r}")
+
+
+def validate(cfg: RunConfig) -> None:
+    """Raise :class:`ConfigError` naming the first field that cannot run."""
+    try:
+        cfg.model.validate()
+        cfg.planner.validate()
+    except (ModelConfigError, PlannerConfigError) as err:
+        raise ConfigError(str(err)) from None
+    _positive("optim", cfg.optim, ("batch_size", "overshoot", "updates_per_iter"))
+    for name in ("lr", "grad_clip"):
+        if not getattr(cfg.optim, name) > 0:
+            raise ConfigError(f"optim.{name} must be > 0, got {getattr(cfg.optim, name)!r}")
+    if not cfg.optim.proposal_weight >= 0:
+        raise ConfigError(f"optim.proposal_weight must be >= 0, got {cfg.optim.proposal_weight}")
+    _positive("loop", cfg.loop, ("rollouts_per_iter", "total_episodes", "checkpoint_every",
+                                 "buffer_capacity"))
+    _positive("loop", cfg.loop, ("seed_episodes", "eval_every", "eval_episodes"),
+              allow_zero=True)
+    if cfg.loop.seed_episodes == 0:
+        raise ConfigError("loop.seed_episodes must be >= 1: the first updates need data")
+    if not 0.0 <= cfg.loop.explore_epsilon <= 1.0:
+        raise ConfigError(f"loop.explore_epsilon must be in [0, 1], got {cfg.loop.explore_epsilon}")
+    if cfg.env.step_budget is not None and cfg.env.step_budget < 1:
+        raise ConfigError(f"env.step_budget must be a positive int or None, "
+                          f"got {cfg.env.step_budget}")
+
+
+def check_horizon(cfg: RunConfig, skeleton_lengths: Mapping[str, int]) -> None:
+    """Reject a planning horizon H shorter than a known ground-truth skeleton of a task."""
+    for task, length in skeleton_lengths.items():
+        if cfg.planner.horizon < length:
+            raise ConfigError(
+                f"planner.horizon={cfg.planner.horizon} is shorter than the {length}-step "
+                f"skeleton of task {task!r}; use planner.horizon >= {length}"
+            )
+
+
+def config_to_dict(cfg: RunConfig) -> dict[str, Any]:
+    return dataclasses.asdict(cfg)
+
+
+def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
+    """Inverse of :func:`config_to_dict`; raises :class:`ConfigError` on unknown fields."""
+    sections = {"env": EnvConfig, "model": ModelConfig, "optim": OptimConfig,
+                "planner": PlannerConfig, "loop": LoopConfig}
+    kwargs: dict[str, Any] = {}
+    for key, value in d.items():
+        if key == "seed":
+            kwargs[key] = int(value)
+        elif key in sections:
+            cls = sections[key]
+            allowed = {f.name for f in dataclasses.fields(cls)}
+            unknown = set(value) - allowed
+            if unknown:
+                raise ConfigError(f"unknown {key} fields {sorted(unknown)}; "
+                                  f"allowed: {', '.join(sorted(allowed))}")
+            kwargs[key] = cls(**value)
+        else:
+            raise ConfigError(f"unknown config section {key!r}; allowed: "
+                              f"{', '.join([*sections, 'seed'])}")
+    return RunConfig(**kwargs)

@@ -1,0 +1,78 @@
+"""Evaluation without exploration on fixed held-out seeds, success rate per task."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from daf.envs.base import SkillEnv
+from daf.models.world_model import DAFModel, LatentModel
+from daf.planning.config import PlannerConfig
+from daf.planning.policy import PlannerPolicy
+from daf.planning.shooting import ShootingPlanner
+from daf.training.checkpoint import load_checkpoint
+from daf.training.collector import Collector, SerialCollector
+from daf.training.envs import make_env
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    """Success rate per task over the same seeds for every task."""
+
+    success: dict[str, float]
+    episodes: int
+    """Episodes per task."""
+    seed: int
+    """First seed; episode j of every task uses seed ``seed + j``."""
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(list(self.success.values())))
+
+    def to_dict(self) -> dict[str, object]:
+        return {"success": self.success, "mean_success": self.mean,
+                "episodes_per_task": self.episodes, "seed": self.seed}
+
+
+def task_members(env: SkillEnv, task: str) -> tuple[str, ...]:
+    """The library tasks a task name (or mixture) stands for."""
+    return tuple(env.task_mixtures.get(task, (task,)))
+
+
+def evaluate(
+    model: LatentModel,
+    env: SkillEnv,
+    planner_cfg: PlannerConfig,
+    tasks: Sequence[str],
+    episodes: int,
+    seed: int,
+    collector: Collector | None = None,
+) -> EvalResult:
+    """Success per task of the greedy MPC policy (no epsilon exploration).
+
+    The planner's generator is seeded with ``seed`` so the result depends only on the model.
+    """
+    collector = collector or SerialCollector(env, record_goal_step=False)
+    planner = ShootingPlanner(model, env.library, planner_cfg)
+    seeds = [seed + j for j in range(episodes)]
+    success = {}
+    for task in tasks:
+        policy = PlannerPolicy(planner, env.library, torch.Generator().manual_seed(seed))
+        eps = collector.collect(policy, seeds, task=task)
+        success[task] = float(np.mean([e.success for e in eps])) if eps else 0.0
+    return EvalResult(success=success, episodes=episodes, seed=seed)
+
+
+def evaluate_checkpoint(path: Path, episodes: int, seed: int) -> EvalResult:
+    """Success per task of the model in checkpoint ``path`` on seeds ``seed..seed+episodes-1``."""
+    ckpt = load_checkpoint(path)
+    env = make_env(ckpt.config.env)
+    model = DAFModel(ckpt.library, ckpt.obs_shape, ckpt.config.model)
+    model.load_state_dict(ckpt.model)
+    model.eval()
+    tasks = task_members(env, ckpt.config.env.task)
+    return evaluate(model, env, ckpt.config.planner, tasks, episodes, seed)

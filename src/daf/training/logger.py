@@ -1,0 +1,64 @@
+"""Scalar logs of a run: one CSV per group plus TensorBoard, both resumable."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+from torch.utils.tensorboard import SummaryWriter
+
+STEP = "episodes"
+
+
+class ScalarLogger:
+    """Writes ``{group}.csv`` rows and TensorBoard scalars ``group/name`` at a global step.
+
+    ``resume_step`` drops rows logged after that step by an interrupted run (CSV rows and
+    TensorBoard events alike), so a resumed run's logs match an uninterrupted one.
+    """
+
+    def __init__(self, run_dir: Path, resume_step: int | None = None) -> None:
+        self.run_dir = run_dir
+        self._columns: dict[str, list[str]] = {}
+        if resume_step is not None:
+            for path in run_dir.glob("*.csv"):
+                self._truncate(path, resume_step)
+        self.writer = SummaryWriter(str(run_dir / "tb"), purge_step=resume_step)
+
+    @staticmethod
+    def _truncate(path: Path, step: int) -> None:
+        with path.open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        if not rows:
+            return
+        fields = list(rows[0])
+        with path.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=fields)
+            writer.writeheader()
+            writer.writerows(r for r in rows if int(r[STEP]) <= step)
+
+    def log(self, group: str, step: int, values: dict[str, Any]) -> None:
+        row = {STEP: step, **values}
+        path = self.run_dir / f"{group}.csv"
+        if group not in self._columns:
+            if path.exists() and path.stat().st_size > 0:
+                with path.open(newline="") as f:
+                    self._columns[group] = next(csv.reader(f))
+            else:
+                self._columns[group] = list(row)
+                with path.open("w", newline="") as f:
+                    csv.writer(f).writerow(self._columns[group])
+        with path.open("a", newline="") as f:
+            csv.DictWriter(f, fieldnames=self._columns[group]).writerow(row)
+        for name, value in values.items():
+            self.writer.add_scalar(f"{group}/{name}", float(value), step)
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    """The rows of a log CSV (for reports and tests)."""
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))

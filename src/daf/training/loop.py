@@ -1,0 +1,252 @@
+"""Deep Affordance Foresight (Algorithm 1): fit the model, collect with the planner, repeat.
+
+Each iteration runs K updates of the overshooting objective on windows from the replay
+buffer D, then R planner rollouts. Exploration: every step of a training rollout, with
+probability ``loop.explore_epsilon``, takes a random skill among those f_A predicts afforded
+(:class:`~daf.planning.explore.AffordanceExplorer`) instead of the planner's choice; the
+planner itself also mixes ``uniform_mix`` uniform mass into f_pi when sampling skills.
+Every E episodes the greedy planner is evaluated on fixed held-out seeds, per task.
+Checkpoints are taken at iteration boundaries, so resuming from one replays exactly what an
+uninterrupted run does.
+
+The learner touches the env only through the :class:`Collector` (reset, step,
+``is_feasible``) and ``env.library``; it works on any :class:`SkillEnv`.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from daf.envs.base import SkillEnv
+from daf.models.world_model import DAFModel
+from daf.planning.explore import AffordanceExplorer
+from daf.planning.policy import EpsilonExplore, PlannerPolicy, Policy, RandomSkillPolicy
+from daf.planning.shooting import ShootingPlanner
+from daf.training.buffer import Episode, ReplayBuffer
+from daf.training.checkpoint import (
+    CHECKPOINT_DIR,
+    CONFIG_FILE,
+    LATEST,
+    Checkpoint,
+    CheckpointError,
+    capture_rng,
+    latest_checkpoint,
+    load_checkpoint,
+    restore_rng,
+    save_checkpoint,
+)
+from daf.training.collector import Collector, SerialCollector
+from daf.training.config import (
+    ConfigError,
+    RunConfig,
+    check_horizon,
+    config_to_dict,
+    validate,
+)
+from daf.training.envs import make_env, obs_shape, skeleton_lengths
+from daf.training.evaluate import EvalResult, evaluate, task_members
+from daf.training.logger import ScalarLogger
+from daf.training.overshooting import TensorBatch, overshooting_loss
+
+
+@dataclass(frozen=True)
+class TrainSummary:
+    """What a call to :meth:`Trainer.run` reached."""
+
+    run_dir: Path
+    episodes: int
+    updates: int
+    last_eval: EvalResult | None
+
+
+def _counters() -> dict[str, int]:
+    return {"episodes": 0, "updates": 0, "iterations": 0, "next_eval": 0, "next_checkpoint": 0}
+
+
+class Trainer:
+    """Owns the model, optimizer, replay buffer, RNGs and counters of one run."""
+
+    def __init__(
+        self,
+        cfg: RunConfig,
+        run_dir: Path,
+        env: SkillEnv | None = None,
+        collector: Collector | None = None,
+    ) -> None:
+        validate(cfg)
+        self.cfg = cfg
+        self.run_dir = run_dir
+        self.env = env if env is not None else make_env(cfg.env)
+        check_horizon(cfg, skeleton_lengths(self.env, cfg.env.task))
+        self.tasks = task_members(self.env, cfg.env.task)
+        self.library = self.env.library
+        self.obs_shape = obs_shape(self.env)
+        with torch.random.fork_rng():
+            torch.manual_seed(cfg.seed)
+            self.model = DAFModel(self.library, self.obs_shape, cfg.model)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.optim.lr)
+        self.buffer = ReplayBuffer(self.obs_shape, self.library.max_params,
+                                   cfg.loop.buffer_capacity)
+        self.rng = np.random.default_rng(cfg.seed)
+        self.planner_gen = torch.Generator().manual_seed(cfg.seed)
+        self.collector = collector or SerialCollector(self.env)
+        self.planner = ShootingPlanner(self.model, self.library, cfg.planner)
+        self.counters = _counters()
+        self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
+        self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
+
+    # ------------------------------------------------------------ checkpoints
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.run_dir / CHECKPOINT_DIR / LATEST
+
+    def save(self) -> Path:
+        save_checkpoint(self.checkpoint_path, Checkpoint(
+            config=self.cfg,
+            library=self.library,
+            obs_shape=self.obs_shape,
+            model=self.model.state_dict(),
+            optimizer=self.optimizer.state_dict(),
+            buffer=self.buffer.state_arrays(),
+            rng=capture_rng(self.rng, self.planner_gen),
+            counters=self.counters,
+        ))
+        return self.checkpoint_path
+
+    def restore(self, ckpt: Checkpoint, path: Path) -> None:
+        if ckpt.library.describe() != self.library.describe() or ckpt.obs_shape != self.obs_shape:
+            raise CheckpointError(f"checkpoint {path} was written for a different env")
+        try:
+            self.model.load_state_dict(ckpt.model)
+            self.optimizer.load_state_dict(ckpt.optimizer)
+            self.buffer.load_arrays(ckpt.buffer)
+        except (RuntimeError, ValueError, KeyError) as err:
+            first = str(err).strip().splitlines()[0]
+            raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
+        restore_rng(ckpt.rng, self.rng, self.planner_gen)
+        self.counters = dict(ckpt.counters)
+
+    # ------------------------------------------------------------------ steps
+    def _train_seeds(self, n: int) -> list[int]:
+        """Fresh env seeds below ``eval_seed``, so training never sees evaluation episodes."""
+        return [int(s) for s in self.rng.integers(self.cfg.loop.eval_seed, size=n)]
+
+    def _collect(self, n: int, random_only: bool) -> list[Episode]:
+        policy: Policy = RandomSkillPolicy(self.library, self.rng)
+        if not random_only:
+            policy = EpsilonExplore(
+                PlannerPolicy(self.planner, self.library, self.planner_gen),
+                AffordanceExplorer(self.model, self.library, self.planner_gen),
+                self.cfg.loop.explore_epsilon,
+                self.rng,
+            )
+        episodes = self.collector.collect(policy, self._train_seeds(n), task=self.cfg.env.task)
+        self.buffer.add(episodes)
+        self.counters["episodes"] += len(episodes)
+        return episodes
+
+    def _update(self) -> dict[str, float]:
+        o = self.cfg.optim
+        sums = np.zeros(4)
+        self.model.train()
+        for _ in range(o.updates_per_iter):
+            b = self.buffer.sample(o.batch_size, o.overshoot, self.rng)
+            batch = TensorBatch(*(torch.from_numpy(x) for x in
+                                  (b.obs, b.skills, b.params, b.feasible, b.mask)))
+            terms = overshooting_loss(self.model, batch, o.proposal_weight)
+            self.optimizer.zero_grad(set_to_none=True)
+            terms.total.backward()  # type: ignore[no-untyped-call]
+            torch.nn.utils.clip_grad_norm_(self.model.parameters(), o.grad_clip)
+            self.optimizer.step()
+            sums += [float(t.detach()) for t in (terms.total, terms.affordance, terms.proposal,
+                                        terms.accuracy)]
+        self.counters["updates"] += o.updates_per_iter
+        self.model.eval()
+        mean = sums / o.updates_per_iter
+        return {"loss": mean[0], "loss_affordance": mean[1], "loss_proposal": mean[2],
+                "affordance_accuracy": mean[3]}
+
+    def evaluate(self) -> EvalResult:
+        loop = self.cfg.loop
+        return evaluate(self.model, self.env, self.cfg.planner, self.tasks,
+                        loop.eval_episodes, loop.eval_seed)
+
+    # ------------------------------------------------------------------- loop
+    def run(self, stop_after: int | None = None) -> TrainSummary:
+        """Train until ``loop.total_episodes`` (or, for tests, until ``stop_after`` episodes,
+        then checkpoint and return as if interrupted)."""
+        loop, c = self.cfg.loop, self.counters
+        fresh = c["episodes"] == 0
+        logger = ScalarLogger(self.run_dir, resume_step=None if fresh else c["episodes"])
+        bar = tqdm(total=loop.total_episodes, initial=c["episodes"], unit="ep", disable=None,
+                   desc="daf train")
+        last_eval: EvalResult | None = None
+        try:
+            if fresh:
+                seeded = self._collect(loop.seed_episodes, random_only=True)
+                bar.update(len(seeded))
+                logger.log("seed", c["episodes"], {
+                    "train_success": float(np.mean([e.success for e in seeded])),
+                    "buffer_steps": len(self.buffer)})
+            while c["episodes"] < loop.total_episodes:
+                start = time.perf_counter()
+                stats = self._update()
+                n = min(loop.rollouts_per_iter, loop.total_episodes - c["episodes"])
+                episodes = self._collect(n, random_only=False)
+                c["iterations"] += 1
+                bar.update(len(episodes))
+                stats["train_success"] = float(np.mean([e.success for e in episodes]))
+                stats["buffer_steps"] = len(self.buffer)
+                stats["wall_s"] = time.perf_counter() - start
+                logger.log("train", c["episodes"], stats)
+                done = c["episodes"] >= loop.total_episodes
+                if loop.eval_episodes > 0 and (c["episodes"] >= c["next_eval"] or done):
+                    last_eval = self._log_eval(logger)
+                    bar.set_postfix(success=f"{last_eval.mean:.2f}")
+                    while c["next_eval"] <= c["episodes"]:
+                        c["next_eval"] += loop.eval_every or loop.total_episodes
+                stop = stop_after is not None and c["episodes"] >= stop_after
+                if c["episodes"] >= c["next_checkpoint"] or done or stop:
+                    while c["next_checkpoint"] <= c["episodes"]:
+                        c["next_checkpoint"] += loop.checkpoint_every
+                    self.save()
+                if stop:
+                    break
+        finally:
+            bar.close()
+            logger.close()
+        return TrainSummary(self.run_dir, c["episodes"], c["updates"], last_eval)
+
+    def _log_eval(self, logger: ScalarLogger) -> EvalResult:
+        result = self.evaluate()
+        values = {f"success/{t}": s for t, s in result.success.items()}
+        values["success/mean"] = result.mean
+        logger.log("eval", self.counters["episodes"], values)
+        return result
+
+
+def train(cfg: RunConfig, run_dir: Path, stop_after: int | None = None) -> TrainSummary:
+    """Start a new run in ``run_dir`` (created; must not hold a run already)."""
+    validate(cfg)
+    if (run_dir / CONFIG_FILE).exists():
+        raise ConfigError(f"run folder {run_dir} already holds a run; resume it or pick a new one")
+    trainer = Trainer(cfg, run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / CONFIG_FILE).write_text(json.dumps(config_to_dict(cfg), indent=2) + "\n")
+    return trainer.run(stop_after=stop_after)
+
+
+def resume(run_dir: Path, stop_after: int | None = None) -> TrainSummary:
+    """Continue the run in ``run_dir`` from its latest checkpoint."""
+    path = latest_checkpoint(run_dir)
+    ckpt = load_checkpoint(path)
+    trainer = Trainer(ckpt.config, run_dir)
+    trainer.restore(ckpt, path)
+    return trainer.run(stop_after=stop_after)

@@ -1,0 +1,73 @@
+"""Named run configurations: the paper's Tool-Use runs and a fast synthetic one.
+
+The paper does not list its hyperparameters; the Tool-Use values below are this project's
+choices (planning horizon H = 9 covers the 9-step stack skeleton, N = 1000 plans).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from daf.models.config import ModelConfig
+from daf.planning.config import PlannerConfig
+from daf.training.config import ConfigError, EnvConfig, LoopConfig, OptimConfig, RunConfig
+
+_TOOL_USE_LOOP = LoopConfig(
+    seed_episodes=100,
+    rollouts_per_iter=10,
+    total_episodes=1500,
+    explore_epsilon=0.1,
+    eval_every=100,
+    eval_episodes=20,
+    checkpoint_every=100,
+)
+_TOOL_USE = RunConfig(
+    env=EnvConfig(domain="tool-use", task="tool-use"),
+    model=ModelConfig(latent_dim=64, hidden_dim=256, num_layers=2, dynamics="recurrent"),
+    optim=OptimConfig(batch_size=64, overshoot=9, updates_per_iter=100, lr=1e-3),
+    planner=PlannerConfig(num_samples=1000, horizon=9, uniform_mix=0.1),
+    loop=_TOOL_USE_LOOP,
+)
+_STACK = replace(
+    _TOOL_USE,
+    env=EnvConfig(domain="tool-use", task="stack"),
+    loop=replace(_TOOL_USE_LOOP, total_episodes=2000),
+)
+
+
+def _mlp(cfg: RunConfig) -> RunConfig:
+    return replace(cfg, model=replace(cfg.model, dynamics="mlp"))
+
+
+SYNTHETIC_FAST = RunConfig(
+    env=EnvConfig(domain="synthetic", task="chain", kwargs={"num_locks": 3, "window": 0.4},
+                  step_budget=12),
+    model=ModelConfig(latent_dim=32, hidden_dim=64, num_layers=2, dynamics="recurrent",
+                      rnn_dim=64),
+    optim=OptimConfig(batch_size=64, overshoot=6, updates_per_iter=30, lr=3e-3),
+    planner=PlannerConfig(num_samples=256, horizon=6, uniform_mix=0.2),
+    loop=LoopConfig(
+        seed_episodes=100,
+        rollouts_per_iter=5,
+        total_episodes=300,
+        explore_epsilon=0.3,
+        eval_every=50,
+        eval_episodes=20,
+        checkpoint_every=100,
+    ),
+)
+
+PRESETS: dict[str, RunConfig] = {
+    "synthetic-fast": SYNTHETIC_FAST,
+    "tool-use-rnn": _TOOL_USE,
+    "tool-use-mlp": _mlp(_TOOL_USE),
+    "stack-rnn": _STACK,
+    "stack-mlp": _mlp(_STACK),
+}
+
+
+def preset(name: str) -> RunConfig:
+    """The run configuration named ``name``; raises :class:`ConfigError` if unknown."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}; allowed: {', '.join(PRESETS)}")
+    return PRESETS[name]
