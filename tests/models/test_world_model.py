@@ -1,0 +1,77 @@
+from __future__ import annotations
+
+import pytest
+import torch
+
+import daf
+from daf.models import DAFModel, ModelConfig, ModelConfigError
+from daf.models.heads import RewardHead
+
+LIB = daf.make("synthetic").library
+OBS = tuple(daf.make("synthetic").observation_space["state"].shape)  # (K + 2,)
+B = 5
+
+
+@pytest.mark.parametrize("dynamics", ["recurrent", "mlp"])
+def test_shapes_of_every_part(dynamics: str) -> None:
+    cfg = ModelConfig(latent_dim=8, hidden_dim=16, rnn_dim=12, dynamics=dynamics)  # type: ignore[arg-type]
+    model = DAFModel(LIB, OBS, cfg)
+    z = model.encode(torch.randn(B, *OBS))
+    assert z.shape == (B, 8)
+    s = model.initial(z)
+    assert s.shape == (B, 8 + (12 if dynamics == "recurrent" else 0))
+    torch.testing.assert_close(model.latent(s), z)
+    skill = torch.randint(LIB.num_skills, (B,))
+    params = torch.rand(B, LIB.max_params) * 2 - 1
+    s2 = model.transition(s, skill, params)
+    assert s2.shape == s.shape
+    assert model.affordance_logits(model.latent(s2), skill, params).shape == (B,)
+    assert model.proposal_logits(z).shape == (B, LIB.num_skills)
+
+
+def test_skill_vector_is_one_hot_plus_masked_params() -> None:
+    model = DAFModel(LIB, OBS, ModelConfig(latent_dim=4, hidden_dim=8))
+    goal = LIB.goal_skill("chain")  # no parameters
+    knock = LIB.index("knock(door)")  # two parameters
+    params = torch.tensor([[0.5, -0.5], [0.5, -0.5]])
+    u = model.skill_vector(torch.tensor([goal, knock]), params)
+    assert u.shape == (2, LIB.num_skills + LIB.max_params)
+    assert u[0, goal] == 1 and u[0].sum() == 1  # params masked away
+    torch.testing.assert_close(u[1, LIB.num_skills :], params[1])
+    # masked parameters cannot change any prediction
+    z = torch.randn(1, 4)
+    other = torch.tensor([[-1.0, 1.0]])
+    g = torch.tensor([goal])
+    torch.testing.assert_close(
+        model.affordance_logits(z, g, params[:1]), model.affordance_logits(z, g, other)
+    )
+
+
+def test_reward_head_is_task_conditioned() -> None:
+    head = RewardHead(ModelConfig(latent_dim=4, hidden_dim=8), num_tasks=3)
+    out = head(torch.randn(B, 4), torch.tensor([0, 1, 2, 0, 1]))
+    assert out.shape == (B,)
+
+
+def test_optional_reward_head_is_built_on_request() -> None:
+    assert DAFModel(LIB, OBS, ModelConfig(hidden_dim=8)).reward is None
+    assert DAFModel(LIB, OBS, ModelConfig(hidden_dim=8, reward_head=True)).reward is not None
+
+
+@pytest.mark.parametrize(
+    "cfg, field",
+    [
+        (ModelConfig(latent_dim=0), "latent_dim"),
+        (ModelConfig(hidden_dim=-3), "hidden_dim"),
+        (ModelConfig(dynamics="lstm"), "dynamics"),  # type: ignore[arg-type]
+        (ModelConfig(encoder="cnn"), "encoder"),  # type: ignore[arg-type]
+    ],
+)
+def test_bad_model_config_names_the_field(cfg: ModelConfig, field: str) -> None:
+    with pytest.raises(ModelConfigError, match=f"model.{field}"):
+        DAFModel(LIB, OBS, cfg)
+
+
+def test_mlp_encoder_rejects_images() -> None:
+    with pytest.raises(ModelConfigError, match="state vector"):
+        DAFModel(LIB, (16, 16, 3), ModelConfig())
