@@ -12,6 +12,14 @@ import numpy as np
 
 from daf.agents.base import Agent
 from daf.envs.base import SkillEnv
+from daf.errors import DafError
+
+VIDEO_SUFFIXES = (".mp4", ".gif")
+
+
+def check_video_path(path: Path) -> None:
+    if Path(path).suffix.lower() not in VIDEO_SUFFIXES:
+        raise DafError(f"video path must end in .mp4 or .gif, got {Path(path).name!r}")
 
 
 @dataclass
@@ -62,13 +70,15 @@ def run_episodes(
     video: Path | None = None, progress: Callable[[EpisodeResult], None] | None = None,
 ) -> RolloutSummary:
     """Episodes with seeds ``seed .. seed + episodes - 1``; ``video`` records the first one."""
+    if video is not None:
+        check_video_path(video)
     results = []
     for i in range(episodes):
         frames: list[np.ndarray] = []
         if video is not None and i == 0:
             env_any: Any = env
             if not hasattr(env_any, "frame_sink"):
-                raise ValueError(f"{type(env).__name__} cannot record videos")
+                raise DafError(f"{type(env).__name__} cannot record videos")
             env_any.frame_sink = frames.append
         try:
             res = run_episode(env, agent, seed + i, task)
@@ -105,11 +115,11 @@ def write_video(path: Path, frames: list[np.ndarray], fps: int = 20) -> None:
     import imageio.v2 as imageio
 
     path = Path(path)
+    check_video_path(path)
     suffix = path.suffix.lower()
-    if suffix not in (".mp4", ".gif"):
-        raise ValueError(f"video path must end in .mp4 or .gif, got {path.name!r}")
     path.parent.mkdir(parents=True, exist_ok=True)
+    stack: Any = list(frames)
     if suffix == ".gif":
-        imageio.mimsave(path, frames, duration=1000 / fps, loop=0)
+        imageio.mimsave(path, stack, duration=1000 / fps, loop=0)
     else:
-        imageio.mimsave(path, frames, fps=fps, macro_block_size=16)
+        imageio.mimsave(path, stack, fps=fps, macro_block_size=16)

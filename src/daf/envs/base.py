@@ -33,7 +33,7 @@ OBS_MODES = ("state", "image")
 class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     """A goal-conditioned env whose actions are parameterised skills."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     #: tasks that draw one of several library tasks at each reset (e.g. "tool-use").
     task_mixtures: ClassVar[Mapping[str, tuple[str, ...]]] = {}

@@ -42,10 +42,11 @@ class MotionConfig:
     high: tuple[float, float, float] = (1.0, 0.7, 0.4)
     transit_z: float | None = 0.22
     """Height of the fixed transit candidate (None: straight line, then RRT-Connect only)."""
-    max_checks: int = 2000
-    """Validity checks RRT-Connect may spend before the query is declared infeasible."""
-    resolution: float = 0.004
-    """OMPL's motion-check resolution, as a fraction of the space's extent."""
+    max_checks: int = 1500
+    """State and motion checks RRT-Connect may spend before the query is declared infeasible."""
+    resolution: float = 0.01
+    """OMPL's state-check resolution (a fraction of the extent); motions are checked exactly
+    by the caller's segment check."""
     simplify: bool = True
 
 
@@ -116,6 +117,8 @@ class MotionPlanner:
         ss.setStateValidityChecker(valid)
         si = ss.getSpaceInformation()
         si.setStateValidityCheckingResolution(cfg.resolution)
+        motion = _MotionValidator(si, segment_ok, to_q, checks)
+        si.setMotionValidator(motion)
         ss.setPlanner(og.RRTConnect(si))
         start, goal = space.allocState(), space.allocState()
         for st, q in ((start, q0), (goal, q1)):
@@ -133,7 +136,20 @@ class MotionPlanner:
         path = ss.getSolutionPath()
         waypoints = [to_q(path.getState(i)) for i in range(path.getStateCount())]
         waypoints[0], waypoints[-1] = q0.copy(), q1.copy()
-        for a, b in zip(waypoints[:-1], waypoints[1:], strict=True):
-            if not segment_ok(a, b):
-                return None
+        del ss, motion, si
         return waypoints
+
+
+class _MotionValidator(ob.MotionValidator):
+    """Lets RRT-Connect check motions with the caller's exact segment check."""
+
+    def __init__(self, si: ob.SpaceInformation, segment_ok: SegmentOk,
+                 to_q: Callable[[ob.State], np.ndarray], checks: list[int]) -> None:
+        super().__init__(si)
+        self._segment_ok = segment_ok
+        self._to_q = to_q
+        self._checks = checks
+
+    def checkMotion(self, s1: ob.State, s2: ob.State, *last_valid: object) -> bool:  # noqa: N802
+        self._checks[0] += 1
+        return bool(self._segment_ok(self._to_q(s1), self._to_q(s2)))

@@ -20,8 +20,10 @@ from typing import Any
 
 import numpy as np
 
+from daf.errors import DafError
 
-class InvalidActionError(ValueError):
+
+class InvalidActionError(DafError):
     """An action that does not fit the env's skill library (never reaches the physics)."""
 
 
@@ -129,7 +131,7 @@ class SkillLibrary:
         u = np.asarray(params, dtype=np.float64)[: s.dim]
         return lo + (u + 1.0) * 0.5 * (hi - lo)
 
-    def from_native(self, skill: int, native: Sequence[float]) -> np.ndarray:
+    def from_native(self, skill: int, native: Sequence[float] | np.ndarray) -> np.ndarray:
         """Map native parameters of ``skill`` to a full normalised ``params`` vector."""
         s = self.skills[skill]
         x = np.asarray(native, dtype=np.float64)
@@ -147,7 +149,9 @@ class SkillLibrary:
         out[: s.dim] = np.clip(u, -1.0, 1.0)
         return out
 
-    def action(self, name: str, native: Sequence[float] | None = None) -> dict[str, Any]:
+    def action(
+        self, name: str, native: Sequence[float] | np.ndarray | None = None
+    ) -> dict[str, Any]:
         """Build an env action from a skill name and native parameters (box centre if None)."""
         i = self.index(name)
         s = self.skills[i]

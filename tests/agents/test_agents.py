@@ -1,0 +1,35 @@
+"""The tasks are solvable in this physics (oracle) and need the right parameters
+(plan skeleton with random parameters rarely succeeds)."""
+
+from __future__ import annotations
+
+import pytest
+
+import daf
+from daf.agents.oracle import ToolUseOracle
+from daf.agents.plan_skeleton import PlanSkeletonAgent
+from daf.rollout import run_episodes
+from daf.skills.tool_use import SKELETONS
+
+
+@pytest.mark.parametrize("task", ["red", "blue", "stack"])
+def test_oracle_solves_each_task(task: str) -> None:
+    env = daf.make("tool-use", task=task)
+    summary = run_episodes(env, ToolUseOracle(seed=1), episodes=3, seed=100)
+    env.close()
+    assert summary.success_rate == 1.0
+    assert summary.mean_steps == len(SKELETONS[task]) - 1  # the goal holds after the last skill
+
+
+def test_plan_skeleton_baseline_follows_the_skeleton_open_loop() -> None:
+    env = daf.make("tool-use", task="red")
+    agent = PlanSkeletonAgent(SKELETONS, seed=0)
+    obs, info = env.reset(seed=0)
+    agent.reset(env, obs, info)
+    chosen = [env.library.names[agent.act(obs, info)["skill"]] for _ in range(7)]
+    assert chosen[:5] == list(SKELETONS["red"])
+    assert chosen[5:] == ["on_target(cube1)"] * 2
+    summary = run_episodes(env, PlanSkeletonAgent(SKELETONS, seed=0), episodes=10, seed=0)
+    env.close()
+    assert summary.success_rate < 0.5
+    assert summary.mean_steps == env.step_budget
