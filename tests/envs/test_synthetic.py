@@ -74,7 +74,7 @@ def test_budget_truncates_and_distractors_are_no_ops() -> None:
     obs, _ = env.reset(seed=1)
     assert env.step_budget == 6
     wiggle = env.library.action("wiggle(handle)", [0.3])
-    for t in range(6):
+    for _ in range(6):
         obs, _, terminated, truncated, info = env.step(wiggle)
         assert info["feasible"] and not terminated
     assert truncated

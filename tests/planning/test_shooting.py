@@ -30,7 +30,9 @@ class ChainOracleModel:
     def latent(self, s: torch.Tensor) -> torch.Tensor:
         return s
 
-    def transition(self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor) -> torch.Tensor:
+    def transition(
+        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
         out = s.clone()
         rows = torch.nonzero(skill < self.k).squeeze(-1)
         out[rows, skill[rows]] = 1.0  # executed open(lock_k): lock k is open
@@ -77,7 +79,9 @@ class CounterModel:
     def latent(self, s: torch.Tensor) -> torch.Tensor:
         return s
 
-    def transition(self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor) -> torch.Tensor:
+    def transition(
+        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
         return s + 1.0
 
     def affordance_logits(

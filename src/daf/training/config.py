@@ -75,6 +75,9 @@ class LoopConfig:
     """Write a checkpoint every this many episodes (and always at the end)."""
     buffer_capacity: int = 1_000_000
     """Replay buffer capacity in steps (oldest episodes are evicted first)."""
+    torch_threads: int = 1
+    """torch intra-op threads while training (small models run best on one; more threads
+    on a busy machine can stall in spin-waits)."""
 
 
 @dataclass(frozen=True)
@@ -113,7 +116,7 @@ def validate(cfg: RunConfig) -> None:
     if not cfg.optim.proposal_weight >= 0:
         raise ConfigError(f"optim.proposal_weight must be >= 0, got {cfg.optim.proposal_weight}")
     _positive("loop", cfg.loop, ("rollouts_per_iter", "total_episodes", "checkpoint_every",
-                                 "buffer_capacity"))
+                                 "buffer_capacity", "torch_threads"))
     _positive("loop", cfg.loop, ("seed_episodes", "eval_every", "eval_episodes"),
               allow_zero=True)
     if cfg.loop.seed_episodes == 0:

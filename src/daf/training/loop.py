@@ -183,6 +183,7 @@ class Trainer:
         """Train until ``loop.total_episodes`` (or, for tests, until ``stop_after`` episodes,
         then checkpoint and return as if interrupted)."""
         loop, c = self.cfg.loop, self.counters
+        torch.set_num_threads(loop.torch_threads)
         fresh = c["episodes"] == 0
         logger = ScalarLogger(self.run_dir, resume_step=None if fresh else c["episodes"])
         bar = tqdm(total=loop.total_episodes, initial=c["episodes"], unit="ep", disable=None,

@@ -1,0 +1,138 @@
+"""One planning decision (Algorithm 2) at N = 1000, H = 9 with Tool-Use-sized dimensions.
+
+Reports the median latency over repeats and the achieved FLOP rate (FLOPs of every linear
+and GRU layer the decision runs, counted by forward hooks) as a fraction of a dense matmul
+FLOP rate measured in the same run. Writes ``results/bench/planner.json``.
+
+    python benchmarks/bench_planner.py [--threads 2] [--repeats 30]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import torch
+from torch import nn
+
+from daf.models import DAFModel
+from daf.planning import PlannerConfig, ShootingPlanner
+from daf.skills.library import SkillLibrary, SkillSpec
+from daf.training.presets import preset
+
+OBS_DIM = 32  # object poses + gripper state, about what the Tool-Use state holds
+
+
+def tool_use_sized_library() -> SkillLibrary:
+    """12 discrete skills with up to 4 parameters and 3 goal skills, like Tool-Use."""
+    box4 = ((-1.0,) * 4, (1.0,) * 4, ("a", "b", "c", "d"))
+    skills = [SkillSpec("grasp", o, (-1.0,) * 3, (1.0,) * 3, ("x", "y", "z"))
+              for o in ("tool", "cube1", "cube2")]
+    skills += [SkillSpec("place", o, (-1.0,) * 2, (1.0,) * 2, ("x", "y"))
+               for o in ("target", "cube1", "table")]
+    skills += [SkillSpec("hook", o, *box4) for o in ("cube1", "cube2")]
+    skills += [SkillSpec("poke", "cube2", *box4)]
+    skills += [SkillSpec("on_target", "cube1", goal_for=("red",)),
+               SkillSpec("on_target", "cube2", goal_for=("blue",)),
+               SkillSpec("on_cube1_on_target", "cube2", goal_for=("stack",))]
+    return SkillLibrary(skills=tuple(skills), tasks=("red", "blue", "stack"))
+
+
+def count_flops(model: nn.Module, run: object) -> int:
+    """Multiply-add FLOPs (2 per MAC) of every Linear and GRUCell call during ``run()``."""
+    total = 0
+
+    def linear(mod: nn.Module, inp: tuple[torch.Tensor, ...], out: torch.Tensor) -> None:
+        nonlocal total
+        total += 2 * inp[0].numel() * out.shape[-1]
+
+    def gru(mod: nn.Module, inp: tuple[torch.Tensor, ...], out: torch.Tensor) -> None:
+        nonlocal total
+        rows = inp[0].shape[0]
+        total += 2 * rows * 3 * out.shape[-1] * (inp[0].shape[-1] + out.shape[-1])
+
+    hooks = [m.register_forward_hook(linear) for m in model.modules() if isinstance(m, nn.Linear)]
+    hooks += [m.register_forward_hook(gru) for m in model.modules() if isinstance(m, nn.GRUCell)]
+    run()  # type: ignore[operator]
+    for h in hooks:
+        h.remove()
+    return total
+
+
+def matmul_rate(n: int, repeats: int) -> float:
+    """FLOP/s of a dense (n x n) @ (n x n) matmul, median over repeats."""
+    a, b = torch.randn(n, n), torch.randn(n, n)
+    for _ in range(3):
+        a @ b
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        a @ b
+        times.append(time.perf_counter() - t)
+    return 2 * n**3 / statistics.median(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--repeats", type=int, default=30)
+    ap.add_argument("--dynamics", default="recurrent", choices=["recurrent", "mlp"])
+    ap.add_argument("--out", type=Path, default=Path("results/bench/planner.json"))
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    lib = tool_use_sized_library()
+    cfg = preset("tool-use-rnn").model
+    from dataclasses import replace
+
+    model = DAFModel(lib, (OBS_DIM,), replace(cfg, dynamics=args.dynamics)).eval()
+    planner = ShootingPlanner(model, lib, PlannerConfig(num_samples=1000, horizon=9))
+    obs = torch.randn(OBS_DIM).numpy()
+    goal = lib.goal_skill("stack")
+    gen = torch.Generator().manual_seed(0)
+
+    def decide() -> None:
+        planner.plan(obs, goal, gen)
+
+    flops = count_flops(model, decide)
+    for _ in range(5):
+        decide()
+    times = []
+    for _ in range(args.repeats):
+        t = time.perf_counter()
+        decide()
+        times.append(time.perf_counter() - t)
+    latency = statistics.median(times)
+    achieved = flops / latency
+    peak = matmul_rate(1024, args.repeats)
+    result = {
+        "what": "one planning decision, N=1000 plans, H=9, tool-use-sized dims",
+        "num_samples": 1000,
+        "horizon": 9,
+        "num_skills": lib.num_skills,
+        "max_params": lib.max_params,
+        "obs_dim": OBS_DIM,
+        "model": {"dynamics": args.dynamics, "latent_dim": cfg.latent_dim,
+                  "hidden_dim": cfg.hidden_dim, "rnn_dim": cfg.rnn_dim},
+        "threads": args.threads,
+        "repeats": args.repeats,
+        "median_latency_ms": latency * 1e3,
+        "min_latency_ms": min(times) * 1e3,
+        "flops_per_decision": flops,
+        "achieved_gflops": achieved / 1e9,
+        "matmul_1024_gflops": peak / 1e9,
+        "fraction_of_matmul": achieved / peak,
+        "torch": torch.__version__,
+        "cpu": platform.processor() or platform.machine(),
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    print(json.dumps(result, indent=2))
+
+
+if __name__ == "__main__":
+    main()

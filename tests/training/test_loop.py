@@ -1,0 +1,122 @@
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+import torch
+
+from daf.planning import PlannerConfig
+from daf.training import (
+    CheckpointError,
+    RunConfig,
+    evaluate_checkpoint,
+    load_checkpoint,
+    preset,
+    resume,
+    train,
+)
+from daf.training.config import LoopConfig, OptimConfig
+from daf.training.logger import read_csv
+
+
+def tiny() -> RunConfig:
+    cfg = preset("synthetic-fast")
+    return replace(
+        cfg,
+        optim=replace(cfg.optim, batch_size=16, updates_per_iter=4),
+        planner=PlannerConfig(num_samples=32, horizon=4),
+        loop=LoopConfig(seed_episodes=10, rollouts_per_iter=4, total_episodes=30,
+                        explore_epsilon=0.3, eval_every=8, eval_episodes=3,
+                        checkpoint_every=8),
+    )
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in read_csv(path)]
+
+
+def test_run_folder_holds_logs_checkpoint_and_config(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    summary = train(tiny(), run)
+    assert summary.episodes == 30 and summary.updates == 5 * 4
+    assert (run / "config.json").is_file()
+    assert any((run / "tb").iterdir())
+    train_rows = read_csv(run / "train.csv")
+    assert [int(r["episodes"]) for r in train_rows] == [14, 18, 22, 26, 30]
+    eval_rows = read_csv(run / "eval.csv")
+    assert [int(r["episodes"]) for r in eval_rows] == [14, 18, 26, 30]
+    assert set(eval_rows[0]) == {"episodes", "success/chain", "success/mean"}
+    ckpt = load_checkpoint(run / "checkpoints" / "latest.pt")
+    assert ckpt.counters["episodes"] == 30 and ckpt.config == tiny()
+    result = evaluate_checkpoint(run / "checkpoints" / "latest.pt", episodes=3, seed=1_000_000)
+    assert result.success["chain"] == pytest.approx(float(eval_rows[-1]["success/chain"]))
+    with pytest.raises(Exception, match="already holds a run"):
+        train(tiny(), run)
+
+
+def test_resumed_run_matches_an_uninterrupted_one(tmp_path: Path) -> None:
+    full = tmp_path / "full"
+    cut = tmp_path / "cut"
+    train(tiny(), full)
+    train(tiny(), cut, stop_after=16)  # interrupted after the iteration that reaches 18
+    assert load_checkpoint(cut / "checkpoints" / "latest.pt").counters["episodes"] == 18
+    # a crash after the checkpoint may leave rows the resumed run will write again
+    with (cut / "train.csv").open("a") as f:
+        f.write("22,9,9,9,9,9,9,9\n")
+    resume(cut)
+    assert _rows(cut / "train.csv") == _rows(full / "train.csv")
+    assert _rows(cut / "eval.csv") == _rows(full / "eval.csv")
+    a = load_checkpoint(full / "checkpoints" / "latest.pt")
+    b = load_checkpoint(cut / "checkpoints" / "latest.pt")
+    for name, tensor in a.model.items():
+        assert torch.equal(tensor, b.model[name]), name
+    assert a.counters == b.counters
+
+
+def test_resume_rejects_folders_that_are_not_runs(tmp_path: Path) -> None:
+    with pytest.raises(CheckpointError, match="is not a daf run folder"):
+        resume(tmp_path)
+    (tmp_path / "config.json").write_text("{}")
+    with pytest.raises(CheckpointError, match="has no checkpoint"):
+        resume(tmp_path)
+
+
+def test_corrupt_checkpoint_is_reported(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    cfg = replace(tiny(), loop=replace(tiny().loop, total_episodes=14))
+    train(cfg, run)
+    path = run / "checkpoints" / "latest.pt"
+    data = path.read_bytes()
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(CheckpointError, match="corrupt checkpoint"):
+        resume(run)
+    path.write_bytes(b"not a checkpoint at all")
+    with pytest.raises(CheckpointError, match="corrupt checkpoint"):
+        evaluate_checkpoint(path, episodes=1, seed=0)
+
+
+def test_checkpoint_round_trip_restores_every_rng(tmp_path: Path) -> None:
+    from daf.training.loop import Trainer
+
+    run = tmp_path / "run"
+    cfg = replace(tiny(), optim=OptimConfig(batch_size=8, updates_per_iter=2, overshoot=3))
+    trainer = Trainer(cfg, run)
+    trainer.run(stop_after=12)
+    path = trainer.checkpoint_path
+    again = Trainer(cfg, run)
+    again.restore(load_checkpoint(path), path)
+    assert again.rng.random() == trainer.rng.random()
+    assert torch.equal(torch.rand(3, generator=again.planner_gen),
+                       torch.rand(3, generator=trainer.planner_gen))
+    assert len(again.buffer) == len(trainer.buffer)
+    assert again.counters == trainer.counters
+    opt_a, opt_b = again.optimizer.state_dict(), trainer.optimizer.state_dict()
+    assert torch.equal(opt_a["state"][0]["exp_avg"], opt_b["state"][0]["exp_avg"])
+
+
+def test_synthetic_preset_learns_to_succeed(tmp_path: Path) -> None:
+    """The honest end-to-end check: the CI-sized preset solves LockChain (3 locks)."""
+    summary = train(preset("synthetic-fast"), tmp_path / "run")
+    assert summary.last_eval is not None
+    assert summary.last_eval.success["chain"] >= 0.9

@@ -1,0 +1,65 @@
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from daf.planning import PlannerConfig
+from daf.training import ConfigError, RunConfig, config_from_dict, preset, train
+from daf.training.config import OptimConfig, config_to_dict, validate
+from daf.training.presets import PRESETS
+
+
+def test_every_preset_is_valid_and_round_trips_through_json_dicts() -> None:
+    assert {"synthetic-fast", "tool-use-rnn", "tool-use-mlp", "stack-rnn", "stack-mlp"} <= set(
+        PRESETS
+    )
+    for name, cfg in PRESETS.items():
+        validate(cfg)
+        assert config_from_dict(config_to_dict(cfg)) == cfg, name
+    assert preset("stack-mlp").model.dynamics == "mlp"
+    assert preset("stack-rnn").env.task == "stack"
+    assert preset("tool-use-rnn").env.task == "tool-use"
+
+
+def test_unknown_preset_lists_the_allowed_ones() -> None:
+    with pytest.raises(ConfigError, match="unknown preset 'nope'; allowed: synthetic-fast"):
+        preset("nope")
+
+
+@pytest.mark.parametrize(
+    "cfg, message",
+    [
+        (replace(RunConfig(), optim=OptimConfig(batch_size=-1)), "optim.batch_size"),
+        (replace(RunConfig(), optim=OptimConfig(overshoot=0)), "optim.overshoot"),
+        (replace(RunConfig(), optim=OptimConfig(lr=0.0)), "optim.lr"),
+        (replace(RunConfig(), planner=PlannerConfig(num_samples=-5)), "planner.num_samples"),
+    ],
+)
+def test_bad_sizes_raise_a_config_error_naming_the_field(cfg: RunConfig, message: str) -> None:
+    with pytest.raises(ConfigError, match=message):
+        validate(cfg)
+
+
+def test_negative_loop_sizes_are_rejected(tmp_path: Path) -> None:
+    cfg = preset("synthetic-fast")
+    bad = replace(cfg, loop=replace(cfg.loop, rollouts_per_iter=-2))
+    with pytest.raises(ConfigError, match="loop.rollouts_per_iter must be a positive int"):
+        train(bad, tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
+def test_planning_horizon_shorter_than_the_skeleton_is_rejected(tmp_path: Path) -> None:
+    cfg = preset("synthetic-fast")  # 3 locks: a 4-step skeleton
+    short = replace(cfg, planner=replace(cfg.planner, horizon=3))
+    with pytest.raises(ConfigError, match="planner.horizon=3 is shorter than the 4-step"):
+        train(short, tmp_path / "run")
+
+
+def test_unknown_env_and_fields_are_reported() -> None:
+    cfg = preset("synthetic-fast")
+    with pytest.raises(ConfigError, match="unknown env 'mars'"):
+        train(replace(cfg, env=replace(cfg.env, domain="mars")), Path("/nonexistent/run"))
+    with pytest.raises(ConfigError, match="unknown optim fields"):
+        config_from_dict({"optim": {"batch": 3}})
