@@ -86,7 +86,7 @@ def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
         "obs_shape": list(ckpt.obs_shape),
         "model": ckpt.model,
         "optimizer": ckpt.optimizer,
-        "buffer": {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in ckpt.buffer.items()},
+        "buffer": {k: torch.from_numpy(np.array(v)) for k, v in ckpt.buffer.items()},
         "rng": {
             "numpy": json.dumps(ckpt.rng.numpy),
             "torch_global": ckpt.rng.torch_global,
