@@ -35,7 +35,7 @@ from daf.skills.motions import Close, Motion, Move, Release, Settle
 DT = 1.0 / 240.0
 HOME = np.array([0.1, 0.0, S.SAFE_Z, 0.0])
 HELD_ORDER = (None, "tool", "cube1", "cube2")
-CAMERA = Camera(eye=(1.05, 0.0, 0.85), target=(-0.05, 0.0, 0.0))
+CAMERA = Camera(eye=(0.95, 0.0, 1.15), target=(0.0, 0.0, 0.0), fov=55.0)
 
 
 @dataclass
