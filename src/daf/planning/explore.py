@@ -38,7 +38,7 @@ class AffordanceExplorer:
         self.generator = generator
         self.samples_per_skill = samples_per_skill
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         m = self.samples_per_skill
         skill = int(torch.randint(self.num_skills, (1,), generator=self.generator))

@@ -79,14 +79,21 @@ class ShootingPlanner:
         u = torch.rand(skills.shape + (self.max_params,), generator=generator)
         return (2.0 * u - 1.0) * self.param_mask[skills]  # (..., P)
 
-    def _sample_skills(self, z: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-        """pi ~ (1 - eps) f_pi(z) + eps * uniform, one per row of z ``(N, D) -> (N,)``."""
-        probs = F.softmax(self.model.proposal_logits(z), dim=-1)  # (N, S)
+    def _sample_skills(
+        self, z: torch.Tensor, n: int, generator: torch.Generator
+    ) -> torch.Tensor:
+        """pi ~ (1 - eps) f_pi(z) + eps * uniform: ``(N or 1, D) -> (N,)``.
+
+        A single row of z (the shared z_1) is evaluated once and sampled N times.
+        """
+        probs = F.softmax(self.model.proposal_logits(z), dim=-1)  # (N or 1, S)
         eps = self.cfg.uniform_mix
         probs = (1.0 - eps) * probs + eps / self.num_skills
+        if probs.shape[0] == 1:
+            return torch.multinomial(probs[0], n, replacement=True, generator=generator)
         return torch.multinomial(probs, 1, generator=generator).squeeze(-1)
 
-    @torch.no_grad()
+    @torch.inference_mode()
     def sample(self, obs: torch.Tensor, goal: int, generator: torch.Generator) -> PlanSamples:
         """Sample and score N goal-directed plans from one observation ``obs`` (1, *obs)."""
         n, h = self.cfg.num_samples, self.cfg.horizon
@@ -105,7 +112,7 @@ class ShootingPlanner:
                 g = self.model.affordance_logits(z, goal_skill, goal_params[:, i])
                 log_scores[i] = log_done + F.logsigmoid(g)
                 break
-            pi = self._sample_skills(z, generator)  # (N,)
+            pi = self._sample_skills(z1 if i == 0 else z, n, generator)  # (N,)
             theta = self._uniform_params(pi, generator)  # (N, P)
             # f_A for the sampled skill and the forced goal skill in one batched call.
             logits = self.model.affordance_logits(
