@@ -1,8 +1,9 @@
 """One planning decision (Algorithm 2) at N = 1000, H = 9 with Tool-Use-sized dimensions.
 
 Reports the median latency over repeats and the achieved FLOP rate (FLOPs of every linear
-and GRU layer the decision runs, counted by forward hooks) as a fraction of a dense matmul
-FLOP rate measured in the same run. Writes ``results/bench/planner.json``.
+and GRU layer the decision runs, counted by forward hooks) as a fraction of the FLOP rate of
+a dense 1024^3 matmul measured in the same run (``fraction_of_matmul``), and of a matmul of
+the planner's own largest layer shape. Writes ``results/bench/planner.json``.
 
     python benchmarks/bench_planner.py [--threads 2] [--repeats 30]
 """
@@ -63,9 +64,9 @@ def count_flops(model: nn.Module, run: object) -> int:
     return total
 
 
-def matmul_rate(n: int, repeats: int) -> float:
-    """FLOP/s of a dense (n x n) @ (n x n) matmul, median over repeats."""
-    a, b = torch.randn(n, n), torch.randn(n, n)
+def matmul_rate(m: int, k: int, n: int, repeats: int) -> float:
+    """FLOP/s of a dense (m x k) @ (k x n) matmul, median over repeats."""
+    a, b = torch.randn(m, k), torch.randn(k, n)
     for _ in range(3):
         a @ b
     times = []
@@ -73,7 +74,7 @@ def matmul_rate(n: int, repeats: int) -> float:
         t = time.perf_counter()
         a @ b
         times.append(time.perf_counter() - t)
-    return 2 * n**3 / statistics.median(times)
+    return 2 * m * k * n / statistics.median(times)
 
 
 def main() -> None:
@@ -108,7 +109,9 @@ def main() -> None:
         times.append(time.perf_counter() - t)
     latency = statistics.median(times)
     achieved = flops / latency
-    peak = matmul_rate(1024, args.repeats)
+    peak = matmul_rate(1024, 1024, 1024, args.repeats)
+    # the planner's largest layer shape: f_A's hidden layer on the 2N sampled+goal rows
+    same_shape = matmul_rate(2000, cfg.hidden_dim, cfg.hidden_dim, args.repeats)
     result = {
         "what": "one planning decision, N=1000 plans, H=9, tool-use-sized dims",
         "num_samples": 1000,
@@ -126,6 +129,8 @@ def main() -> None:
         "achieved_gflops": achieved / 1e9,
         "matmul_1024_gflops": peak / 1e9,
         "fraction_of_matmul": achieved / peak,
+        "matmul_2000x256x256_gflops": same_shape / 1e9,
+        "fraction_of_same_shape_matmul": achieved / same_shape,
         "torch": torch.__version__,
         "cpu": platform.processor() or platform.machine(),
     }
