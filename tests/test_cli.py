@@ -51,3 +51,57 @@ def test_console_script_runs() -> None:
                           "--episodes", "2", "--json"], capture_output=True, text=True,
                          check=True)
     assert json.loads(out.stdout)["agent"] == "random"
+
+
+def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    run = tmp_path / "run"
+    args = ["train", "--preset", "synthetic-fast", "--out", str(run),
+            "--config.loop.total-episodes", "130", "--config.loop.eval-episodes", "3"]
+    assert main(args) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["episodes"] == 130 and "mean_success" in out
+    assert (run / "config.json").is_file() and (run / "eval.csv").is_file()
+    snapshots = sorted((run / "checkpoints").glob("model_*.pt"))
+    assert snapshots and snapshots[-1].stat().st_size < 2_000_000
+    # the same folder again is refused, without touching what is there
+    before = (run / "checkpoints" / "latest.pt").read_bytes()
+    assert main(args) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    assert (run / "checkpoints" / "latest.pt").read_bytes() == before
+    for ckpt in (run / "checkpoints" / "latest.pt", snapshots[-1]):
+        assert main(["eval", "--checkpoint", str(ckpt), "--episodes", "2", "--json"]) == 0
+        result = json.loads(capsys.readouterr().out)
+        assert set(result["success"]) == {"chain"}
+    assert main(["train", "--resume", str(run)]) == 0  # already at its episode budget
+    assert json.loads(capsys.readouterr().out)["episodes"] == 130
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["train", "--preset", "tool-use-xl"], "unknown preset 'tool-use-xl'; allowed:"),
+        (["train", "--preset", "synthetic-fast", "--config.optim.batch-size", "-3"],
+         "optim.batch_size must be a positive int"),
+        (["train", "--preset", "tool-use-rnn", "--config.planner.horizon", "3"],
+         "shorter than the 5-step skeleton"),
+        (["train", "--resume", "/tmp"], "not a daf run folder"),
+        (["eval", "--checkpoint", "/nonexistent/model.pt"], "no checkpoint at"),
+    ],
+)
+def test_train_and_eval_errors_are_one_line(args: list[str], message: str, tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    if "--resume" not in args and args[0] == "train":
+        args = [*args, "--out", str(tmp_path / "r")]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
+def test_eval_of_a_corrupt_checkpoint_is_one_line(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "model.pt"
+    bad.write_bytes(b"not a checkpoint")
+    assert main(["eval", "--checkpoint", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "corrupt checkpoint" in err[0]

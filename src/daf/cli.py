@@ -9,13 +9,14 @@ from __future__ import annotations
 import json
 import sys
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import tyro
 
 from daf.errors import DafError, is_user_error
+from daf.training.config import RunConfig
 
 AgentName = Literal["oracle", "plan-skeleton", "random"]
 
@@ -111,6 +112,144 @@ def run_rollout(cmd: Rollout) -> int:
     return 0
 
 
+@dataclass(frozen=True)
+class Train:
+    """Train DAF (Algorithm 1) from a preset; every field of the run config can be overridden,
+    e.g. ``daf train --preset stack-rnn --config.loop.total-episodes 500``."""
+
+    preset: str = "tool-use-rnn"
+    """Named run configuration (synthetic-fast, tool-use-rnn, tool-use-mlp, stack-rnn, ...)."""
+    out: Path | None = None
+    """Run folder (logs, checkpoints); default: runs/<preset>-seed<seed>."""
+    resume: Path | None = None
+    """Continue the run in this folder from its latest checkpoint (other flags ignored)."""
+    config: RunConfig = field(default_factory=RunConfig)
+    """The run configuration (defaults: the preset's)."""
+
+
+def run_train(cmd: Train) -> int:
+    from daf.training import resume, train
+
+    if cmd.resume is not None:
+        summary = resume(cmd.resume)
+    else:
+        out = cmd.out or Path("runs") / f"{cmd.preset}-seed{cmd.config.seed}"
+        summary = train(cmd.config, out)
+    result = {"run_dir": str(summary.run_dir), "episodes": summary.episodes,
+              "updates": summary.updates}
+    if summary.last_eval is not None:
+        result.update(summary.last_eval.to_dict())
+    print(json.dumps(result))
+    return 0
+
+
+@dataclass(frozen=True)
+class Eval:
+    """Evaluate a trained model (greedy MPC, no exploration) on held-out seeds, per task."""
+
+    checkpoint: Path
+    """A checkpoint (runs/NAME/checkpoints/latest.pt) or a model file (model_*.pt)."""
+    episodes: int = 20
+    """Episodes per task."""
+    seed: int = 1_000_000
+    """Episode j of every task uses seed + j."""
+    json: bool = False
+
+
+def run_eval(cmd: Eval) -> int:
+    from daf.training import evaluate_checkpoint
+
+    if cmd.episodes < 1:
+        raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
+    result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed)
+    out = {"checkpoint": str(cmd.checkpoint), **result.to_dict()}
+    if cmd.json:
+        print(json.dumps(out))
+    else:
+        for task, s in result.success.items():
+            print(f"{task:>12}: {s:.2f}")
+        print(f"{'mean':>12}: {result.mean:.2f}  ({cmd.episodes} episodes per task)")
+    return 0
+
+
+DEMO_CHECKPOINT = "tool_use_demo.pt"
+
+
+@dataclass(frozen=True)
+class Demo:
+    """A trained DAF agent plans in Tool-Use: prints each skill it tries and writes a video."""
+
+    checkpoint: Path | None = None
+    """Model to plan with; default: the small Tool-Use model that ships with daf."""
+    task: str = "tool-use"
+    """red, blue, or tool-use (red or blue drawn per episode)."""
+    episodes: int = 2
+    seed: int = 0
+    video: Path | None = Path("daf-demo.mp4")
+    """Video of the first episode (.mp4 or .gif); --video None to skip."""
+
+
+class _Narrated:
+    """Wraps an agent and remembers the skill names it chose this episode."""
+
+    name = "daf"
+
+    def __init__(self, agent: Any, names: tuple[str, ...]) -> None:
+        self.agent, self.names = agent, names
+        self.log: list[str] = []
+
+    def reset(self, env: Any, obs: Any, info: Any) -> None:
+        self.log = []
+        self.agent.reset(env, obs, info)
+
+    def act(self, obs: Any, info: Any) -> Any:
+        action = self.agent.act(obs, info)
+        self.log.append(self.names[action["skill"]])
+        return action
+
+
+def packaged_checkpoint() -> Path:
+    from importlib.resources import files
+
+    return Path(str(files("daf") / "assets" / DEMO_CHECKPOINT))
+
+
+def run_demo(cmd: Demo) -> int:
+    import daf
+    from daf.agents.daf_agent import DAFAgent
+    from daf.rollout import check_video_path, run_episode, write_video
+
+    ckpt = cmd.checkpoint or packaged_checkpoint()
+    if cmd.video is not None:
+        check_video_path(cmd.video)
+    if cmd.episodes < 1:
+        raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
+    agent = DAFAgent(ckpt, seed=cmd.seed)
+    env = daf.make(agent.config.env.domain, task=cmd.task, **agent.config.env.kwargs)
+    narrated = _Narrated(agent, env.library.names)
+    frames: list[Any] = []
+    successes = 0
+    env_any: Any = env
+    try:
+        for ep in range(cmd.episodes):
+            if cmd.video is not None and ep == 0:
+                env_any.frame_sink, env_any.frame_every = frames.append, 16
+            res = run_episode(env, narrated, cmd.seed + ep)
+            env_any.frame_sink = None
+            successes += res.success
+            print(f"episode {ep} (seed {cmd.seed + ep}, task {res.task}): "
+                  f"{'success' if res.success else 'no success'} in {res.steps} steps: "
+                  f"{' -> '.join(narrated.log)} ({res.seconds:.1f} s)")
+        if cmd.video is not None:
+            write_video(cmd.video, frames or [env.render()])
+            print(f"video: {cmd.video}")
+    finally:
+        env.close()
+    print(f"success {successes}/{cmd.episodes} with {ckpt.name} "
+          f"(trained on {agent.config.env.task}, {agent.episodes} episodes)")
+    return 0
+
+
 def _progress(total: int, desc: str) -> Any:
     from tqdm import tqdm
 
@@ -118,8 +257,30 @@ def _progress(total: int, desc: str) -> Any:
 
 
 COMMANDS: dict[str, tuple[type, Callable[[Any], int]]] = {
+    "demo": (Demo, run_demo),
     "rollout": (Rollout, run_rollout),
+    "train": (Train, run_train),
+    "eval": (Eval, run_eval),
 }
+
+
+def _parse(name: str, cls: type, args: list[str]) -> Any:
+    if cls is not Train:
+        return tyro.cli(cls, args=args, prog=f"daf {name}")
+    from daf.training import PRESETS
+    from daf.training import preset as get_preset
+
+    chosen = "tool-use-rnn"
+    for i, a in enumerate(args):
+        if a == "--preset" and i + 1 < len(args):
+            chosen = args[i + 1]
+        elif a.startswith("--preset="):
+            chosen = a.split("=", 1)[1]
+    if chosen not in PRESETS:
+        raise DafError(f"unknown preset {chosen!r}; allowed: {', '.join(PRESETS)}")
+
+    return tyro.cli(Train, args=args, prog=f"daf {name}",
+                    default=Train(preset=chosen, config=get_preset(chosen)))
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -135,8 +296,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0 if args and args[0] in ("-h", "--help") else 2
     name = args[0]
     cls, run = commands[name]
-    cmd: Any = tyro.cli(cls, args=args[1:], prog=f"daf {name}")
     try:
+        cmd = _parse(name, cls, args[1:])
         return run(cmd)
     except KeyboardInterrupt:
         print("daf: interrupted", file=sys.stderr)

@@ -109,7 +109,7 @@ class ToolUseOracle:
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
         assert self.env is not None
-        env, lib = self.env, self.env.library
+        lib = self.env.library
         if self._k > 0 and not self._progress(self._k - 1):
             self._k -= 1  # the last step did not do what the search saw: redo it
             self._plan = []

@@ -39,6 +39,6 @@ def register_envs() -> None:
     """Register every domain with Gymnasium (idempotent)."""
     import gymnasium as gym
 
-    for domain, (module, cls, gym_id, task) in DOMAINS.items():
+    for module, cls, gym_id, task in DOMAINS.values():
         if gym_id not in gym.registry:
             gym.register(id=gym_id, entry_point=f"{module}:{cls}", kwargs={"task": task})

@@ -53,6 +53,8 @@ class ToolUseEnv(SkillEnv):
 
     task_mixtures: ClassVar[dict[str, tuple[str, ...]]] = {"tool-use": ("red", "blue")}
     default_budgets: ClassVar[dict[str, int]] = {"red": 10, "blue": 10, "stack": 15}
+    skeletons: ClassVar[dict[str, tuple[str, ...]]] = K.SKELETONS
+    """Ground-truth skeletons (for the oracle, the plan-skeleton baseline and config checks)."""
 
     def __init__(self, task: str = "tool-use", obs: str = "state",
                  step_budget: int | None = None, image_size: int = 128,

@@ -94,7 +94,8 @@ GRIPPER = BodySpec(
 """Heavy enough (with gravity compensation, as an arm's controller would give) that a
 1 kg tool held 0.2 from its centre sags under a millimetre."""
 GRASP_REGION = BodySpec(
-    "grasp_region", (BoxPart((0.01, FINGER_GAP_HALF, FINGER_LEN / 2), (0.0, 0.0, -FINGER_LEN / 2)),),
+    "grasp_region",
+    (BoxPart((0.01, FINGER_GAP_HALF, FINGER_LEN / 2), (0.0, 0.0, -FINGER_LEN / 2)),),
     mass=0.0, rgba=(0.0, 0.0, 0.0, 0.0),
 )
 """The space between the fingers: an object overlapping it is what a closing grasp holds."""

@@ -154,3 +154,65 @@ def latest_checkpoint(run_dir: Path) -> Path:
     if not path.is_file():
         raise CheckpointError(f"run folder {run_dir} has no checkpoint {CHECKPOINT_DIR}/{LATEST}")
     return path
+
+
+POLICY_KIND = "daf-policy"
+
+
+@dataclass(frozen=True)
+class PolicyFile:
+    """What planning needs and nothing else: config, skill library, model weights."""
+
+    config: RunConfig
+    library: SkillLibrary
+    obs_shape: tuple[int, ...]
+    model: dict[str, torch.Tensor]
+    episodes: int
+    """Collected episodes when the model was saved."""
+
+
+def save_policy(path: Path, policy: PolicyFile) -> None:
+    """Write a model-only file (a few MB at most) atomically."""
+    payload = {
+        "format_version": FORMAT_VERSION,
+        "kind": POLICY_KIND,
+        "config": json.dumps(config_to_dict(policy.config)),
+        "library": json.dumps(policy.library.describe()),
+        "obs_shape": list(policy.obs_shape),
+        "model": policy.model,
+        "episodes": int(policy.episodes),
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(payload, tmp)
+    os.replace(tmp, path)
+
+
+def load_policy(path: Path) -> PolicyFile:
+    """Read a policy file, or the model part of a full checkpoint."""
+    if not path.is_file():
+        raise CheckpointError(f"no checkpoint at {path}; expected a file written by daf train")
+    try:
+        raw = torch.load(path, map_location="cpu", weights_only=True)
+    except (RuntimeError, pickle.UnpicklingError, EOFError, OSError, ValueError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
+    if not isinstance(raw, dict) or "format_version" not in raw:
+        raise CheckpointError(f"corrupt checkpoint {path}: not a daf checkpoint")
+    if raw["format_version"] != FORMAT_VERSION:
+        raise CheckpointError(
+            f"checkpoint {path} has format version {raw['format_version']}; "
+            f"this daf reads version {FORMAT_VERSION}"
+        )
+    try:
+        episodes = int(raw["episodes"]) if "episodes" in raw else int(
+            raw["counters"]["episodes"])
+        return PolicyFile(
+            config=config_from_dict(json.loads(raw["config"])),
+            library=SkillLibrary.from_description(json.loads(raw["library"])),
+            obs_shape=tuple(int(x) for x in raw["obs_shape"]),
+            model=raw["model"],
+            episodes=episodes,
+        )
+    except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
+        raise CheckpointError(f"corrupt checkpoint {path}: bad or missing field {err}") from None

@@ -14,7 +14,7 @@ from daf.models.world_model import DAFModel, LatentModel
 from daf.planning.config import PlannerConfig
 from daf.planning.policy import PlannerPolicy
 from daf.planning.shooting import ShootingPlanner
-from daf.training.checkpoint import load_checkpoint
+from daf.training.checkpoint import load_policy
 from daf.training.collector import Collector, SerialCollector
 from daf.training.envs import make_env
 
@@ -68,11 +68,24 @@ def evaluate(
 
 
 def evaluate_checkpoint(path: Path, episodes: int, seed: int) -> EvalResult:
-    """Success per task of the model in checkpoint ``path`` on seeds ``seed..seed+episodes-1``."""
-    ckpt = load_checkpoint(path)
+    """Success per task of the model in checkpoint ``path`` on seeds ``seed..seed+episodes-1``.
+
+    ``path`` is a full training checkpoint or a model-only policy file.
+    """
+    ckpt = load_policy(path)
     env = make_env(ckpt.config.env)
+    model = load_model(path)
+    tasks = task_members(env, ckpt.config.env.task)
+    try:
+        return evaluate(model, env, ckpt.config.planner, tasks, episodes, seed)
+    finally:
+        env.close()
+
+
+def load_model(path: Path) -> DAFModel:
+    """The DAF model stored in a checkpoint or policy file, in eval mode."""
+    ckpt = load_policy(path)
     model = DAFModel(ckpt.library, ckpt.obs_shape, ckpt.config.model)
     model.load_state_dict(ckpt.model)
     model.eval()
-    tasks = task_members(env, ckpt.config.env.task)
-    return evaluate(model, env, ckpt.config.planner, tasks, episodes, seed)
+    return model

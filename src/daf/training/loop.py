@@ -36,11 +36,13 @@ from daf.training.checkpoint import (
     LATEST,
     Checkpoint,
     CheckpointError,
+    PolicyFile,
     capture_rng,
     latest_checkpoint,
     load_checkpoint,
     restore_rng,
     save_checkpoint,
+    save_policy,
 )
 from daf.training.collector import Collector, SerialCollector
 from daf.training.config import (
@@ -118,7 +120,16 @@ class Trainer:
             rng=capture_rng(self.rng, self.planner_gen),
             counters=self.counters,
         ))
+        self.save_model_snapshot()
         return self.checkpoint_path
+
+    def save_model_snapshot(self) -> Path:
+        """A model-only file per checkpoint, ``checkpoints/model_<episodes>.pt`` (for the
+        learning-progress figures and for shipping a policy)."""
+        path = self.run_dir / CHECKPOINT_DIR / f"model_{self.counters['episodes']:06d}.pt"
+        save_policy(path, PolicyFile(self.cfg, self.library, self.obs_shape,
+                                     self.model.state_dict(), self.counters["episodes"]))
+        return path
 
     def restore(self, ckpt: Checkpoint, path: Path) -> None:
         if ckpt.library.describe() != self.library.describe() or ckpt.obs_shape != self.obs_shape:
