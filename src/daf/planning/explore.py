@@ -49,3 +49,49 @@ class AffordanceExplorer:
         params = (2.0 * u - 1.0) * self.param_mask[skills]  # (M, P)
         best = int(self.model.affordance_logits(z, skills, params).argmax())
         return {"skill": skill, "params": params[best].numpy().astype(np.float32)}
+
+
+class FeasibleWalk:
+    """Random skills filtered by the env's feasibility checker (seeding and exploration).
+
+    Algorithm 1 asks ``env.skill_is_executable(pi, theta)`` before executing a skill; this
+    explorer asks it of up to ``tries`` uniformly random proposals (pi, theta) and executes the
+    first feasible one, a random walk through what can be done. Without it the seed data of
+    Tool-Use holds no goal state at all (uniformly random skills reach none in 1000 episodes),
+    and f_A has nothing to learn the goal affordances from; a feasible walk reaches the red
+    goal in about 10% of episodes. The last ``record_rejected`` rejected proposals are returned
+    under ``"rejected"`` so the collector can record them as infeasible attempts (the world is
+    unchanged by them, exactly as by an infeasible step), which keeps negative affordance
+    labels in the data.
+    """
+
+    def __init__(
+        self,
+        library: SkillLibrary,
+        rng: np.random.Generator,
+        is_feasible: Any,
+        tries: int = 30,
+        record_rejected: int = 2,
+    ) -> None:
+        self.library = library
+        self.rng = rng
+        self.is_feasible = is_feasible
+        self.tries = tries
+        self.record_rejected = record_rejected
+        self.mask = library.param_mask()  # (S, P)
+
+    def _propose(self) -> dict[str, Any]:
+        skill = int(self.rng.integers(self.library.num_skills))
+        params = self.rng.uniform(-1.0, 1.0, self.library.max_params) * self.mask[skill]
+        return {"skill": skill, "params": params.astype(np.float32)}
+
+    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        rejected: list[dict[str, Any]] = []
+        action = self._propose()
+        for _ in range(self.tries - 1):
+            if self.is_feasible(action):
+                break
+            rejected.append(action)
+            action = self._propose()
+        keep = rejected[-self.record_rejected:] if self.record_rejected else []
+        return {**action, "rejected": keep}

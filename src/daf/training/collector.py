@@ -10,6 +10,11 @@ attempted during an episode and f_A would never see it afforded. After a success
 episode the collector therefore appends one extra step: the final observation, the task's
 goal skill with uniformly drawn parameters, and the label ``env.is_feasible(goal)`` (which
 is 1 in a goal state). The extra step does not count as an env step.
+
+Rejected proposals. A policy may return, under ``"rejected"``, actions it checked with
+``env.is_feasible`` and found infeasible (see :class:`~daf.planning.explore.FeasibleWalk`);
+they are recorded as infeasible attempts at the current observation, before the executed
+step, and cost no env step.
 """
 
 from __future__ import annotations
@@ -32,6 +37,10 @@ class Collector(Protocol):
         self, policy: Policy, seeds: Sequence[int], task: str | None = None
     ) -> list[Episode]: ...
 
+    def is_feasible(self, action: dict[str, object]) -> bool:
+        """The feasibility checker of the env the current episode runs in."""
+        ...
+
 
 class SerialCollector:
     """Collects episodes one after another in a single env."""
@@ -39,6 +48,10 @@ class SerialCollector:
     def __init__(self, env: SkillEnv, record_goal_step: bool = True) -> None:
         self.env = env
         self.record_goal_step = record_goal_step
+
+    def is_feasible(self, action: dict[str, object]) -> bool:
+        """The feasibility checker of the env the current episode runs in."""
+        return self.env.is_feasible(action)
 
     def collect(
         self, policy: Policy, seeds: Sequence[int], task: str | None = None
@@ -52,7 +65,12 @@ class SerialCollector:
         rows_obs, skills, params, feasible = [], [], [], []
         success, done = False, False
         while not done:
-            action = policy(obs)
+            action = dict(policy(obs))
+            for probe in action.pop("rejected", ()):
+                rows_obs.append(obs_array(obs))
+                skills.append(int(probe["skill"]))
+                params.append(np.asarray(probe["params"], dtype=np.float32))
+                feasible.append(0.0)
             rows_obs.append(obs_array(obs))
             skills.append(int(action["skill"]))
             params.append(np.asarray(action["params"], dtype=np.float32))
@@ -60,7 +78,7 @@ class SerialCollector:
             feasible.append(float(info["feasible"]))
             success = bool(info["success"])
             done = terminated or truncated
-        env_steps = len(skills)
+        env_steps = env.steps
         if success and self.record_goal_step:
             goal = lib.goal_skill(env.task)
             rng = np.random.default_rng(seed)

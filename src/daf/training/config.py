@@ -64,7 +64,15 @@ class LoopConfig:
     total_episodes: int = 1000
     """Stop after this many env episodes (seed episodes included)."""
     explore_epsilon: float = 0.1
-    """Per-step probability of an exploratory step (a random skill f_A predicts afforded)."""
+    """Per-step probability of an exploratory step instead of the planner's choice."""
+    explorer: str = "affordance"
+    """Exploratory step: "affordance" (a random skill, the parameters f_A likes best) or
+    "feasible-walk" (random skills checked with the env's feasibility checker, the first
+    feasible one executed)."""
+    seed_policy: str = "random"
+    """Seed episodes: "random" (uniformly random skills) or "feasible-walk"."""
+    walk_tries: int = 30
+    """Proposals a feasible-walk step may check before executing the last one anyway."""
     eval_every: int = 100
     """E: evaluate every E collected episodes (0: only at the end)."""
     eval_episodes: int = 20
@@ -121,6 +129,12 @@ def validate(cfg: RunConfig) -> None:
               allow_zero=True)
     if cfg.loop.seed_episodes == 0:
         raise ConfigError("loop.seed_episodes must be >= 1: the first updates need data")
+    for name, allowed in (("explorer", ("affordance", "feasible-walk")),
+                          ("seed_policy", ("random", "feasible-walk"))):
+        if getattr(cfg.loop, name) not in allowed:
+            raise ConfigError(f"loop.{name} must be one of {', '.join(allowed)}, "
+                              f"got {getattr(cfg.loop, name)!r}")
+    _positive("loop", cfg.loop, ("walk_tries",))
     if not 0.0 <= cfg.loop.explore_epsilon <= 1.0:
         raise ConfigError(f"loop.explore_epsilon must be in [0, 1], got {cfg.loop.explore_epsilon}")
     if cfg.env.step_budget is not None and cfg.env.step_budget < 1:

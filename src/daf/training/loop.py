@@ -2,9 +2,12 @@
 
 Each iteration runs K updates of the overshooting objective on windows from the replay
 buffer D, then R planner rollouts. Exploration: every step of a training rollout, with
-probability ``loop.explore_epsilon``, takes a random skill among those f_A predicts afforded
-(:class:`~daf.planning.explore.AffordanceExplorer`) instead of the planner's choice; the
-planner itself also mixes ``uniform_mix`` uniform mass into f_pi when sampling skills.
+probability ``loop.explore_epsilon``, takes an exploratory step instead of the planner's
+choice: a random skill with the parameters f_A likes best
+(:class:`~daf.planning.explore.AffordanceExplorer`) or a random feasible skill
+(:class:`~daf.planning.explore.FeasibleWalk`, ``loop.explorer``); seed episodes are uniformly
+random skills or feasible walks (``loop.seed_policy``). The planner itself also mixes
+``uniform_mix`` uniform mass into f_pi when sampling skills.
 Every E episodes the greedy planner is evaluated on fixed held-out seeds, per task.
 Checkpoints are taken at iteration boundaries, so resuming from one replays exactly what an
 uninterrupted run does.
@@ -26,7 +29,7 @@ from tqdm import tqdm
 
 from daf.envs.base import SkillEnv
 from daf.models.world_model import DAFModel
-from daf.planning.explore import AffordanceExplorer
+from daf.planning.explore import AffordanceExplorer, FeasibleWalk
 from daf.planning.policy import EpsilonExplore, PlannerPolicy, Policy, RandomSkillPolicy
 from daf.planning.shooting import ShootingPlanner
 from daf.training.buffer import Episode, ReplayBuffer
@@ -149,14 +152,23 @@ class Trainer:
         """Fresh env seeds below ``eval_seed``, so training never sees evaluation episodes."""
         return [int(s) for s in self.rng.integers(self.cfg.loop.eval_seed, size=n)]
 
+    def _walk(self) -> FeasibleWalk:
+        return FeasibleWalk(self.library, self.rng, self.collector.is_feasible,
+                            tries=self.cfg.loop.walk_tries)
+
     def _collect(self, n: int, random_only: bool) -> list[Episode]:
-        policy: Policy = RandomSkillPolicy(self.library, self.rng)
-        if not random_only:
+        loop = self.cfg.loop
+        policy: Policy
+        if random_only:
+            policy = (self._walk() if loop.seed_policy == "feasible-walk"
+                      else RandomSkillPolicy(self.library, self.rng))
+        else:
+            explore: Policy = (
+                self._walk() if loop.explorer == "feasible-walk"
+                else AffordanceExplorer(self.model, self.library, self.planner_gen))
             policy = EpsilonExplore(
                 PlannerPolicy(self.planner, self.library, self.planner_gen),
-                AffordanceExplorer(self.model, self.library, self.planner_gen),
-                self.cfg.loop.explore_epsilon,
-                self.rng,
+                explore, loop.explore_epsilon, self.rng,
             )
         episodes = self.collector.collect(policy, self._train_seeds(n), task=self.cfg.env.task)
         self.buffer.add(episodes)

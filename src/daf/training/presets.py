@@ -13,10 +13,12 @@ from daf.planning.config import PlannerConfig
 from daf.training.config import ConfigError, EnvConfig, LoopConfig, OptimConfig, RunConfig
 
 _TOOL_USE_LOOP = LoopConfig(
-    seed_episodes=100,
+    seed_episodes=200,
     rollouts_per_iter=10,
     total_episodes=1500,
-    explore_epsilon=0.1,
+    explore_epsilon=0.2,
+    explorer="feasible-walk",
+    seed_policy="feasible-walk",
     eval_every=100,
     eval_episodes=20,
     checkpoint_every=100,
