@@ -250,6 +250,59 @@ def run_demo(cmd: Demo) -> int:
     return 0
 
 
+@dataclass(frozen=True)
+class Experiment:
+    """Run (or resume) a preset sweep of methods x seeds in worker processes; write
+    results/<name>/summary.json and the runs' logs."""
+
+    name: tyro.conf.Positional[str]
+    """tool-use, stack or synthetic."""
+    workers: int = 2
+    """Runs trained at once (one process each)."""
+    methods: tuple[str, ...] = ()
+    """Subset of the experiment's methods (default: all)."""
+    seeds: tuple[int, ...] = ()
+    """Subset of seeds (default: the experiment's)."""
+    episodes: int | None = None
+    """Override the episode budget of every run."""
+    runs: Path = Path("runs")
+    """Where run folders (checkpoints) go."""
+    results: Path = Path("results")
+    """Where summaries, logs and figures go."""
+
+
+def run_experiment_cmd(cmd: Experiment) -> int:
+    from daf.experiments.figures import learning_curves
+    from daf.experiments.sweeps import get_experiment, run_experiment
+
+    exp = get_experiment(cmd.name)
+    run_experiment(exp, cmd.runs, cmd.results, cmd.workers, cmd.methods or None,
+                   cmd.seeds or None, cmd.episodes)
+    print(f"summary: {cmd.results / exp.name / 'summary.json'}")
+    print(f"figure: {learning_curves(cmd.results / exp.name)}")
+    return 0
+
+
+@dataclass(frozen=True)
+class Plot:
+    """Draw an experiment's figures from its committed logs (results/<name>/)."""
+
+    name: tyro.conf.Positional[str]
+    results: Path = Path("results")
+
+
+def run_plot(cmd: Plot) -> int:
+    from daf.experiments.figures import learning_curves
+    from daf.experiments.sweeps import write_summary
+
+    folder = cmd.results / cmd.name
+    if not (folder / "logs").is_dir():
+        raise DafError(f"no logs at {folder / 'logs'}; run `daf experiment {cmd.name}` first")
+    write_summary(folder)
+    print(learning_curves(folder))
+    return 0
+
+
 def _progress(total: int, desc: str) -> Any:
     from tqdm import tqdm
 
@@ -261,6 +314,8 @@ COMMANDS: dict[str, tuple[type, Callable[[Any], int]]] = {
     "rollout": (Rollout, run_rollout),
     "train": (Train, run_train),
     "eval": (Eval, run_eval),
+    "experiment": (Experiment, run_experiment_cmd),
+    "plot": (Plot, run_plot),
 }
 
 

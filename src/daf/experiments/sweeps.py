@@ -1,0 +1,159 @@
+"""Experiments: named sweeps of methods x seeds, run in worker processes, resumable.
+
+Each run is an ordinary ``daf train`` run folder, ``<runs>/<experiment>/<method>-seed<k>``;
+a sweep started again resumes unfinished runs from their checkpoints and skips finished ones.
+When runs finish, their scalar logs are copied to ``results/<experiment>/logs/`` and
+``results/<experiment>/summary.json`` is rewritten from those logs alone:
+
+    {method: {task: [{"episodes": n, "success": mean, "std": s, "seeds": k}, ...]}}
+
+(mean and standard deviation over the seeds evaluated at ``n`` collected episodes).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from daf.errors import DafError
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A sweep: methods (name -> training preset), seeds, and the episode budget."""
+
+    name: str
+    methods: dict[str, str]
+    seeds: tuple[int, ...] = (0, 1, 2)
+    episodes: int = 1000
+    description: str = ""
+
+
+EXPERIMENTS: dict[str, Experiment] = {
+    "tool-use": Experiment(
+        "tool-use", {"daf": "tool-use-rnn", "daf-no-rnn": "tool-use-mlp"}, episodes=1000,
+        description="red and blue learned jointly (the paper's Fig. 3, left two plots)"),
+    "stack": Experiment(
+        "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp"}, episodes=1500,
+        description="tool-use + stack (the paper's Fig. 3, right plot)"),
+    "synthetic": Experiment(
+        "synthetic", {"daf": "synthetic-fast"}, seeds=(0, 1), episodes=200,
+        description="the lock-chain env; a smoke test of the sweep machinery"),
+}
+
+LOG_FILES = ("config.json", "seed.csv", "train.csv", "eval.csv")
+
+
+def get_experiment(name: str) -> Experiment:
+    if name not in EXPERIMENTS:
+        raise DafError(f"unknown experiment {name!r}; allowed: {', '.join(EXPERIMENTS)}")
+    return EXPERIMENTS[name]
+
+
+def run_name(method: str, seed: int) -> str:
+    return f"{method}-seed{seed}"
+
+
+def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str) -> dict[str, object]:
+    """Worker: start, resume or skip one run; returns what it reached."""
+    from daf.training import preset, resume, train
+    from daf.training.checkpoint import CHECKPOINT_DIR, CONFIG_FILE, LATEST
+
+    folder = Path(run_dir)
+    start = time.perf_counter()
+    if (folder / CONFIG_FILE).exists() and (folder / CHECKPOINT_DIR / LATEST).exists():
+        summary = resume(folder)
+    else:
+        if folder.exists():  # a run that died before its first checkpoint: start over
+            shutil.rmtree(folder)
+        cfg = preset(preset_name)
+        cfg = replace(cfg, seed=seed, loop=replace(cfg.loop, total_episodes=episodes))
+        summary = train(cfg, folder)
+    return {"run_dir": run_dir, "episodes": summary.episodes,
+            "wall_s": time.perf_counter() - start}
+
+
+def run_experiment(
+    exp: Experiment, runs_root: Path, results_root: Path, workers: int = 2,
+    methods: Sequence[str] | None = None, seeds: Sequence[int] | None = None,
+    episodes: int | None = None,
+) -> dict[str, object]:
+    """Run (or resume) every run of ``exp`` and write its results; returns the summary."""
+    chosen = list(methods or exp.methods)
+    unknown = [m for m in chosen if m not in exp.methods]
+    if unknown:
+        raise DafError(f"unknown methods {unknown} for {exp.name}; allowed: "
+                       f"{', '.join(exp.methods)}")
+    if workers < 1:
+        raise DafError(f"--workers must be at least 1, got {workers}")
+    budget = episodes or exp.episodes
+    jobs = [(exp.methods[m], s, budget, str(runs_root / exp.name / run_name(m, s)))
+            for m in chosen for s in (seeds or exp.seeds)]
+    wall: dict[str, float] = {}
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(_train_one, *job): job for job in jobs}
+        for fut in as_completed(futures):
+            res = fut.result()
+            name = Path(str(res["run_dir"])).name
+            wall[name] = float(res["wall_s"])  # type: ignore[arg-type]
+            collect_logs(Path(str(res["run_dir"])), results_root / exp.name / "logs" / name)
+            print(f"{exp.name}/{name}: {res['episodes']} episodes, {wall[name]:.0f} s",
+                  flush=True)
+    _record_wall(results_root / exp.name, wall)
+    return write_summary(results_root / exp.name)
+
+
+def collect_logs(run_dir: Path, dest: Path) -> None:
+    """Copy a run's scalar logs (small text files) next to the experiment's results."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in LOG_FILES:
+        if (run_dir / name).exists():
+            shutil.copyfile(run_dir / name, dest / name)
+
+
+def _record_wall(folder: Path, wall: dict[str, float]) -> None:
+    path = folder / "wall_clock.json"
+    old = json.loads(path.read_text()) if path.exists() else {}
+    old.update({k: round(v, 1) for k, v in wall.items()})
+    path.write_text(json.dumps(old, indent=2, sort_keys=True) + "\n")
+
+
+def read_eval(path: Path) -> dict[str, list[tuple[int, float]]]:
+    """``eval.csv`` -> {task: [(episodes, success), ...]}."""
+    out: dict[str, list[tuple[int, float]]] = {}
+    with path.open() as f:
+        for row in csv.DictReader(f):
+            n = int(float(row["episodes"]))
+            for key, value in row.items():
+                if key.startswith("success/") and key != "success/mean" and value != "":
+                    out.setdefault(key.split("/", 1)[1], []).append((n, float(value)))
+    return out
+
+
+def write_summary(folder: Path) -> dict[str, object]:
+    """Aggregate ``folder/logs/<method>-seed<k>/eval.csv`` into ``folder/summary.json``."""
+    per: dict[str, dict[str, dict[int, list[float]]]] = {}
+    for log in sorted((folder / "logs").glob("*/eval.csv")):
+        method = log.parent.name.rsplit("-seed", 1)[0]
+        for task, points in read_eval(log).items():
+            for n, s in points:
+                per.setdefault(method, {}).setdefault(task, {}).setdefault(n, []).append(s)
+    summary: dict[str, object] = {
+        method: {
+            task: [{"episodes": n, "success": float(np.mean(v)), "std": float(np.std(v)),
+                    "seeds": len(v)} for n, v in sorted(points.items())]
+            for task, points in tasks.items()
+        }
+        for method, tasks in per.items()
+    }
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary

@@ -1,0 +1,39 @@
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from daf.cli import main
+from daf.experiments import sweeps
+
+
+def test_sweep_runs_resumes_and_summarises(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    exp = sweeps.Experiment("tiny", {"daf": "synthetic-fast"}, seeds=(0, 1), episodes=110)
+    monkeypatch.setitem(sweeps.EXPERIMENTS, "tiny", exp)
+    runs, results = tmp_path / "runs", tmp_path / "results"
+    args = ["experiment", "tiny", "--workers", "2", "--runs", str(runs),
+            "--results", str(results)]
+    assert main(args) == 0
+    summary = json.loads((results / "tiny" / "summary.json").read_text())
+    points = summary["daf"]["chain"]
+    assert points[-1]["episodes"] == 110 and points[-1]["seeds"] == 2
+    assert all(0.0 <= p["success"] <= 1.0 and p["std"] >= 0.0 for p in points)
+    assert (results / "tiny" / "learning_curves.png").stat().st_size > 5000
+    assert (results / "tiny" / "logs" / "daf-seed1" / "eval.csv").is_file()
+    # started again: finished runs are resumed at their budget, nothing retrained
+    before = (runs / "tiny" / "daf-seed0" / "eval.csv").read_text()
+    assert main(args) == 0
+    assert (runs / "tiny" / "daf-seed0" / "eval.csv").read_text() == before
+    # the figure regenerates from the logs alone
+    (results / "tiny" / "learning_curves.png").unlink()
+    assert main(["plot", "tiny", "--results", str(results)]) == 0
+    assert (results / "tiny" / "learning_curves.png").is_file()
+
+
+def test_unknown_experiment_is_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["experiment", "fig9"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown experiment 'fig9'; allowed:" in err[0]
