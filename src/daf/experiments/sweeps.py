@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import shutil
 import time
 from collections.abc import Sequence
@@ -105,9 +106,10 @@ def run_experiment(
             name = Path(str(res["run_dir"])).name
             wall[name] = float(res["wall_s"])  # type: ignore[arg-type]
             collect_logs(Path(str(res["run_dir"])), results_root / exp.name / "logs" / name)
+            _record_wall(results_root / exp.name, {name: wall[name]})
+            write_summary(results_root / exp.name)
             print(f"{exp.name}/{name}: {res['episodes']} episodes, {wall[name]:.0f} s",
                   flush=True)
-    _record_wall(results_root / exp.name, wall)
     return write_summary(results_root / exp.name)
 
 
@@ -123,7 +125,7 @@ def _record_wall(folder: Path, wall: dict[str, float]) -> None:
     path = folder / "wall_clock.json"
     old = json.loads(path.read_text()) if path.exists() else {}
     old.update({k: round(v, 1) for k, v in wall.items()})
-    path.write_text(json.dumps(old, indent=2, sort_keys=True) + "\n")
+    _atomic_write(path, json.dumps(old, indent=2, sort_keys=True) + "\n")
 
 
 def read_eval(path: Path) -> dict[str, list[tuple[int, float]]]:
@@ -154,6 +156,13 @@ def write_summary(folder: Path) -> dict[str, object]:
         }
         for method, tasks in per.items()
     }
-    folder.mkdir(parents=True, exist_ok=True)
-    (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    _atomic_write(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Sweeps of one experiment may run in several processes: never leave a torn file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
