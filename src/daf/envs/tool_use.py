@@ -262,6 +262,23 @@ class ToolUseEnv(SkillEnv):
     def _render_rgb(self, width: int, height: int) -> np.ndarray:
         return render(self.client, CAMERA, width, height)
 
+    def render_top_down(self, size: int = 256, center: tuple[float, float] = (0.05, 0.0),
+                        half_width: float = 0.75) -> tuple[np.ndarray, tuple[float, ...]]:
+        """A near-orthographic top-down frame and its extent in world coordinates.
+
+        Returns ``(image, (y_left, y_right, x_bottom, x_top))``: image columns run along world
+        y, rows along world x (top row = ``x_top``), ready for ``imshow(extent=...)``.
+        """
+        height = 8.0
+        fov = 2.0 * float(np.degrees(np.arctan(half_width / height)))
+        cam = Camera(eye=(center[0], center[1], height), target=(center[0], center[1], 0.0),
+                     up=(1.0, 0.0, 0.0), fov=fov, near=height - 0.5, far=height + 0.5)
+        img = render(self.client, cam, size, size)
+        # with up = +x the image's right is world -y: flip columns so y grows to the right
+        img = np.ascontiguousarray(img[:, ::-1])
+        cx, cy = center
+        return img, (cy - half_width, cy + half_width, cx - half_width, cx + half_width)
+
     # ------------------------------------------------------ privileged access
     def save_state(self) -> Snapshot:
         """Snapshot the world (for oracles and tests); restore with :meth:`restore_state`."""
