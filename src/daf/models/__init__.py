@@ -2,6 +2,6 @@
 
 from daf.models.config import ModelConfig
 from daf.models.errors import ModelConfigError
-from daf.models.world_model import DAFModel, LatentModel
+from daf.models.world_model import DAFModel, LatentModel, RewardModel
 
-__all__ = ["DAFModel", "LatentModel", "ModelConfig", "ModelConfigError"]
+__all__ = ["DAFModel", "LatentModel", "ModelConfig", "ModelConfigError", "RewardModel"]

@@ -58,6 +58,17 @@ class LatentModel(Protocol):
         ...
 
 
+class RewardModel(LatentModel, Protocol):
+    """A latent model with a task-conditioned reward head (what GC-PlaNet plans with)."""
+
+    goal_skills: torch.Tensor
+    """``(G,)`` the goal skill of each task of the library."""
+
+    def reward_logits(self, z: torch.Tensor, task: torch.Tensor) -> torch.Tensor:
+        """Logits ``(B,)`` of r(z, g) = P(z is a goal state of task g), tasks ``(B,)``."""
+        ...
+
+
 class DAFModel(nn.Module):
     """The learned model of Deep Affordance Foresight for one skill library."""
 
@@ -76,6 +87,8 @@ class DAFModel(nn.Module):
         self.affordance = AffordanceHead(cfg, skill_dim)
         self.proposal = SkillProposal(cfg, self.num_skills)
         self.reward = RewardHead(cfg, len(library.tasks)) if cfg.reward_head else None
+        # not a registered buffer: state dicts of models saved before it existed still load
+        self.goal_skills = torch.tensor([library.goal_skill(t) for t in library.tasks])  # (G,)
 
     def skill_vector(self, skill: torch.Tensor, params: torch.Tensor) -> torch.Tensor:
         """u = [one_hot(pi), theta * mask(pi)]: ``(B,), (B, P) -> (B, S + P)``."""
@@ -105,6 +118,13 @@ class DAFModel(nn.Module):
 
     def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
         return self.proposal(z)  # type: ignore[no-any-return]
+
+    # ------------------------------------------------------------ RewardModel
+    def reward_logits(self, z: torch.Tensor, task: torch.Tensor) -> torch.Tensor:
+        """r(z, g) logits ``(B,)``; only for models built with ``reward_head=True``."""
+        if self.reward is None:
+            raise RuntimeError("this model has no reward head (ModelConfig.reward_head=False)")
+        return self.reward(z, task)  # type: ignore[no-any-return]
 
 
 def obs_array(obs: dict[str, object]) -> np.ndarray:

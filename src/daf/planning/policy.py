@@ -3,24 +3,33 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import torch
 
 from daf.models.world_model import obs_array
-from daf.planning.shooting import ShootingPlanner
+from daf.planning.shooting import Plan
 from daf.skills.library import SkillLibrary
 
 Policy = Callable[[Mapping[str, Any]], dict[str, Any]]
 """Maps an env observation to an action ``{"skill": int, "params": (P,) float32}``."""
 
 
+class Planner(Protocol):
+    """What MPC needs of a planner (:class:`~daf.planning.shooting.ShootingPlanner` for
+    DAF, :class:`~daf.planning.returns.ReturnPlanner` for GC-PlaNet)."""
+
+    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
+        """The chosen plan from observation ``obs`` for the task of goal skill ``goal``."""
+        ...
+
+
 class PlannerPolicy:
-    """MPC: replan with :class:`ShootingPlanner` at every step, execute the first skill."""
+    """MPC: replan with a :class:`Planner` at every step, execute the first skill."""
 
     def __init__(
-        self, planner: ShootingPlanner, library: SkillLibrary, generator: torch.Generator
+        self, planner: Planner, library: SkillLibrary, generator: torch.Generator
     ) -> None:
         self.planner = planner
         self.library = library

@@ -18,6 +18,9 @@ candidates; plans that do not end in g are never scored. Candidates are ranked b
 plan padded with always-feasible no-op skills completes just as surely as the direct one,
 and without the penalty MPC keeps postponing progress (exact ties go to the shorter plan).
 All N plans are evaluated as batched tensor operations; the only Python loop is over H.
+
+For analysis (the plan-score heatmaps) :meth:`ShootingPlanner.sample` can force the first
+step of every plan to a given skill and parameters; the rest is sampled as usual.
 """
 
 from __future__ import annotations
@@ -59,10 +62,12 @@ class Plan:
     """The whole plan, ending in the goal skill."""
     score: float
     """Predicted completion probability of the whole plan."""
+    all_params: np.ndarray | None = None
+    """``(len(skills), P)`` theta of every step of the plan (None where not recorded)."""
 
 
-class ShootingPlanner:
-    """Random shooting MPC over skill plans scored by predicted affordances."""
+class SkillSampler:
+    """The sampler of Algorithm 2: pi ~ f_pi mixed with uniform, theta ~ U[-1, 1]."""
 
     def __init__(self, model: LatentModel, library: SkillLibrary, cfg: PlannerConfig) -> None:
         cfg.validate()
@@ -93,10 +98,26 @@ class ShootingPlanner:
             return torch.multinomial(probs[0], n, replacement=True, generator=generator)
         return torch.multinomial(probs, 1, generator=generator).squeeze(-1)
 
+
+class ShootingPlanner(SkillSampler):
+    """Random shooting MPC over skill plans scored by predicted affordances."""
+
     @torch.inference_mode()
-    def sample(self, obs: torch.Tensor, goal: int, generator: torch.Generator) -> PlanSamples:
-        """Sample and score N goal-directed plans from one observation ``obs`` (1, *obs)."""
-        n, h = self.cfg.num_samples, self.cfg.horizon
+    def sample(
+        self,
+        obs: torch.Tensor,
+        goal: int,
+        generator: torch.Generator,
+        first_skill: torch.Tensor | None = None,
+        first_params: torch.Tensor | None = None,
+    ) -> PlanSamples:
+        """Sample and score N goal-directed plans from one observation ``obs`` (1, *obs).
+
+        ``first_skill`` ``(N,)`` and ``first_params`` ``(N, P)``, if given, replace the
+        sampled pi_1, theta_1 of every plan (N is then their length).
+        """
+        n = self.cfg.num_samples if first_skill is None else int(first_skill.shape[0])
+        h = self.cfg.horizon
         goal_skill = torch.full((n,), goal, dtype=torch.long)
         goal_params = self._uniform_params(
             torch.full((n, h), goal, dtype=torch.long), generator
@@ -114,6 +135,12 @@ class ShootingPlanner:
                 break
             pi = self._sample_skills(z1 if i == 0 else z, n, generator)  # (N,)
             theta = self._uniform_params(pi, generator)  # (N, P)
+            if i == 0 and first_skill is not None:
+                pi = first_skill
+                if first_params is not None:
+                    theta = first_params * self.param_mask[pi]
+                else:
+                    theta = self._uniform_params(pi, generator)
             # f_A for the sampled skill and the forced goal skill in one batched call.
             logits = self.model.affordance_logits(
                 torch.cat([z, z]),
@@ -143,13 +170,11 @@ class ShootingPlanner:
         best = int(torch.argmax(ranked.reshape(-1)))  # first max: shortest plan
         end, row = divmod(best, n)
         plan_skills = (*samples.skills[row, :end].tolist(), goal)
-        if end == 0:
-            params = samples.goal_params[row, 0]
-        else:
-            params = samples.params[row, 0]
+        steps = torch.cat([samples.params[row, :end], samples.goal_params[row, end : end + 1]])
         return Plan(
             skill=int(plan_skills[0]),
-            params=params.numpy().astype(np.float32),
+            params=steps[0].numpy().astype(np.float32),
             skills=tuple(int(k) for k in plan_skills),
             score=float(samples.log_scores[end, row].exp()),
+            all_params=steps.numpy().astype(np.float32),  # (end + 1, P)
         )

@@ -4,6 +4,10 @@ Episodes are stored step by step in flat numpy arrays (one row per attempted ski
 id of the episode each row belongs to. A training window of length H starts at a uniformly
 drawn row t and covers rows t..t+H-1; rows past the end of the episode are masked out, so
 short episodes (and the last steps of long ones) still give windows.
+
+Each row also records the task index of its episode (``task``), which the task-conditioned
+reward model of GC-PlaNet needs; buffers saved before this field existed load with task -1
+("unknown"), which the reward loss masks out.
 """
 
 from __future__ import annotations
@@ -50,9 +54,11 @@ class Batch:
     """``(B, H)`` float32 labels a_1..a_H."""
     mask: np.ndarray
     """``(B, H)`` float32: 1 where the step lies inside the window's episode."""
+    task: np.ndarray
+    """``(B,)`` int64 task index of each window's episode (-1: unknown, an old buffer)."""
 
 
-_FIELDS = ("obs", "skills", "params", "feasible", "episode")
+_FIELDS = ("obs", "skills", "params", "feasible", "episode", "task")
 
 
 class ReplayBuffer:
@@ -67,6 +73,7 @@ class ReplayBuffer:
         self.params = np.zeros((0, max_params), dtype=np.float32)
         self.feasible = np.zeros(0, dtype=np.float32)
         self.episode = np.zeros(0, dtype=np.int64)
+        self.task = np.zeros(0, dtype=np.int64)
         self.num_episodes = 0
         """Episodes ever added (ids are 0, 1, ...), including evicted ones."""
 
@@ -83,6 +90,8 @@ class ReplayBuffer:
         self.params = np.concatenate([self.params, *(e.params for e in episodes)])
         self.feasible = np.concatenate([self.feasible, *(e.feasible for e in episodes)])
         self.episode = np.concatenate([self.episode, *ids])
+        self.task = np.concatenate(
+            [self.task, *(np.full(len(e), e.task, np.int64) for e in episodes)])
         self.num_episodes += len(episodes)
         if len(self) > self.capacity:
             # Drop every row of any episode that starts before the cut.
@@ -108,6 +117,7 @@ class ReplayBuffer:
             params=self.params[idx],
             feasible=self.feasible[idx],
             mask=inside.astype(np.float32),
+            task=self.task[start],
         )
 
     # --------------------------------------------------------------- checkpoint
@@ -118,14 +128,20 @@ class ReplayBuffer:
         return out
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
-        """Restore from :meth:`state_arrays`; raises ValueError on mismatched shapes."""
+        """Restore from :meth:`state_arrays`; raises ValueError on mismatched shapes.
+
+        Arrays saved before ``task`` existed load with task -1 (unknown) on every row.
+        """
         n = len(arrays["skills"])
+        if "task" not in arrays:
+            arrays = {**arrays, "task": np.full(n, -1, dtype=np.int64)}
         expected = {
             "obs": (n, *self.obs_shape),
             "skills": (n,),
             "params": (n, self.max_params),
             "feasible": (n,),
             "episode": (n,),
+            "task": (n,),
         }
         for name, shape in expected.items():
             if tuple(arrays[name].shape) != shape:

@@ -1,6 +1,6 @@
 """Typed, frozen configuration of a DAF training run (Algorithm 1) and its validation.
 
-The tree is ``RunConfig(env, model, optim, planner, loop, seed)``. Nothing here is ever
+The tree is ``RunConfig(env, model, optim, planner, loop, seed, method)``. Nothing here is ever
 written back: derived values are computed where they are used. :func:`config_from_dict`
 reads the JSON written beside every run.
 """
@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 from daf.models.config import ModelConfig
 from daf.models.errors import ModelConfigError
@@ -99,6 +99,14 @@ class RunConfig:
     loop: LoopConfig = field(default_factory=LoopConfig)
     seed: int = 0
     """Seed of every random number generator of the run."""
+    method: Literal["daf", "gc-planet"] = "daf"
+    """What is learned and planned with: "daf" (f_A trained on affordance labels, plans
+    scored by predicted completion probability) or "gc-planet" (the paper's baseline: a
+    task-conditioned reward head trained on the sparse reward, plans scored by predicted
+    return; needs ``model.reward_head`` and an explorer that does not use f_A)."""
+
+
+METHODS = ("daf", "gc-planet")
 
 
 def _positive(section: str, obj: Any, names: tuple[str, ...], allow_zero: bool = False) -> None:
@@ -137,6 +145,15 @@ def validate(cfg: RunConfig) -> None:
     _positive("loop", cfg.loop, ("walk_tries",))
     if not 0.0 <= cfg.loop.explore_epsilon <= 1.0:
         raise ConfigError(f"loop.explore_epsilon must be in [0, 1], got {cfg.loop.explore_epsilon}")
+    if cfg.method not in METHODS:
+        raise ConfigError(f"method must be one of {', '.join(METHODS)}, got {cfg.method!r}")
+    if cfg.method == "gc-planet":
+        if not cfg.model.reward_head:
+            raise ConfigError("method='gc-planet' plans with the reward head: "
+                              "set model.reward_head=True")
+        if cfg.loop.explorer == "affordance":
+            raise ConfigError("method='gc-planet' does not train f_A, which "
+                              "loop.explorer='affordance' uses; use loop.explorer='feasible-walk'")
     if cfg.env.step_budget is not None and cfg.env.step_budget < 1:
         raise ConfigError(f"env.step_budget must be a positive int or None, "
                           f"got {cfg.env.step_budget}")
@@ -164,6 +181,8 @@ def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
     for key, value in d.items():
         if key == "seed":
             kwargs[key] = int(value)
+        elif key == "method":
+            kwargs[key] = str(value)
         elif key in sections:
             cls = sections[key]
             allowed = {f.name for f in dataclasses.fields(cls)}
@@ -174,5 +193,5 @@ def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
             kwargs[key] = cls(**value)
         else:
             raise ConfigError(f"unknown config section {key!r}; allowed: "
-                              f"{', '.join([*sections, 'seed'])}")
+                              f"{', '.join([*sections, 'seed', 'method'])}")
     return RunConfig(**kwargs)

@@ -9,6 +9,12 @@ choice: a random skill with the parameters f_A likes best
 random skills or feasible walks (``loop.seed_policy``). The planner itself also mixes
 ``uniform_mix`` uniform mass into f_pi when sampling skills.
 Every E episodes the greedy planner is evaluated on fixed held-out seeds, per task.
+
+Method switch (``RunConfig.method``): "daf" fits the overshooting affordance objective and
+plans with :class:`~daf.planning.shooting.ShootingPlanner`; "gc-planet" fits the reward
+objective of :mod:`daf.baselines.gc_planet` on the same windows and plans with
+:class:`~daf.planning.returns.ReturnPlanner`. Collection, exploration, budgets and
+evaluation are shared.
 Checkpoints are taken at iteration boundaries, so resuming from one replays exactly what an
 uninterrupted run does.
 
@@ -20,6 +26,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -30,8 +37,14 @@ from tqdm import tqdm
 from daf.envs.base import SkillEnv
 from daf.models.world_model import DAFModel
 from daf.planning.explore import AffordanceExplorer, FeasibleWalk
-from daf.planning.policy import EpsilonExplore, PlannerPolicy, Policy, RandomSkillPolicy
-from daf.planning.shooting import ShootingPlanner
+from daf.planning.methods import make_planner
+from daf.planning.policy import (
+    EpsilonExplore,
+    Planner,
+    PlannerPolicy,
+    Policy,
+    RandomSkillPolicy,
+)
 from daf.training.buffer import Episode, ReplayBuffer
 from daf.training.checkpoint import (
     CHECKPOINT_DIR,
@@ -58,7 +71,7 @@ from daf.training.config import (
 from daf.training.envs import make_env, obs_shape, skeleton_lengths
 from daf.training.evaluate import EvalResult, evaluate, task_members
 from daf.training.logger import ScalarLogger
-from daf.training.overshooting import TensorBatch, overshooting_loss
+from daf.training.overshooting import TensorBatch, gc_planet_loss, overshooting_loss
 
 
 @dataclass(frozen=True)
@@ -69,6 +82,21 @@ class TrainSummary:
     episodes: int
     updates: int
     last_eval: EvalResult | None
+
+
+def evaluate_planner(
+    planner: Planner, env: SkillEnv, tasks: Sequence[str], episodes: int, seed: int
+) -> EvalResult:
+    """:func:`~daf.training.evaluate.evaluate`'s protocol (greedy MPC, fixed held-out seeds,
+    one planner generator seeded with ``seed`` per task) with any method's planner."""
+    collector = SerialCollector(env, record_goal_step=False)
+    seeds = [seed + j for j in range(episodes)]
+    success = {}
+    for task in tasks:
+        policy = PlannerPolicy(planner, env.library, torch.Generator().manual_seed(seed))
+        eps = collector.collect(policy, seeds, task=task)
+        success[task] = float(np.mean([e.success for e in eps])) if eps else 0.0
+    return EvalResult(success=success, episodes=episodes, seed=seed)
 
 
 def _counters() -> dict[str, int]:
@@ -102,7 +130,7 @@ class Trainer:
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
         self.collector = collector or SerialCollector(self.env)
-        self.planner = ShootingPlanner(self.model, self.library, cfg.planner)
+        self.planner = make_planner(cfg.method, self.model, self.library, cfg.planner)
         self.counters = _counters()
         self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
@@ -177,27 +205,40 @@ class Trainer:
 
     def _update(self) -> dict[str, float]:
         o = self.cfg.optim
-        sums = np.zeros(4)
+        sums: dict[str, float] = {}
         self.model.train()
         for _ in range(o.updates_per_iter):
             b = self.buffer.sample(o.batch_size, o.overshoot, self.rng)
             batch = TensorBatch(*(torch.from_numpy(x) for x in
-                                  (b.obs, b.skills, b.params, b.feasible, b.mask)))
-            terms = overshooting_loss(self.model, batch, o.proposal_weight)
+                                  (b.obs, b.skills, b.params, b.feasible, b.mask, b.task)))
+            total, parts = self._loss(batch)
             self.optimizer.zero_grad(set_to_none=True)
-            terms.total.backward()  # type: ignore[no-untyped-call]
+            total.backward()  # type: ignore[no-untyped-call]
             torch.nn.utils.clip_grad_norm_(self.model.parameters(), o.grad_clip)
             self.optimizer.step()
-            sums += [float(t.detach()) for t in (terms.total, terms.affordance, terms.proposal,
-                                        terms.accuracy)]
+            for key, value in parts.items():
+                sums[key] = sums.get(key, 0.0) + float(value.detach())
         self.counters["updates"] += o.updates_per_iter
         self.model.eval()
-        mean = sums / o.updates_per_iter
-        return {"loss": mean[0], "loss_affordance": mean[1], "loss_proposal": mean[2],
-                "affordance_accuracy": mean[3]}
+        return {key: value / o.updates_per_iter for key, value in sums.items()}
+
+    def _loss(self, batch: TensorBatch) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """The method's objective and the scalars logged for it."""
+        w = self.cfg.optim.proposal_weight
+        if self.cfg.method == "gc-planet":
+            r = gc_planet_loss(self.model, batch, w)
+            return r.total, {"loss": r.total, "loss_reward": r.reward,
+                             "loss_proposal": r.proposal, "reward_at_goal": r.reward_at_goal,
+                             "reward_elsewhere": r.reward_elsewhere}
+        t = overshooting_loss(self.model, batch, w)
+        return t.total, {"loss": t.total, "loss_affordance": t.affordance,
+                         "loss_proposal": t.proposal, "affordance_accuracy": t.accuracy}
 
     def evaluate(self) -> EvalResult:
         loop = self.cfg.loop
+        if self.cfg.method != "daf":
+            return evaluate_planner(self.planner, self.env, self.tasks, loop.eval_episodes,
+                                    loop.eval_seed)
         return evaluate(self.model, self.env, self.cfg.planner, self.tasks,
                         loop.eval_episodes, loop.eval_seed)
 

@@ -13,6 +13,29 @@ each latent step is an executed transition.
 Proposal targets. f_pi is fitted only to skills that were feasible where they were
 attempted (a_t = 1, including the recorded goal step), so it learns the distribution of
 afforded skill choices given z, as the paper's "feasible discrete skill choices".
+
+GC-PlaNet (:func:`gc_planet_loss`). The baseline trains the same rollout with a reward
+head instead of f_A. Its model is DAF's own (same f_enc, same deterministic recurrent or
+MLP f_trans, same f_pi), with no observation model and no stochastic state, plus a reward
+head r(z, g) conditioned on the task id g (:class:`~daf.models.heads.RewardHead`). On the
+same windows, z_1 = f_enc(o_1) and z_2..z_H are rolled with f_trans on the recorded skills
+(holding the state across infeasible attempts, as :func:`rollout_latents` does for DAF);
+the loss is BCE on the predicted reward at every z_h plus the same f_pi likelihood. f_A is
+not trained.
+
+Reading rewards from the buffer. The env's reward is sparse: 1 on the step that reaches
+the goal of the episode's task, and the env terminates there, so in the buffer the state
+reached by that step is only ever observed in the goal step the training collector appends
+after a success (the final observation, the task's goal skill, label a = 1). Following
+PlaNet, the reward of a step is predicted from the state it leads to, r_t = r(z_{t+1}, g),
+so the reward label of window position h is
+
+    r_h = 1[pi_h = goal skill of the episode's task and a_h = 1]
+
+i.e. 1 exactly at the latent the rollout predicts for the reached goal state, 0 at every
+other step (a goal skill is only afforded in a goal state, and an episode stops as soon as
+its goal holds, so no other row can match). Windows from buffers saved before rows carried
+their task (task = -1) are left out of the reward loss.
 """
 
 from __future__ import annotations
@@ -22,7 +45,7 @@ from dataclasses import dataclass
 import torch
 from torch.nn import functional as F
 
-from daf.models.world_model import LatentModel
+from daf.models.world_model import LatentModel, RewardModel
 
 
 @dataclass(frozen=True)
@@ -34,6 +57,7 @@ class TensorBatch:
     params: torch.Tensor  # (B, H, P)
     feasible: torch.Tensor  # (B, H)
     mask: torch.Tensor  # (B, H)
+    task: torch.Tensor | None = None  # (B,) long; needed by the GC-PlaNet reward loss only
 
 
 @dataclass(frozen=True)
@@ -87,4 +111,62 @@ def overshooting_loss(
         affordance=affordance,
         proposal=proposal,
         accuracy=accuracy,
+    )
+
+
+@dataclass(frozen=True)
+class RewardLossTerms:
+    """The GC-PlaNet loss and its parts."""
+
+    total: torch.Tensor
+    reward: torch.Tensor
+    """BCE of r(z_h, g) against the labels r_h, over valid steps."""
+    proposal: torch.Tensor
+    """f_pi NLL on executed skills (as for DAF)."""
+    reward_at_goal: torch.Tensor
+    """Mean predicted reward on the positive labels (NaN-free: 0 when a batch has none)."""
+    reward_elsewhere: torch.Tensor
+    """Mean predicted reward on the negative labels."""
+
+
+def reward_targets(
+    goal_skills: torch.Tensor, batch: TensorBatch
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Reward labels r_h ``(B, H)`` and the mask of steps that count ``(B, H)``."""
+    if batch.task is None:
+        raise ValueError("the GC-PlaNet reward loss needs the task of every window")
+    task = batch.task  # (B,)
+    known = (task >= 0).to(batch.mask.dtype)  # (B,)
+    goal = goal_skills[task.clamp(min=0)]  # (B,)
+    hit = (batch.skills == goal[:, None]) & (batch.feasible > 0.5)  # (B, H)
+    # rows past the window's episode belong to the next one: never a label of this one
+    return hit.to(batch.mask.dtype) * batch.mask, batch.mask * known[:, None]
+
+
+def gc_planet_loss(
+    model: RewardModel, batch: TensorBatch, proposal_weight: float = 1.0
+) -> RewardLossTerms:
+    """Reward BCE at every rolled-out latent plus ``proposal_weight`` times the f_pi NLL."""
+    z = rollout_latents(model, batch)  # (B, H, D)
+    b, h, d = z.shape
+    flat_z = z.reshape(b * h, d)
+    target, valid = reward_targets(model.goal_skills, batch)  # (B, H), (B, H)
+    assert batch.task is not None
+    task = batch.task.clamp(min=0)[:, None].expand(b, h).reshape(-1)  # (B * H,)
+    logits = model.reward_logits(flat_z, task).reshape(b, h)
+    bce = F.binary_cross_entropy_with_logits(logits, target, reduction="none")
+    reward = (bce * valid).sum() / valid.sum().clamp(min=1.0)
+    prob = torch.sigmoid(logits.detach())
+    pos, neg = valid * target, valid * (1.0 - target)
+    executed = batch.mask * batch.feasible  # (B, H)
+    nll = F.cross_entropy(
+        model.proposal_logits(flat_z), batch.skills.reshape(-1), reduction="none"
+    ).reshape(b, h)
+    proposal = (nll * executed).sum() / executed.sum().clamp(min=1.0)
+    return RewardLossTerms(
+        total=reward + proposal_weight * proposal,
+        reward=reward,
+        proposal=proposal,
+        reward_at_goal=(prob * pos).sum() / pos.sum().clamp(min=1.0),
+        reward_elsewhere=(prob * neg).sum() / neg.sum().clamp(min=1.0),
     )

@@ -1,7 +1,9 @@
 """Named run configurations: the paper's Tool-Use runs and a fast synthetic one.
 
 The paper does not list its hyperparameters; the Tool-Use values below are this project's
-choices (planning horizon H = 9 covers the 9-step stack skeleton, N = 1000 plans).
+choices (planning horizon H = 9 covers the 9-step stack skeleton, N = 1000 plans). The
+``*-gcplanet`` presets are the same runs with the GC-PlaNet method (reward head, return
+planner); everything else, data budget and exploration included, is unchanged.
 """
 
 from __future__ import annotations
@@ -41,6 +43,11 @@ def _mlp(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, dynamics="mlp"))
 
 
+def _gc_planet(cfg: RunConfig) -> RunConfig:
+    """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H."""
+    return replace(cfg, method="gc-planet", model=replace(cfg.model, reward_head=True))
+
+
 SYNTHETIC_FAST = RunConfig(
     env=EnvConfig(domain="synthetic", task="chain", kwargs={"num_locks": 3, "window": 0.4},
                   step_budget=12),
@@ -65,6 +72,10 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-mlp": _mlp(_TOOL_USE),
     "stack-rnn": _STACK,
     "stack-mlp": _mlp(_STACK),
+    "tool-use-gcplanet": _gc_planet(_TOOL_USE),
+    "stack-gcplanet": _gc_planet(_STACK),
+    "synthetic-gcplanet": _gc_planet(
+        replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
 
 
