@@ -1,7 +1,9 @@
 """Figures drawn from committed logs only (never from live models).
 
 ``learning_curves``: success rate against collected episodes, one panel per task, mean and
-standard deviation over seeds per method, like the paper's Fig. 3.
+standard deviation over seeds per method, like the paper's Fig. 3, with the scripted
+agents' measured success (``results/agents/<agent>_<task>.json``: the plan-skeleton baseline
+and the oracle) as labelled horizontal reference lines.
 """
 
 from __future__ import annotations
@@ -11,12 +13,33 @@ from pathlib import Path
 
 from daf.errors import DafError
 
+REFERENCE_AGENTS = {
+    "oracle": ("oracle (scripted, privileged state)", "--", "0.25"),
+    "plan-skeleton": ("plan skeleton (true skills, random params)", ":", "0.45"),
+}
+"""Reference agent -> (legend label, line style, colour)."""
+
 PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-PlaNet",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle"}
 
 
-def learning_curves(folder: Path, out: Path | None = None) -> Path:
-    """Draw ``folder/summary.json`` as ``folder/learning_curves.png``."""
+def reference_success(agents: Path, task: str) -> dict[str, tuple[float, int]]:
+    """{agent: (success rate, episodes)} of the scripted agents measured on ``task``."""
+    out = {}
+    for agent in REFERENCE_AGENTS:
+        path = agents / f"{agent}_{task}.json"
+        if path.is_file():
+            d = json.loads(path.read_text())
+            rate = d.get("success_by_task", {}).get(task, d["success_rate"])
+            out[agent] = (float(rate), int(d["episodes"]))
+    return out
+
+
+def learning_curves(
+    folder: Path, out: Path | None = None, agents: Path | None = None
+) -> Path:
+    """Draw ``folder/summary.json`` as ``folder/learning_curves.png``, with the reference
+    agents of ``agents`` (default ``folder/../agents``) as horizontal lines."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -26,6 +49,7 @@ def learning_curves(folder: Path, out: Path | None = None) -> Path:
     if not path.is_file():
         raise DafError(f"no results at {path}; run `daf experiment {folder.name}` first")
     summary = json.loads(path.read_text())
+    agents_dir = agents if agents is not None else folder.parent / "agents"
     tasks = sorted({t for m in summary.values() for t in m})
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 3.4), squeeze=False)
     for ax, task in zip(axes[0], tasks, strict=True):
@@ -40,6 +64,10 @@ def learning_curves(folder: Path, out: Path | None = None) -> Path:
             seeds = max(p["seeds"] for p in pts)
             (line,) = ax.plot(n, mean, label=f"{PAPER_LABELS.get(method, method)} ({seeds} seeds)")
             ax.fill_between(n, lo, hi, color=line.get_color(), alpha=0.2)
+        for agent, (rate, episodes) in reference_success(agents_dir, task).items():
+            label, style, colour = REFERENCE_AGENTS[agent]
+            ax.axhline(rate, ls=style, color=colour, lw=1.2,
+                       label=f"{label}: {rate:.2f} ({episodes} ep.)")
         ax.set_title(f"{folder.name}: {task}")
         ax.set_xlabel("collected episodes")
         ax.set_ylabel("success rate")
@@ -50,4 +78,36 @@ def learning_curves(folder: Path, out: Path | None = None) -> Path:
     out = out or folder / "learning_curves.png"
     fig.savefig(out, dpi=120)
     plt.close(fig)
+    return out
+
+
+def plot_experiment(folder: Path, agents: Path | None = None) -> list[Path]:
+    """Every figure of an experiment from its committed files: the learning curves (from
+    ``logs/`` and ``summary.json``, with the reference agents), and, where
+    ``snapshots/<method>/`` holds model snapshots of a Tool-Use run, the plan-score heatmaps
+    (``plan_scores.png``, DAF and GC-PlaNet side by side) and DAF's calibration at its last
+    snapshot (``calibration.png``, ``calibration.json``)."""
+    from daf.experiments.calibration import calibration_figure
+    from daf.experiments.heatmaps import HeatmapConfig, plan_score_heatmaps, snapshot_files
+    from daf.experiments.sweeps import write_summary
+    from daf.training.checkpoint import load_policy
+
+    if not (folder / "logs").is_dir():
+        raise DafError(f"no logs at {folder / 'logs'}; run `daf experiment {folder.name}` first")
+    write_summary(folder)
+    out = [learning_curves(folder, agents=agents)]
+    snaps = {PAPER_LABELS.get(m, m): snapshot_files(folder / "snapshots" / m)
+             for m in ("daf", "gc-planet")}
+    snaps = {k: v for k, v in snaps.items() if v}
+    if not snaps:
+        return out
+    env_cfg = load_policy(next(iter(snaps.values()))[0]).config.env
+    if env_cfg.domain == "tool-use":
+        tasks = ("red", "blue") if env_cfg.task == "tool-use" else (env_cfg.task,)
+        out.append(plan_score_heatmaps(snaps, folder / "plan_scores.png",
+                                       HeatmapConfig(tasks=tasks)))
+    if "DAF" in snaps:
+        calibration_figure(snaps["DAF"][-1], folder / "calibration.png",
+                           folder / "calibration.json")
+        out += [folder / "calibration.png", folder / "calibration.json"]
     return out

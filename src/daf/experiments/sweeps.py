@@ -8,6 +8,10 @@ When runs finish, their scalar logs are copied to ``results/<experiment>/logs/``
     {method: {task: [{"episodes": n, "success": mean, "std": s, "seeds": k}, ...]}}
 
 (mean and standard deviation over the seeds evaluated at ``n`` collected episodes).
+
+For the plan-score and calibration figures, the model snapshots of seed 0 nearest to the
+experiment's ``snapshot_episodes`` are copied to ``results/<experiment>/snapshots/<method>/``
+with their weights stored as float16 (about 1.2 MB each for the Tool-Use model).
 """
 
 from __future__ import annotations
@@ -36,14 +40,19 @@ class Experiment:
     seeds: tuple[int, ...] = (0, 1, 2)
     episodes: int = 1000
     description: str = ""
+    snapshot_episodes: tuple[int, ...] = (200, 400, 1000)
+    """Collected-episode counts whose nearest seed-0 model snapshots are kept in results."""
 
 
 EXPERIMENTS: dict[str, Experiment] = {
     "tool-use": Experiment(
-        "tool-use", {"daf": "tool-use-rnn", "daf-no-rnn": "tool-use-mlp"}, episodes=1000,
+        "tool-use", {"daf": "tool-use-rnn", "daf-no-rnn": "tool-use-mlp",
+                     "gc-planet": "tool-use-gcplanet"}, episodes=1000,
         description="red and blue learned jointly (the paper's Fig. 3, left two plots)"),
     "stack": Experiment(
-        "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp"}, episodes=1500,
+        "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
+                  "gc-planet": "stack-gcplanet"}, episodes=1500,
+        snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack (the paper's Fig. 3, right plot)"),
     "synthetic": Experiment(
         "synthetic", {"daf": "synthetic-fast"}, seeds=(0, 1), episodes=200,
@@ -106,6 +115,11 @@ def run_experiment(
             name = Path(str(res["run_dir"])).name
             wall[name] = float(res["wall_s"])  # type: ignore[arg-type]
             collect_logs(Path(str(res["run_dir"])), results_root / exp.name / "logs" / name)
+            method, seed = name.rsplit("-seed", 1)
+            if seed == "0":
+                collect_snapshots(Path(str(res["run_dir"])),
+                                  results_root / exp.name / "snapshots" / method,
+                                  exp.snapshot_episodes)
             _record_wall(results_root / exp.name, {name: wall[name]})
             write_summary(results_root / exp.name)
             print(f"{exp.name}/{name}: {res['episodes']} episodes, {wall[name]:.0f} s",
@@ -119,6 +133,32 @@ def collect_logs(run_dir: Path, dest: Path) -> None:
     for name in LOG_FILES:
         if (run_dir / name).exists():
             shutil.copyfile(run_dir / name, dest / name)
+
+
+def nearest_snapshots(run_dir: Path, targets: Sequence[int]) -> dict[int, Path]:
+    """{episodes: path} of the run's ``checkpoints/model_<episodes>.pt`` nearest to each target
+    (ties go to the earlier snapshot; several targets may share one)."""
+    found = {int(p.stem.split("_")[1]): p
+             for p in (run_dir / "checkpoints").glob("model_*.pt")
+             if p.stem.split("_")[1].isdigit()}
+    if not found:
+        return {}
+    chosen = {min(found, key=lambda n: (abs(n - t), n)) for t in targets}
+    return {n: found[n] for n in sorted(chosen)}
+
+
+def collect_snapshots(run_dir: Path, dest: Path, targets: Sequence[int]) -> list[Path]:
+    """Copy the snapshots nearest ``targets`` to ``dest`` with float16 weights."""
+    from daf.training.checkpoint import load_policy, save_policy
+
+    out = []
+    for path in nearest_snapshots(run_dir, targets).values():
+        pol = load_policy(path)
+        small = {k: v.half() if v.is_floating_point() else v for k, v in pol.model.items()}
+        target = dest / path.name
+        save_policy(target, replace(pol, model=small))
+        out.append(target)
+    return out
 
 
 def _record_wall(folder: Path, wall: dict[str, float]) -> None:

@@ -1,0 +1,85 @@
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+import daf
+from daf.envs.synthetic import LockChainEnv
+from daf.experiments.calibration import (
+    CalibrationConfig,
+    calibration_figure,
+    plan_completes,
+    reliability,
+)
+from daf.models import DAFModel
+from daf.planning.shooting import Plan
+from daf.training import preset
+from daf.training.checkpoint import PolicyFile, save_policy
+
+
+def test_ece_of_a_hand_made_example() -> None:
+    preds = np.array([0.1, 0.1, 0.9, 0.9, 1.0, 0.5])
+    outs = np.array([0.0, 1.0, 1.0, 1.0, 1.0, 0.0])
+    rel = reliability(preds, outs, bins=2)
+    # bin [0, .5): 0.1, 0.1 -> rate .5, gap .4; bin [.5, 1]: .9, .9, 1, .5 -> mean .825,
+    # rate .75, gap .075; ECE = 2/6 * .4 + 4/6 * .075 = 0.1833...
+    assert rel.counts.tolist() == [2, 4]
+    assert rel.mean_prediction == pytest.approx([0.1, 0.825])
+    assert rel.completion_rate == pytest.approx([0.5, 0.75])
+    assert rel.ece == pytest.approx(2 / 6 * 0.4 + 4 / 6 * 0.075)
+    perfect = reliability(np.array([0.0, 1.0, 1.0]), np.array([0.0, 1.0, 1.0]), bins=10)
+    assert perfect.ece == 0.0 and np.isnan(perfect.mean_prediction[5])
+    with pytest.raises(ValueError, match=r"\[0, 1\]"):
+        reliability(np.array([1.5]), np.array([1.0]))
+
+
+def _env() -> LockChainEnv:
+    env = daf.make("synthetic", num_locks=2)
+    assert isinstance(env, LockChainEnv)
+    return env
+
+
+def test_plan_completes_checks_every_step_from_the_replayed_state() -> None:
+    env = _env()
+    lib = env.library
+    env.reset(seed=3)
+    centres = env.window_centres()
+    good = [lib.from_native(k, [centres[k]]) for k in range(2)]
+    bad = lib.from_native(1, [float(np.clip(centres[1] + 0.4, 0, 1))])
+    goal = lib.goal_skill("chain")
+    zero = np.zeros(lib.max_params, dtype=np.float32)
+
+    def plan(skills: tuple[int, ...], params: list[np.ndarray]) -> Plan:
+        return Plan(skills[0], params[0], skills, 0.5, np.stack(params))
+
+    assert plan_completes(env, 3, "chain", [], plan((0, 1, goal), [good[0], good[1], zero]))
+    assert not plan_completes(env, 3, "chain", [], plan((0, 1, goal), [good[0], bad, zero]))
+    assert not plan_completes(env, 3, "chain", [], plan((1, goal), [good[1], zero]))
+    # after lock 0 was opened in the episode, the rest of the chain completes
+    history = [{"skill": 0, "params": good[0]}]
+    assert plan_completes(env, 3, "chain", history, plan((1, goal), [good[1], zero]))
+    env.close()
+
+
+def test_calibration_figure_writes_png_and_json(tmp_path: Path) -> None:
+    cfg = preset("synthetic-fast")
+    torch.manual_seed(0)
+    cfg = replace(cfg, env=replace(cfg.env, kwargs={"num_locks": 2, "window": 0.4}),
+                  planner=replace(cfg.planner, num_samples=64, horizon=4))
+    env = daf.make("synthetic", num_locks=2, window=0.4)
+    shape = (4,)
+    model = DAFModel(env.library, shape, cfg.model)
+    snap = tmp_path / "model_000100.pt"
+    save_policy(snap, PolicyFile(cfg, env.library, shape, model.state_dict(), 100))
+    rel = calibration_figure(snap, tmp_path / "cal.png", tmp_path / "cal.json",
+                             CalibrationConfig(episodes=2, bins=5))
+    assert (tmp_path / "cal.png").stat().st_size > 5000
+    record = json.loads((tmp_path / "cal.json").read_text())
+    assert record["ece"] == pytest.approx(rel.ece) and 0.0 <= rel.ece <= 1.0
+    assert record["pairs"] == int(rel.counts.sum()) >= 2 and record["episodes"] == 100
+    env.close()
