@@ -272,14 +272,15 @@ class Experiment:
 
 
 def run_experiment_cmd(cmd: Experiment) -> int:
-    from daf.experiments.figures import learning_curves
+    from daf.experiments.figures import plot_experiment
     from daf.experiments.sweeps import get_experiment, run_experiment
 
     exp = get_experiment(cmd.name)
     run_experiment(exp, cmd.runs, cmd.results, cmd.workers, cmd.methods or None,
                    cmd.seeds or None, cmd.episodes)
     print(f"summary: {cmd.results / exp.name / 'summary.json'}")
-    print(f"figure: {learning_curves(cmd.results / exp.name)}")
+    for path in plot_experiment(cmd.results / exp.name):
+        print(f"figure: {path}")
     return 0
 
 
@@ -292,14 +293,13 @@ class Plot:
 
 
 def run_plot(cmd: Plot) -> int:
-    from daf.experiments.figures import learning_curves
-    from daf.experiments.sweeps import write_summary
+    from daf.experiments.figures import plot_experiment
 
     folder = cmd.results / cmd.name
     if not (folder / "logs").is_dir():
         raise DafError(f"no logs at {folder / 'logs'}; run `daf experiment {cmd.name}` first")
-    write_summary(folder)
-    print(learning_curves(folder))
+    for path in plot_experiment(folder):
+        print(path)
     return 0
 
 

@@ -9,8 +9,8 @@ import torch
 
 from daf.envs.base import SkillEnv
 from daf.planning.config import PlannerConfig
+from daf.planning.methods import make_planner
 from daf.planning.policy import PlannerPolicy
-from daf.planning.shooting import ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.evaluate import load_model
 
@@ -27,7 +27,8 @@ class DAFAgent:
         self.library = policy_file.library
         self.model = load_model(checkpoint)
         self.planner_cfg = planner or self.config.planner
-        self.planner = ShootingPlanner(self.model, self.library, self.planner_cfg)
+        self.planner = make_planner(self.config.method, self.model, self.library,
+                                    self.planner_cfg)
         self.seed = seed
         self.episodes = policy_file.episodes
         """Episodes collected when the model was saved."""

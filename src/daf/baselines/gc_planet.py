@@ -16,24 +16,7 @@ the observation model and the stochastic state, every other choice matched to DA
 
 from __future__ import annotations
 
-from pathlib import Path
+from daf.training.evaluate import evaluate_checkpoint
 
-from daf.planning.methods import make_planner
-from daf.training.checkpoint import load_policy
-from daf.training.envs import make_env
-from daf.training.evaluate import EvalResult, load_model, task_members
-from daf.training.loop import evaluate_planner
-
-
-def evaluate_snapshot(path: Path, episodes: int, seed: int) -> EvalResult:
-    """:func:`~daf.training.evaluate.evaluate_checkpoint` for a run of either method: the
-    planner is the one the run's ``method`` plans with."""
-    ckpt = load_policy(path)
-    env = make_env(ckpt.config.env)
-    try:
-        planner = make_planner(ckpt.config.method, load_model(path), env.library,
-                               ckpt.config.planner)
-        tasks = task_members(env, ckpt.config.env.task)
-        return evaluate_planner(planner, env, tasks, episodes, seed)
-    finally:
-        env.close()
+evaluate_snapshot = evaluate_checkpoint
+"""Evaluate a snapshot of either method (kept as the baseline's entry point)."""

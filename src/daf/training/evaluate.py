@@ -12,7 +12,7 @@ import torch
 from daf.envs.base import SkillEnv
 from daf.models.world_model import DAFModel, LatentModel
 from daf.planning.config import PlannerConfig
-from daf.planning.policy import PlannerPolicy
+from daf.planning.policy import Planner, PlannerPolicy
 from daf.planning.shooting import ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.collector import Collector, SerialCollector
@@ -56,8 +56,17 @@ def evaluate(
 
     The planner's generator is seeded with ``seed`` so the result depends only on the model.
     """
-    collector = collector or SerialCollector(env, record_goal_step=False)
     planner = ShootingPlanner(model, env.library, planner_cfg)
+    return evaluate_planner(planner, env, tasks, episodes, seed, collector)
+
+
+def evaluate_planner(
+    planner: Planner, env: SkillEnv, tasks: Sequence[str], episodes: int, seed: int,
+    collector: Collector | None = None,
+) -> EvalResult:
+    """The evaluation protocol (greedy MPC, fixed held-out seeds, one planner generator
+    seeded with ``seed`` per task) with any method's planner."""
+    collector = collector or SerialCollector(env, record_goal_step=False)
     seeds = [seed + j for j in range(episodes)]
     success = {}
     for task in tasks:
@@ -70,14 +79,18 @@ def evaluate(
 def evaluate_checkpoint(path: Path, episodes: int, seed: int) -> EvalResult:
     """Success per task of the model in checkpoint ``path`` on seeds ``seed..seed+episodes-1``.
 
-    ``path`` is a full training checkpoint or a model-only policy file.
+    ``path`` is a full training checkpoint or a model-only policy file, of either method
+    (DAF plans with :class:`ShootingPlanner`, GC-PlaNet with its return planner).
     """
+    from daf.planning.methods import make_planner
+
     ckpt = load_policy(path)
     env = make_env(ckpt.config.env)
-    model = load_model(path)
-    tasks = task_members(env, ckpt.config.env.task)
     try:
-        return evaluate(model, env, ckpt.config.planner, tasks, episodes, seed)
+        planner = make_planner(ckpt.config.method, load_model(path), env.library,
+                               ckpt.config.planner)
+        tasks = task_members(env, ckpt.config.env.task)
+        return evaluate_planner(planner, env, tasks, episodes, seed)
     finally:
         env.close()
 

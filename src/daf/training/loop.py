@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,7 +39,6 @@ from daf.planning.explore import AffordanceExplorer, FeasibleWalk
 from daf.planning.methods import make_planner
 from daf.planning.policy import (
     EpsilonExplore,
-    Planner,
     PlannerPolicy,
     Policy,
     RandomSkillPolicy,
@@ -69,7 +67,7 @@ from daf.training.config import (
     validate,
 )
 from daf.training.envs import make_env, obs_shape, skeleton_lengths
-from daf.training.evaluate import EvalResult, evaluate, task_members
+from daf.training.evaluate import EvalResult, evaluate, evaluate_planner, task_members
 from daf.training.logger import ScalarLogger
 from daf.training.overshooting import TensorBatch, gc_planet_loss, overshooting_loss
 
@@ -82,21 +80,6 @@ class TrainSummary:
     episodes: int
     updates: int
     last_eval: EvalResult | None
-
-
-def evaluate_planner(
-    planner: Planner, env: SkillEnv, tasks: Sequence[str], episodes: int, seed: int
-) -> EvalResult:
-    """:func:`~daf.training.evaluate.evaluate`'s protocol (greedy MPC, fixed held-out seeds,
-    one planner generator seeded with ``seed`` per task) with any method's planner."""
-    collector = SerialCollector(env, record_goal_step=False)
-    seeds = [seed + j for j in range(episodes)]
-    success = {}
-    for task in tasks:
-        policy = PlannerPolicy(planner, env.library, torch.Generator().manual_seed(seed))
-        eps = collector.collect(policy, seeds, task=task)
-        success[task] = float(np.mean([e.success for e in eps])) if eps else 0.0
-    return EvalResult(success=success, episodes=episodes, seed=seed)
 
 
 def _counters() -> dict[str, int]:
