@@ -28,7 +28,10 @@ _TOOL_USE_LOOP = LoopConfig(
 _TOOL_USE = RunConfig(
     env=EnvConfig(domain="tool-use", task="tool-use"),
     model=ModelConfig(latent_dim=64, hidden_dim=256, num_layers=2, dynamics="recurrent"),
-    optim=OptimConfig(batch_size=64, overshoot=9, updates_per_iter=100, lr=1e-3),
+    # K = 300 updates per 10 episodes: with K = 100 the model underfits (measured on a
+    # seed-1 checkpoint at 700 episodes: blue success 0.55 as trained, 0.75 after 900 more
+    # updates on the same data, `results/tool-use-k100/` holds the K = 100 runs).
+    optim=OptimConfig(batch_size=64, overshoot=9, updates_per_iter=300, lr=1e-3),
     planner=PlannerConfig(num_samples=1000, horizon=9, uniform_mix=0.1),
     loop=_TOOL_USE_LOOP,
 )
