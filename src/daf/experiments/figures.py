@@ -51,7 +51,7 @@ def learning_curves(
     summary = json.loads(path.read_text())
     agents_dir = agents if agents is not None else folder.parent / "agents"
     tasks = sorted({t for m in summary.values() for t in m})
-    fig, axes = plt.subplots(1, len(tasks), figsize=(4.2 * len(tasks), 3.4), squeeze=False)
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.4 * len(tasks), 4.4), squeeze=False)
     for ax, task in zip(axes[0], tasks, strict=True):
         for method, per_task in summary.items():
             pts = per_task.get(task)
@@ -73,7 +73,7 @@ def learning_curves(
         ax.set_ylabel("success rate")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="lower right")
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
     fig.tight_layout()
     out = out or folder / "learning_curves.png"
     fig.savefig(out, dpi=120)
