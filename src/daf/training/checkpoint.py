@@ -106,8 +106,8 @@ def _python_state(raw: str) -> tuple[Any, ...]:
     return (version, tuple(internal), gauss)
 
 
-def load_checkpoint(path: Path) -> Checkpoint:
-    """Read a checkpoint; raises :class:`CheckpointError` if missing, corrupt or foreign."""
+def _read(path: Path) -> dict[str, Any]:
+    """The raw payload of a daf checkpoint or policy file, checked for format and version."""
     if not path.is_file():
         raise CheckpointError(f"no checkpoint at {path}; expected a file written by daf train")
     try:
@@ -122,6 +122,12 @@ def load_checkpoint(path: Path) -> Checkpoint:
             f"checkpoint {path} has format version {raw['format_version']}; "
             f"this daf reads version {FORMAT_VERSION}"
         )
+    return raw
+
+
+def load_checkpoint(path: Path) -> Checkpoint:
+    """Read a checkpoint; raises :class:`CheckpointError` if missing, corrupt or foreign."""
+    raw = _read(path)
     try:
         rng = raw["rng"]
         return Checkpoint(
@@ -190,20 +196,7 @@ def save_policy(path: Path, policy: PolicyFile) -> None:
 
 def load_policy(path: Path) -> PolicyFile:
     """Read a policy file, or the model part of a full checkpoint."""
-    if not path.is_file():
-        raise CheckpointError(f"no checkpoint at {path}; expected a file written by daf train")
-    try:
-        raw = torch.load(path, map_location="cpu", weights_only=True)
-    except (RuntimeError, pickle.UnpicklingError, EOFError, OSError, ValueError) as err:
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
-    if not isinstance(raw, dict) or "format_version" not in raw:
-        raise CheckpointError(f"corrupt checkpoint {path}: not a daf checkpoint")
-    if raw["format_version"] != FORMAT_VERSION:
-        raise CheckpointError(
-            f"checkpoint {path} has format version {raw['format_version']}; "
-            f"this daf reads version {FORMAT_VERSION}"
-        )
+    raw = _read(path)
     try:
         episodes = int(raw["episodes"]) if "episodes" in raw else int(
             raw["counters"]["episodes"])
