@@ -17,6 +17,7 @@ from daf.skills.library import InvalidActionError
 #: domain name -> (module, class, gymnasium id, default task)
 DOMAINS: dict[str, tuple[str, str, str, str]] = {
     "tool-use": ("daf.envs.tool_use", "ToolUseEnv", "daf/ToolUse-v0", "tool-use"),
+    "kitchen": ("daf.envs.kitchen", "KitchenEnv", "daf/Kitchen-v0", "kitchen"),
     "synthetic": ("daf.envs.synthetic", "LockChainEnv", "daf/LockChain-v0", "chain"),
 }
 

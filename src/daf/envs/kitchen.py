@@ -1,0 +1,416 @@
+"""The Kitchen domain: fetch the mug from the drawer, re-grasp it, get tea or coffee.
+
+Tasks ``get-tea``, ``get-coffee`` and the mixture ``kitchen`` (one of the two drawn per
+episode, the paper's joint setting). The scene is in :mod:`daf.envs.kitchen_scene`, the
+skills in :mod:`daf.skills.kitchen`. Execution is physical, as in Tool-Use: a free-floating
+gripper driven along its planned path by a constraint (with gravity compensation), a grasp
+attaches what overlaps the finger gap (the mug, or the drawer's link at its handle), the
+drawer slides on a prismatic joint, and beads fall, pour and spill under the physics.
+
+Beads and dispensers. Every source (tea dispenser, bean dispenser, coffee machine) owns 10
+beads resting apart on a hidden floor (its reservoir). After each executed skill, a source
+whose tap has an upright mug standing under it (its pad under the mug, the nozzle over the
+mug's opening, at least 0.01 inside the inner walls, the mug not held) releases its
+remaining beads one by one from just below the nozzle; they fall into the mug (or not)
+under the physics. The coffee machine releases coffee only while 5 or more beans lie in its
+hopper. Released beads never return to a reservoir.
+
+State observation (28 floats): the mug's position (3) and quaternion xyzw with w >= 0 (4);
+the drawer's opening (1); the gripper's position (3), (sin, cos) of its yaw (2) and wrist
+mode (1: side); a one-hot of what is held (nothing, mug); and for each of mug, coffee
+machine, tea dispenser, bean dispenser the number of coffee, bean and tea beads it contains
+(12; a dispenser contains its unreleased beads, the machine its hopper and its unreleased
+coffee). Image observation: RGB from a fixed camera.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import pybullet as p
+
+from daf.envs import kitchen_scene as S
+from daf.envs.base import SkillEnv
+from daf.sim.articulated import build_prismatic_body, build_sphere
+from daf.sim.bodies import build_body
+from daf.sim.camera import Camera, render
+from daf.sim.motion import MotionConfig, MotionPlanner
+from daf.sim.transforms import Transform, compose, invert, quat_yaw
+from daf.skills import kitchen as K
+from daf.skills.library import SkillLibrary
+from daf.skills.motions import Move, Release, Settle
+
+DT = 1.0 / 240.0
+HOME = np.array([0.3, 0.0, S.SAFE_Z, 0.0])
+CAMERA = Camera(eye=(0.9, 0.0, 0.95), target=(-0.1, 0.0, 0.1), fov=60.0)
+MOTION = MotionConfig(low=(-0.55, -0.55, 0.0), high=(0.5, 0.55, 0.65), transit_z=S.SAFE_Z)
+COUNTED = ("mug", "coffee_machine", "tea_dispenser", "bean_dispenser")
+TAPS = {"tea": (S.TEA_CENTER, 0.02), "bean": (S.BEAN_CENTER, 0.04),
+        "coffee": (S.MACHINE_CENTER, 0.02)}
+"""Each source's tap: pad centre (x, y) and pad top."""
+MIN_BEANS = 5
+
+
+@dataclass
+class Snapshot:
+    """A saved world state (privileged access for oracles)."""
+
+    state_id: int
+    held: str | None
+    held_tf: Transform | None
+    mode: str
+    released: dict[str, int] = field(default_factory=dict)
+    steps: int = 0
+
+
+class KitchenEnv(SkillEnv):
+    """Gymnasium env of the Kitchen domain (see the module docstring)."""
+
+    task_mixtures: ClassVar[dict[str, tuple[str, ...]]] = {"kitchen": ("get-tea", "get-coffee")}
+    default_budgets: ClassVar[dict[str, int]] = {"get-tea": 10, "get-coffee": 15}
+    skeletons: ClassVar[dict[str, tuple[str, ...]]] = K.SKELETONS
+
+    def __init__(self, task: str = "kitchen", obs: str = "state",
+                 step_budget: int | None = None, image_size: int = 128,
+                 render_mode: str | None = "rgb_array",
+                 motion: MotionConfig | None = None) -> None:
+        super().__init__(task, obs, step_budget, image_size, render_mode)
+        self.client = c = p.connect(p.DIRECT)
+        p.setGravity(0, 0, -9.81, physicsClientId=c)
+        p.setTimeStep(DT, physicsClientId=c)
+        p.setPhysicsEngineParameter(numSolverIterations=100, physicsClientId=c)
+        placed = {
+            "table": (S.TABLE, (0.0, 0.0, 0.0)),
+            "platform": (S.PLATFORM, (*S.PLATFORM_CENTER, 0.0)),
+            "tea_dispenser": (S.TEA, (*S.TEA_CENTER, 0.0)),
+            "bean_dispenser": (S.BEAN, (*S.BEAN_CENTER, 0.0)),
+            "coffee_machine": (S.MACHINE, (*S.MACHINE_CENTER, 0.0)),
+        }
+        self.ids = {n: build_body(c, spec, pos) for n, (spec, pos) in placed.items()}
+        self.cabinet = build_prismatic_body(c, S.CABINET, S.DRAWER, S.CAB_POS, S.DRAWER_OFFSET,
+                                            (1.0, 0.0, 0.0), (0.0, S.DRAWER_TRAVEL))
+        self.ids["mug"] = build_body(c, S.MUG, (0.0, 0.0, -3.0))
+        build_body(c, S.PARK_FLOOR, S.PARK)
+        self.beads: dict[str, list[int]] = {}
+        for k, kind in enumerate(("tea", "bean", "coffee")):
+            self.beads[kind] = [
+                build_sphere(c, S.BEAD_RADIUS, S.BEAD_MASS, S.BEAD_RGBA[kind],
+                             self._park_pos(k, i)) for i in range(S.BEADS_PER_SOURCE)]
+        self.released = {kind: 0 for kind in self.beads}
+        self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
+        self.drive = p.createConstraint(self.gripper, -1, -1, -1, p.JOINT_FIXED, (0, 0, 0),
+                                        (0, 0, 0), tuple(HOME[:3]), physicsClientId=c)
+        specs = {n: spec for n, (spec, _) in placed.items()}
+        specs.update(cabinet=S.CABINET, drawer=S.DRAWER, mug=S.MUG)
+        self.world = K.KitchenWorld(specs, margin=0.001)
+        self.world.sync({n: ((pos[0], pos[1], pos[2]), (0.0, 0.0, 0.0, 1.0))
+                         for n, (_, pos) in placed.items()})
+        self.world.sync({"cabinet": (S.CAB_POS, (0.0, 0.0, 0.0, 1.0))})
+        self.planner = MotionPlanner(motion or MOTION)
+        self.mode = "top"
+        self.tilt = 0.0
+        self._yaw = 0.0
+        self.held: str | None = None
+        self.held_tf: Transform | None = None
+        self.grasp_cid: int | None = None
+        self._plan_cache: tuple[tuple[int, bytes, int], list[K.KitchenMotion] | None] | None
+        self._plan_cache = None
+        self._version = 0
+        self.physics_steps = 0
+
+    @classmethod
+    def _build_library(cls) -> SkillLibrary:
+        return K.build_library()
+
+    def close(self) -> None:
+        if getattr(self, "client", -1) >= 0:
+            p.disconnect(physicsClientId=self.client)
+            self.client = -1
+            self.world.close()
+        super().close()
+
+    @staticmethod
+    def _park_pos(k: int, i: int) -> tuple[float, float, float]:
+        return (S.PARK[0] + 0.05 * i, S.PARK[1] + 0.1 * k, S.PARK[2] + S.BEAD_RADIUS + 1e-4)
+
+    # ------------------------------------------------------------------ state
+    def _pose(self, name: str) -> Transform:
+        if name == "drawer":
+            st = p.getLinkState(self.cabinet, 0, physicsClientId=self.client)
+            return (tuple(st[4]), tuple(st[5]))  # type: ignore[return-value]
+        pos, orn = p.getBasePositionAndOrientation(self.ids[name], physicsClientId=self.client)
+        return (tuple(pos), tuple(orn))  # type: ignore[return-value]
+
+    def poses(self) -> dict[str, Transform]:
+        """World poses of the mug and of the drawer's link frame."""
+        return {"mug": self._pose("mug"), "drawer": self._pose("drawer")}
+
+    def drawer_opening(self) -> float:
+        return float(p.getJointState(self.cabinet, 0, physicsClientId=self.client)[0])
+
+    def gripper_pose(self) -> np.ndarray:
+        """q = (x, y, z, yaw) of the gripper (yaw of its wrist frame, tilt assumed 0)."""
+        pos, orn = p.getBasePositionAndOrientation(self.gripper, physicsClientId=self.client)
+        if self.mode == "side":
+            orn = K.qmul(orn, invert(((0, 0, 0), K.PITCH))[1])
+        return np.array([pos[0], pos[1], pos[2], quat_yaw(orn)])  # type: ignore[arg-type]
+
+    def bead_counts(self) -> dict[str, dict[str, int]]:
+        """How many beads of each kind every counted object contains."""
+        out = {name: {kind: 0 for kind in S.BEAD_KINDS} for name in COUNTED}
+        out["tea_dispenser"]["tea"] = S.BEADS_PER_SOURCE - self.released["tea"]
+        out["bean_dispenser"]["bean"] = S.BEADS_PER_SOURCE - self.released["bean"]
+        out["coffee_machine"]["coffee"] = S.BEADS_PER_SOURCE - self.released["coffee"]
+        mug_inv = invert(self._pose("mug"))
+        hx, hy = K.hopper_center()
+        c = self.client
+        for kind, ids in self.beads.items():
+            for b in ids[: self.released[kind]]:
+                pos = p.getBasePositionAndOrientation(b, physicsClientId=c)[0]
+                local = compose(mug_inv, (pos, (0.0, 0.0, 0.0, 1.0)))[0]
+                if (max(abs(local[0]), abs(local[1])) < S.MUG_INNER
+                        and -S.MUG_HEIGHT / 2 < local[2] < S.MUG_HEIGHT / 2 + 0.005):
+                    out["mug"][kind] += 1
+                elif (max(abs(pos[0] - hx), abs(pos[1] - hy)) < S.HOPPER_INNER
+                      and S.HOPPER[2] < pos[2] < S.HOPPER_RIM + 0.01):
+                    out["coffee_machine"][kind] += 1
+        return out
+
+    def _state_dim(self) -> int:
+        return 28
+
+    def _state(self) -> np.ndarray:
+        pos, orn = self._pose("mug")
+        quat = np.asarray(orn) * (1.0 if orn[3] >= 0 else -1.0)
+        q = self.gripper_pose()
+        out = [*pos, *quat.tolist(), self.drawer_opening(), q[0], q[1], q[2],
+               math.sin(q[3]), math.cos(q[3]), float(self.mode == "side"),
+               float(self.held is None), float(self.held == "mug")]
+        counts = self.bead_counts()
+        for name in COUNTED:
+            out += [float(counts[name][k]) for k in S.BEAD_KINDS]
+        return np.asarray(out, dtype=np.float32)
+
+    def _reset_world(self, rng: np.random.Generator, task: str) -> None:
+        c = self.client
+        self._release()
+        p.resetJointState(self.cabinet, 0, 0.0, 0.0, physicsClientId=c)
+        for k, kind in enumerate(("tea", "bean", "coffee")):
+            for i, b in enumerate(self.beads[kind]):
+                p.resetBasePositionAndOrientation(b, self._park_pos(k, i), (0, 0, 0, 1),
+                                                  physicsClientId=c)
+                p.resetBaseVelocity(b, (0, 0, 0), (0, 0, 0), physicsClientId=c)
+            self.released[kind] = 0
+        drawer = self._pose("drawer")
+        jitter = rng.uniform(-0.008, 0.008, 2)
+        mug = (drawer[0][0] + jitter[0], drawer[0][1] + jitter[1],
+               drawer[0][2] + S.MUG_HEIGHT / 2 + 1e-4)
+        yaw = rng.uniform(-0.1, 0.1)
+        p.resetBasePositionAndOrientation(self.ids["mug"], mug,
+                                          p.getQuaternionFromEuler((0, 0, yaw)),
+                                          physicsClientId=c)
+        p.resetBaseVelocity(self.ids["mug"], (0, 0, 0), (0, 0, 0), physicsClientId=c)
+        self.mode, self.tilt = "top", 0.0
+        self._set_gripper(HOME)
+        self._step_physics(10)
+        self._version += 1
+
+    # ------------------------------------------------------------ affordance
+    def _context(self) -> K.SkillContext:
+        poses = self.poses()
+        self.world.sync(poses)
+        return K.SkillContext(poses=poses, q=self.gripper_pose(), mode=self.mode,
+                              held=self.held, held_tf=self.held_tf,
+                              drawer_q=self.drawer_opening(), world=self.world,
+                              planner=self.planner)
+
+    def _plan(self, skill: int, native: np.ndarray) -> list[K.KitchenMotion] | None:
+        key = (skill, np.asarray(native, dtype=np.float64).tobytes(), self._version)
+        if self._plan_cache is not None and self._plan_cache[0] == key:
+            return self._plan_cache[1]
+        spec = self.library.skills[skill]
+        plan = K.PLANNERS[spec.skill_type](self._context(), spec.obj, native)
+        self._plan_cache = (key, plan)
+        return plan
+
+    def _feasible(self, skill: int, native: np.ndarray) -> bool:
+        spec = self.library.skills[skill]
+        if spec.is_goal:
+            kind = "tea" if spec.skill_type == "filled_tea" else "coffee"
+            return self.bead_counts()["mug"][kind] >= K.FILLED
+        return self._plan(skill, native) is not None
+
+    def _execute(self, skill: int, native: np.ndarray) -> None:
+        if self.library.skills[skill].is_goal:
+            return
+        plan = self._plan(skill, native)
+        assert plan is not None, "_execute is only called on feasible skills"
+        for motion in plan:
+            self._run(motion)
+        self._dispense()
+        self._version += 1
+
+    # ------------------------------------------------------------- execution
+    def _run(self, motion: K.KitchenMotion) -> None:
+        if isinstance(motion, Move):
+            radius = self.world.grippers[self.mode][2] + 0.1
+            for a, b in zip(motion.waypoints[:-1], motion.waypoints[1:], strict=True):
+                turn = float(np.remainder(b[3] - a[3] + np.pi, 2 * np.pi) - np.pi)
+                length = float(np.linalg.norm(b[:3] - a[:3])) + radius * abs(turn)
+                n = max(1, int(np.ceil(length / (motion.speed * DT))))
+                for i in range(1, n + 1):
+                    s = i / n
+                    q = a + s * (b - a)
+                    q[3] = a[3] + s * turn
+                    self._drive_to(q)
+                    self._step_physics(1)
+            self._step_physics(8)
+        elif isinstance(motion, K.Wrist):
+            q = self.gripper_pose()
+            start = K.wrist_quat(self.mode, float(q[3]))
+            goal = K.wrist_quat(motion.mode, float(q[3]))
+            for i in range(1, 61):
+                self._drive(q[:3], p.getQuaternionSlerp(start, goal, i / 60))
+                self._step_physics(1)
+            self.mode = motion.mode
+            self._step_physics(10)
+        elif isinstance(motion, K.Tilt):
+            q = self.gripper_pose_tilted()
+            n = max(1, int(abs(motion.angle - self.tilt) / (2.0 * DT)))
+            t0 = self.tilt
+            for i in range(1, n + 1):
+                self.tilt = t0 + (motion.angle - t0) * i / n
+                self._drive(q[:3], K.wrist_quat(self.mode, float(q[3]), self.tilt))
+                self._step_physics(1)
+        elif isinstance(motion, K.Grip):
+            q = self.gripper_pose()
+            self.world.sync(self.poses())
+            target = self.world.overlapping(self.world.sensors[self.mode], q, motion.names)
+            if target is not None:
+                self._attach(target)
+        elif isinstance(motion, Release):
+            self._release()
+        elif isinstance(motion, Settle):
+            self._step_physics(motion.steps)
+
+    def gripper_pose_tilted(self) -> np.ndarray:
+        """q of the gripper while tilting: its commanded position and wrist yaw."""
+        pos, _ = p.getBasePositionAndOrientation(self.gripper, physicsClientId=self.client)
+        return np.array([*pos, self._yaw])
+
+    def _drive(self, pos: Any, orn: Any) -> None:
+        p.changeConstraint(self.drive, tuple(pos), jointChildFrameOrientation=orn,
+                           maxForce=400, physicsClientId=self.client)
+
+    def _drive_to(self, q: np.ndarray) -> None:
+        self._yaw = float(q[3])
+        self._drive(q[:3], K.wrist_quat(self.mode, float(q[3]), self.tilt))
+
+    def _set_gripper(self, q: np.ndarray) -> None:
+        orn = K.wrist_quat(self.mode, float(q[3]))
+        p.resetBasePositionAndOrientation(self.gripper, tuple(q[:3]), orn,
+                                          physicsClientId=self.client)
+        p.resetBaseVelocity(self.gripper, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+        self._drive_to(q)
+
+    def _live_tf(self) -> Transform:
+        pos, orn = p.getBasePositionAndOrientation(self.gripper, physicsClientId=self.client)
+        return (tuple(pos), tuple(orn))  # type: ignore[return-value]
+
+    def _attach(self, name: str) -> None:
+        c = self.client
+        body, link = (self.cabinet, 0) if name == "drawer" else (self.ids[name], -1)
+        rel = compose(invert(self._live_tf()), self._pose(name))
+        cid = p.createConstraint(self.gripper, -1, body, link, p.JOINT_FIXED, (0, 0, 0),
+                                 rel[0], (0, 0, 0), parentFrameOrientation=rel[1],
+                                 physicsClientId=c)
+        p.changeConstraint(cid, maxForce=2000, physicsClientId=c)
+        p.setCollisionFilterPair(self.gripper, body, -1, link, 0, physicsClientId=c)
+        self.grasp_cid = cid
+        self.held = name
+        q = self.gripper_pose()
+        yaw_tf: Transform = ((float(q[0]), float(q[1]), float(q[2])), K.yaw_quat(float(q[3])))
+        self.held_tf = compose(invert(yaw_tf), self._pose(name))
+
+    def _release(self) -> None:
+        if self.grasp_cid is not None:
+            p.removeConstraint(self.grasp_cid, physicsClientId=self.client)
+            assert self.held is not None
+            body, link = (self.cabinet, 0) if self.held == "drawer" else (self.ids[self.held], -1)
+            p.setCollisionFilterPair(self.gripper, body, -1, link, 1, physicsClientId=self.client)
+        self.grasp_cid, self.held, self.held_tf = None, None, None
+
+    def _step_physics(self, n: int) -> None:
+        c = self.client
+        mass = S.GRIPPER.mass + (S.MUG.mass if self.held == "mug" else 0.0)
+        lift = (0.0, 0.0, 9.81 * mass)
+        for _ in range(n):
+            p.applyExternalForce(self.gripper, -1, lift, (0, 0, 0), p.LINK_FRAME,
+                                 physicsClientId=c)
+            p.stepSimulation(physicsClientId=c)
+            self.physics_steps += 1
+
+    # --------------------------------------------------------------- beads
+    def _under_tap(self, kind: str) -> bool:
+        (tx, ty), top = TAPS[kind]
+        pos, orn = self._pose("mug")
+        if self.held == "mug" or not K.upright(orn):
+            return False
+        if abs(pos[2] - S.MUG_HEIGHT / 2 - top) > 0.01:
+            return False
+        local = compose(invert((pos, orn)), ((tx, ty, pos[2]), (0.0, 0.0, 0.0, 1.0)))[0]
+        return max(abs(local[0]), abs(local[1])) < S.MUG_INNER - 0.01
+
+    def _dispense(self) -> None:
+        for kind in ("tea", "bean", "coffee"):
+            if self.released[kind] >= S.BEADS_PER_SOURCE or not self._under_tap(kind):
+                continue
+            if kind == "coffee" and self.bead_counts()["coffee_machine"]["bean"] < MIN_BEANS:
+                continue
+            (tx, ty), top = TAPS[kind]
+            z = top + S.MUG_HEIGHT + S.NOZZLE_GAP - S.BEAD_RADIUS - 0.002
+            for i in range(self.released[kind], S.BEADS_PER_SOURCE):
+                r, a = 0.004 * ((i % 3) / 2), 2.4 * i
+                b = self.beads[kind][i]
+                p.resetBasePositionAndOrientation(
+                    b, (tx + r * math.cos(a), ty + r * math.sin(a), z), (0, 0, 0, 1),
+                    physicsClientId=self.client)
+                p.resetBaseVelocity(b, (0, 0, -0.3), (0, 0, 0), physicsClientId=self.client)
+                self.released[kind] = i + 1
+                self._step_physics(12)
+            self._step_physics(90)
+
+    # ------------------------------------------------------------- rendering
+    def _render_rgb(self, width: int, height: int) -> np.ndarray:
+        return render(self.client, CAMERA, width, height)
+
+    # ------------------------------------------------------ privileged access
+    def save_state(self) -> Snapshot:
+        """Snapshot the world (for oracles and tests); restore with :meth:`restore_state`."""
+        sid = p.saveState(physicsClientId=self.client)
+        return Snapshot(sid, self.held, self.held_tf, self.mode, dict(self.released),
+                        self.steps)
+
+    def restore_state(self, snap: Snapshot) -> None:
+        self._release()
+        p.restoreState(stateId=snap.state_id, physicsClientId=self.client)
+        self.mode, self.tilt = snap.mode, 0.0
+        self.released = dict(snap.released)
+        if snap.held is not None:
+            # the grasp constraint is not part of PyBullet's saved state: rebuild it
+            self._attach(snap.held)
+            self.held_tf = snap.held_tf
+        q = self.gripper_pose()
+        self._drive_to(q)
+        self.steps = snap.steps
+        self._version += 1
+
+    def discard_state(self, snap: Snapshot) -> None:
+        p.removeState(snap.state_id, physicsClientId=self.client)
+
+    def info_extra(self) -> dict[str, Any]:
+        return {"held": self.held, "mode": self.mode}
+

@@ -1,0 +1,246 @@
+"""The Kitchen domain is real: feasibility comes from the drawer, the taps, collisions and
+motion plans; beads come from dispensers and the coffee machine under the physics."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pybullet as p
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import daf
+from daf.envs import kitchen_scene as S
+from daf.envs.kitchen import KitchenEnv
+from daf.skills.library import InvalidActionError
+
+OPEN = [0.0, 0.0, 0.03, 0.2]
+TOP = [0.01, 4.5]
+FRONT = [0.01, 0.5]
+POUR = [0.0, 0.04, 2.5]
+
+
+@pytest.fixture
+def env() -> Iterator[KitchenEnv]:
+    e = daf.make("kitchen", task="get-tea")
+    assert isinstance(e, KitchenEnv)
+    yield e
+    e.close()
+
+
+def act(env: KitchenEnv, name: str, native: list[float] | None = None) -> dict:
+    return env.library.action(name, native)
+
+
+def run(env: KitchenEnv, steps: list[tuple[str, list[float]]]) -> None:
+    for name, native in steps:
+        _, _, _, _, info = env.step(act(env, name, native))
+        assert info["feasible"], name
+
+
+FETCH = [("open(drawer)", OPEN), ("grasp(mug)", TOP), ("place(platform)", [0.0, 0.0]),
+         ("grasp(mug)", FRONT)]
+
+
+def test_mug_cannot_be_grasped_while_the_drawer_is_closed(env: KitchenEnv) -> None:
+    for seed in range(2):
+        env.reset(seed=seed)
+        assert env.drawer_opening() == pytest.approx(0.0, abs=1e-3)
+        for gap in (0.005, 0.015, 0.025):
+            for o in (0.5, 1.5, 2.5, 3.5, 4.5):
+                assert not env.is_feasible(act(env, "grasp(mug)", [gap, o]))
+    env.step(act(env, "open(drawer)", OPEN))
+    assert env.drawer_opening() == pytest.approx(0.2, abs=0.01)
+    assert env.is_feasible(act(env, "grasp(mug)", TOP))
+    # the tray's walls leave no room for a side grasp
+    for o in (0.5, 1.5, 2.5, 3.5):
+        assert not env.is_feasible(act(env, "grasp(mug)", [0.01, o]))
+
+
+def test_drawer_pulled_too_little_leaves_the_mug_under_the_cabinet(env: KitchenEnv) -> None:
+    env.reset(seed=0)
+    env.step(act(env, "open(drawer)", [0.0, 0.0, 0.03, 0.05]))
+    assert env.drawer_opening() == pytest.approx(0.05, abs=0.01)
+    assert not env.is_feasible(act(env, "grasp(mug)", TOP))
+
+
+def test_pull_past_the_drawer_travel_is_infeasible(env: KitchenEnv) -> None:
+    env.reset(seed=0)
+    assert not env.is_feasible(act(env, "open(drawer)", [0.0, 0.0, 0.03, 0.3]))
+    assert env.is_feasible(act(env, "open(drawer)", [0.0, 0.0, 0.03, 0.25]))
+
+
+def test_open_that_closes_on_nothing_is_feasible_and_moves_nothing(env: KitchenEnv) -> None:
+    env.reset(seed=0)
+    # palm 5.5 cm above the bar: the fingers end above it
+    _, _, _, _, info = env.step(act(env, "open(drawer)", [0.0, 0.0, 0.06, 0.2]))
+    assert info["feasible"] and env.drawer_opening() == pytest.approx(0.0, abs=1e-3)
+
+
+@pytest.mark.parametrize("skill", ["place(platform)", "place(tea_tap)", "place(bean_tap)",
+                                   "place(machine_platform)", "pour(coffee_machine)"])
+def test_skills_needing_the_mug_in_hand_are_infeasible_with_an_empty_hand(
+    env: KitchenEnv, skill: str
+) -> None:
+    env.reset(seed=0)
+    env.step(act(env, "open(drawer)", OPEN))
+    rng = np.random.default_rng(0)
+    i = env.library.index(skill)
+    for _ in range(4):
+        params = rng.uniform(-1, 1, env.library.max_params).astype(np.float32)
+        assert not env.is_feasible({"skill": i, "params": params})
+
+
+def test_top_grasp_cannot_go_under_a_tap_nor_pour(env: KitchenEnv) -> None:
+    env.reset(seed=0)
+    run(env, FETCH[:2])
+    assert env.held == "mug" and env.mode == "top"
+    for dx in (-0.01, 0.0, 0.01):
+        assert not env.is_feasible(act(env, "place(tea_tap)", [dx, 0.0]))
+    assert not env.is_feasible(act(env, "pour(coffee_machine)", POUR))
+    assert env.is_feasible(act(env, "place(platform)", [0.0, 0.0]))
+
+
+def test_get_tea_chain_fills_the_mug(env: KitchenEnv) -> None:
+    env.reset(seed=1)
+    assert not env.goal_reached("get-tea")
+    run(env, FETCH)
+    assert env.held == "mug" and env.mode == "side"
+    assert not env.goal_reached("get-tea")
+    _, reward, term, _, info = env.step(act(env, "place(tea_tap)", [0.0, 0.0]))
+    assert info["feasible"] and env.held is None
+    assert env.bead_counts()["mug"]["tea"] >= 3
+    assert reward == 1.0 and term
+
+
+def test_mug_beside_the_tap_gets_no_tea(env: KitchenEnv) -> None:
+    env.reset(seed=0)
+    run(env, [*FETCH, ("place(tea_tap)", [0.045, 0.0])])
+    assert env.bead_counts()["mug"]["tea"] == 0
+    assert env.bead_counts()["tea_dispenser"]["tea"] == S.BEADS_PER_SOURCE
+
+
+def test_beans_poured_into_the_machine_yield_coffee(env: KitchenEnv) -> None:
+    env.reset(seed=0, options={"task": "get-coffee"})
+    run(env, [*FETCH, ("place(bean_tap)", [0.0, 0.0])])
+    assert env.bead_counts()["mug"]["bean"] >= 5
+    run(env, [("grasp(mug)", FRONT), ("pour(coffee_machine)", POUR)])
+    assert env.bead_counts()["coffee_machine"]["bean"] >= 5
+    assert not env.goal_reached("get-coffee")
+    _, reward, term, _, _ = env.step(act(env, "place(machine_platform)", [0.0, 0.0]))
+    assert env.bead_counts()["mug"]["coffee"] >= 3 and reward == 1.0 and term
+
+
+def test_machine_without_beans_makes_no_coffee(env: KitchenEnv) -> None:
+    env.reset(seed=0, options={"task": "get-coffee"})
+    run(env, [*FETCH, ("place(machine_platform)", [0.0, 0.0])])
+    assert env.bead_counts()["mug"]["coffee"] == 0
+    assert not env.goal_reached("get-coffee")
+
+
+def test_goal_skills_are_afforded_exactly_when_their_bead_count_holds(env: KitchenEnv) -> None:
+    env.reset(seed=0)
+    lib = env.library
+    zero = np.zeros(lib.max_params, np.float32)
+
+    def afforded() -> set[str]:
+        return {s.name for i, s in enumerate(lib.skills)
+                if s.is_goal and env.is_feasible({"skill": i, "params": zero})}
+
+    mug, _ = env.poses()["mug"]
+    for kind, goal in (("tea", "filled_tea(mug)"), ("coffee", "filled_coffee(mug)")):
+        for n in range(4):
+            env.released[kind] = n
+            for i, b in enumerate(env.beads[kind][:n]):
+                p.resetBasePositionAndOrientation(
+                    b, (mug[0] - 0.015 + 0.015 * i, mug[1], mug[2] - 0.02), (0, 0, 0, 1),
+                    physicsClientId=env.client)
+            assert (goal in afforded()) == (n >= 3)
+        assert env.bead_counts()["mug"][kind] == 3
+
+
+def test_infeasible_attempt_changes_nothing_but_the_step_count(env: KitchenEnv) -> None:
+    obs0, _ = env.reset(seed=0)
+    obs1, reward, term, trunc, info = env.step(act(env, "grasp(mug)", TOP))
+    assert not info["feasible"] and reward == 0.0 and not term and not trunc
+    assert np.array_equal(obs0["state"], obs1["state"]) and env.steps == 1
+
+
+def test_same_seed_and_actions_give_the_same_observations() -> None:
+    runs = []
+    for _ in range(2):
+        e = daf.make("kitchen", task="get-tea")
+        obs, _ = e.reset(seed=5)
+        trace = [obs["state"]]
+        for name, native in [*FETCH, ("place(tea_tap)", [0.01, 0.0])]:
+            obs, *_ = e.step(act(e, name, native))
+            trace.append(obs["state"])
+        runs.append(np.stack(trace))
+        e.close()
+    assert np.array_equal(runs[0], runs[1])
+    assert runs[0][-1][18] >= 3  # tea beads in the mug (state index 18)
+
+
+def test_state_layout_and_reset_ranges(env: KitchenEnv) -> None:
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        s = obs["state"]
+        assert s.shape == (28,) and env.observation_space.contains(obs)
+        drawer, _ = env.poses()["drawer"]
+        assert np.hypot(s[0] - drawer[0], s[1] - drawer[1]) < 0.012
+        assert s[7] == pytest.approx(0.0, abs=1e-3)  # drawer closed
+        # per-object counts: mug, machine, tea dispenser, bean dispenser x (coffee, bean, tea)
+        assert s[16:].tolist() == [0, 0, 0, 10, 0, 0, 0, 0, 10, 0, 10, 0]
+
+
+def test_kitchen_mixture_draws_both_tasks() -> None:
+    e = daf.make("kitchen")
+    tasks = {e.reset(seed=s)[1]["task"] for s in range(12)}
+    assert tasks == {"get-tea", "get-coffee"}
+    assert e.step_budget in (10, 15)
+    e.close()
+
+
+def test_check_env_passes() -> None:
+    e = daf.make("kitchen")
+    check_env(e, skip_render_check=False)
+    e.close()
+
+
+def test_image_observations() -> None:
+    e = daf.make("kitchen", task="get-tea", obs="image")
+    obs, _ = e.reset(seed=0)
+    assert obs["image"].shape == (128, 128, 3) and obs["image"].dtype == np.uint8
+    assert obs["image"].std() > 5 and e.observation_space.contains(obs)
+    e.close()
+
+
+@pytest.mark.parametrize(
+    "action, message",
+    [
+        ({"skill": 99, "params": np.zeros(4, np.float32)}, "out of range"),
+        ({"skill": 0, "params": np.zeros(3, np.float32)}, "shape"),
+        ({"skill": 0, "params": np.full(4, 1.5, np.float32)}, "[-1, 1]"),
+        ({"skill": 0, "params": np.array([0, np.nan, 0, 0], np.float32)}, "NaN"),
+        ({"skill": 0}, "an action is a dict"),
+    ],
+)
+def test_bad_actions_raise_clear_errors(env: KitchenEnv, action: object, message: str) -> None:
+    env.reset(seed=0)
+    state = env._state().copy()
+    with pytest.raises(InvalidActionError) as err:
+        env.step(action)  # type: ignore[arg-type]
+    assert message in str(err.value)
+    assert np.array_equal(state, env._state()) and env.steps == 0
+
+
+def test_unknown_task_raises_and_gym_registration() -> None:
+    import gymnasium as gym
+
+    with pytest.raises(InvalidActionError, match="allowed: get-tea, get-coffee, kitchen"):
+        daf.make("kitchen", task="get-milk")
+    e = gym.make("daf/Kitchen-v0", task="get-tea")
+    obs, info = e.reset(seed=0)
+    assert info["task"] == "get-tea" and obs["state"].shape == (28,)
+    e.close()
