@@ -171,6 +171,7 @@ def test_same_seed_and_actions_give_the_same_observations() -> None:
     runs = []
     for _ in range(2):
         e = daf.make("kitchen", task="get-tea")
+        assert isinstance(e, KitchenEnv)
         obs, _ = e.reset(seed=5)
         trace = [obs["state"]]
         for name, native in [*FETCH, ("place(tea_tap)", [0.01, 0.0])]:
