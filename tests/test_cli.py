@@ -105,3 +105,14 @@ def test_eval_of_a_corrupt_checkpoint_is_one_line(tmp_path: Path,
     assert main(["eval", "--checkpoint", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "corrupt checkpoint" in err[0]
+
+
+def test_rollout_of_the_kitchen_oracle_and_skeleton(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["rollout", "--env", "kitchen", "--task", "get-tea", "--agent", "oracle",
+                 "--episodes", "1", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["success_rate"] == 1.0
+    assert main(["rollout", "--env", "kitchen", "--task", "get-tea", "--agent",
+                 "plan-skeleton", "--episodes", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["episodes"] == 2
+    assert main(["rollout", "--env", "synthetic", "--agent", "oracle"]) == 2
+    assert "no oracle for the synthetic env" in capsys.readouterr().err

@@ -26,7 +26,7 @@ class Rollout:
     """Run a scripted agent (oracle, plan skeleton, random skills) for seeded episodes."""
 
     env: str = "tool-use"
-    """Env domain (tool-use, synthetic)."""
+    """Env domain (tool-use, kitchen, synthetic)."""
     task: str | None = None
     """Task or task mixture; default: the env's default (tool-use: red or blue per episode)."""
     agent: AgentName = "oracle"
@@ -64,20 +64,28 @@ class RandomAgent:
                 "params": self.rng.uniform(-1, 1, self.d).astype(np.float32)}
 
 
-def make_agent(name: str, env_name: str, seed: int) -> Any:
+ORACLES = {"tool-use": ("daf.agents.oracle", "ToolUseOracle"),
+           "kitchen": ("daf.agents.kitchen_oracle", "KitchenOracle")}
+
+
+def make_agent(name: str, env: Any, env_name: str, seed: int) -> Any:
     if name == "random":
         return RandomAgent(seed)
-    if env_name != "tool-use":
-        raise DafError(f"agent {name!r} exists for the tool-use env only; use --agent random")
-    from daf.skills.tool_use import SKELETONS
-
     if name == "oracle":
-        from daf.agents.oracle import ToolUseOracle
+        if env_name not in ORACLES:
+            raise DafError(f"no oracle for the {env_name} env; oracles exist for "
+                           f"{', '.join(ORACLES)}")
+        import importlib
 
-        return ToolUseOracle(seed=seed)
+        module, cls = ORACLES[env_name]
+        return getattr(importlib.import_module(module), cls)(seed=seed)
+    skeletons = getattr(env, "skeletons", None)
+    if not skeletons:
+        raise DafError(f"the {env_name} env publishes no ground-truth skeletons, so it has no "
+                       "plan-skeleton baseline; use --agent random")
     from daf.agents.plan_skeleton import PlanSkeletonAgent
 
-    return PlanSkeletonAgent(SKELETONS, seed=seed)
+    return PlanSkeletonAgent(skeletons, seed=seed)
 
 
 def run_rollout(cmd: Rollout) -> int:
@@ -90,7 +98,7 @@ def run_rollout(cmd: Rollout) -> int:
     if cmd.task is not None:
         kwargs["task"] = cmd.task
     env = daf.make(cmd.env, **kwargs)
-    agent = make_agent(cmd.agent, cmd.env, cmd.seed)
+    agent = make_agent(cmd.agent, env, cmd.env, cmd.seed)
     bar = _progress(cmd.episodes, f"{cmd.agent} on {cmd.env}")
     try:
         summary = run_episodes(env, agent, cmd.episodes, cmd.seed, video=cmd.video,
