@@ -11,36 +11,20 @@ real outcome differs from the simulated one, the oracle searches again from ther
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
+from daf.agents.skeleton_search import SkeletonSearchOracle
 from daf.envs.kitchen import MIN_BEANS, KitchenEnv
-from daf.skills.kitchen import SKELETONS
 
 
-class KitchenOracle:
-    name = "oracle"
+class KitchenOracle(SkeletonSearchOracle):
+    env_type = KitchenEnv
+    domain = "kitchen"
 
     def __init__(self, seed: int = 0, candidates: int = 4, max_trials: int = 40) -> None:
-        self.rng = np.random.default_rng(seed)
-        self.candidates = candidates
-        self.max_trials = max_trials
-        self.env: KitchenEnv | None = None
-        self._skeleton: tuple[str, ...] = ()
-        self._plan: list[dict[str, Any]] = []
-        self._k = 0
-        self._trials = 0
+        super().__init__(seed, candidates, max_trials)
 
-    def reset(self, env: Any, obs: dict[str, Any], info: dict[str, Any]) -> None:
-        if not isinstance(env, KitchenEnv):
-            raise TypeError("KitchenOracle needs the kitchen env (privileged access)")
-        self.env = env
-        self._skeleton = SKELETONS[info["task"]]
-        self._k = 0
-        self._plan = []
-
-    def _propose(self, k: int) -> np.ndarray:
+    def propose(self, k: int) -> np.ndarray:
         """Native parameters for skeleton step k, from the oracle's proposal boxes."""
         r, name = self.rng, self._skeleton[k]
         if name == "open(drawer)":
@@ -56,7 +40,7 @@ class KitchenOracle:
                              r.uniform(2.3, 2.9)])
         return np.zeros(0)
 
-    def _progress(self, k: int) -> bool:
+    def progress(self, k: int) -> bool:
         """Whether skeleton step k had the effect the skeleton needs."""
         assert self.env is not None
         env, name = self.env, self._skeleton[k]
@@ -71,44 +55,3 @@ class KitchenOracle:
         if name.startswith("pour"):
             return env.bead_counts()["coffee_machine"]["bean"] >= MIN_BEANS
         return True
-
-    def _search(self, k: int) -> list[dict[str, Any]] | None:
-        assert self.env is not None
-        env, lib = self.env, self.env.library
-        if k == len(self._skeleton) - 1:
-            return [] if env.goal_reached(env.task) else None
-        skill = lib.index(self._skeleton[k])
-        for _ in range(self.candidates):
-            if self._trials >= self.max_trials:
-                return None
-            action = {"skill": skill, "params": lib.from_native(skill, self._propose(k))}
-            if not env.is_feasible(action):
-                continue
-            self._trials += 1
-            snap = env.save_state()
-            env.step(action)
-            rest = self._search(k + 1) if self._progress(k) else None
-            env.restore_state(snap)
-            env.discard_state(snap)
-            if rest is not None:
-                return [action, *rest]
-        return None
-
-    def act(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
-        assert self.env is not None
-        lib = self.env.library
-        if self._k > 0 and not self._progress(self._k - 1):
-            self._k -= 1  # the last step did not do what the search saw: redo it
-            self._plan = []
-        if not self._plan:
-            self._trials = 0
-            found = self._search(self._k)
-            if not found:
-                k = min(self._k, len(self._skeleton) - 1)
-                skill = lib.index(self._skeleton[k])
-                self._k += 1
-                return {"skill": skill, "params": lib.from_native(skill, self._propose(k))}
-            self._plan = found
-        action = self._plan.pop(0)
-        self._k += 1
-        return action
