@@ -26,6 +26,7 @@ coffee). Image observation: RGB from a fixed camera.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -37,6 +38,7 @@ from daf.envs.base import SkillEnv
 from daf.sim.articulated import build_prismatic_body, build_sphere
 from daf.sim.bodies import build_body
 from daf.sim.camera import Camera, render
+from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
 from daf.sim.transforms import Transform, compose, invert, quat_yaw
 from daf.skills import kitchen as K
@@ -101,8 +103,9 @@ class KitchenEnv(SkillEnv):
                              self._park_pos(k, i)) for i in range(S.BEADS_PER_SOURCE)]
         self.released = {kind: 0 for kind in self.beads}
         self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
-        self.drive = p.createConstraint(self.gripper, -1, -1, -1, p.JOINT_FIXED, (0, 0, 0),
-                                        (0, 0, 0), tuple(HOME[:3]), physicsClientId=c)
+        home = ((float(HOME[0]), float(HOME[1]), float(HOME[2])), (0.0, 0.0, 0.0, 1.0))
+        self.hand = DrivenGripper(c, self.gripper, S.GRIPPER.mass, home, DT)
+        self.hand.on_step = self._on_step
         specs = {n: spec for n, (spec, _) in placed.items()}
         specs.update(cabinet=S.CABINET, drawer=S.DRAWER, mug=S.MUG)
         self.world = K.KitchenWorld(specs, margin=0.001)
@@ -115,11 +118,13 @@ class KitchenEnv(SkillEnv):
         self._yaw = 0.0
         self.held: str | None = None
         self.held_tf: Transform | None = None
-        self.grasp_cid: int | None = None
         self._plan_cache: tuple[tuple[int, bytes, int], list[K.KitchenMotion] | None] | None
         self._plan_cache = None
         self._version = 0
-        self.physics_steps = 0
+        self.frame_sink: Callable[[np.ndarray], None] | None = None
+        """If set, receives an RGB frame every ``frame_every`` physics steps (for videos)."""
+        self.frame_every = 12
+        self.frame_size = 256
 
     @classmethod
     def _build_library(cls) -> SkillLibrary:
@@ -257,17 +262,7 @@ class KitchenEnv(SkillEnv):
     def _run(self, motion: K.KitchenMotion) -> None:
         if isinstance(motion, Move):
             radius = self.world.grippers[self.mode][2] + 0.1
-            for a, b in zip(motion.waypoints[:-1], motion.waypoints[1:], strict=True):
-                turn = float(np.remainder(b[3] - a[3] + np.pi, 2 * np.pi) - np.pi)
-                length = float(np.linalg.norm(b[:3] - a[:3])) + radius * abs(turn)
-                n = max(1, int(np.ceil(length / (motion.speed * DT))))
-                for i in range(1, n + 1):
-                    s = i / n
-                    q = a + s * (b - a)
-                    q[3] = a[3] + s * turn
-                    self._drive_to(q)
-                    self._step_physics(1)
-            self._step_physics(8)
+            self.hand.follow(motion.waypoints, motion.speed, radius, self._drive_to)
         elif isinstance(motion, K.Wrist):
             q = self.gripper_pose()
             start = K.wrist_quat(self.mode, float(q[3]))
@@ -302,8 +297,7 @@ class KitchenEnv(SkillEnv):
         return np.array([*pos, self._yaw])
 
     def _drive(self, pos: Any, orn: Any) -> None:
-        p.changeConstraint(self.drive, tuple(pos), jointChildFrameOrientation=orn,
-                           maxForce=400, physicsClientId=self.client)
+        self.hand.drive_to(pos, orn)
 
     def _drive_to(self, q: np.ndarray) -> None:
         self._yaw = float(q[3])
@@ -314,44 +308,35 @@ class KitchenEnv(SkillEnv):
         p.resetBasePositionAndOrientation(self.gripper, tuple(q[:3]), orn,
                                           physicsClientId=self.client)
         p.resetBaseVelocity(self.gripper, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
-        self._drive_to(q)
+        self._drive_to(q)  # with the current tilt, as before a skill
 
     def _live_tf(self) -> Transform:
         pos, orn = p.getBasePositionAndOrientation(self.gripper, physicsClientId=self.client)
         return (tuple(pos), tuple(orn))  # type: ignore[return-value]
 
     def _attach(self, name: str) -> None:
-        c = self.client
         body, link = (self.cabinet, 0) if name == "drawer" else (self.ids[name], -1)
         rel = compose(invert(self._live_tf()), self._pose(name))
-        cid = p.createConstraint(self.gripper, -1, body, link, p.JOINT_FIXED, (0, 0, 0),
-                                 rel[0], (0, 0, 0), parentFrameOrientation=rel[1],
-                                 physicsClientId=c)
-        p.changeConstraint(cid, maxForce=2000, physicsClientId=c)
-        p.setCollisionFilterPair(self.gripper, body, -1, link, 0, physicsClientId=c)
-        self.grasp_cid = cid
+        self.hand.attach(body, link, rel, S.MUG.mass if name == "mug" else 0.0)
         self.held = name
         q = self.gripper_pose()
         yaw_tf: Transform = ((float(q[0]), float(q[1]), float(q[2])), K.yaw_quat(float(q[3])))
         self.held_tf = compose(invert(yaw_tf), self._pose(name))
 
     def _release(self) -> None:
-        if self.grasp_cid is not None:
-            p.removeConstraint(self.grasp_cid, physicsClientId=self.client)
-            assert self.held is not None
-            body, link = (self.cabinet, 0) if self.held == "drawer" else (self.ids[self.held], -1)
-            p.setCollisionFilterPair(self.gripper, body, -1, link, 1, physicsClientId=self.client)
-        self.grasp_cid, self.held, self.held_tf = None, None, None
+        self.hand.release()
+        self.held, self.held_tf = None, None
 
     def _step_physics(self, n: int) -> None:
-        c = self.client
-        mass = S.GRIPPER.mass + (S.MUG.mass if self.held == "mug" else 0.0)
-        lift = (0.0, 0.0, 9.81 * mass)
-        for _ in range(n):
-            p.applyExternalForce(self.gripper, -1, lift, (0, 0, 0), p.LINK_FRAME,
-                                 physicsClientId=c)
-            p.stepSimulation(physicsClientId=c)
-            self.physics_steps += 1
+        self.hand.step(n)
+
+    @property
+    def physics_steps(self) -> int:
+        return self.hand.steps
+
+    def _on_step(self, steps: int) -> None:
+        if self.frame_sink is not None and steps % self.frame_every == 0:
+            self.frame_sink(self._render_rgb(self.frame_size, self.frame_size))
 
     # --------------------------------------------------------------- beads
     def _under_tap(self, kind: str) -> bool:

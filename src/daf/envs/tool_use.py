@@ -26,6 +26,7 @@ from daf.envs.base import SkillEnv
 from daf.sim.bodies import build_body
 from daf.sim.camera import Camera, render
 from daf.sim.collision import CollisionWorld
+from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
 from daf.sim.transforms import Transform, compose, invert, pose_to_transform, transform_to_pose
 from daf.skills import tool_use as K
@@ -77,10 +78,8 @@ class ToolUseEnv(SkillEnv):
                                           (0, 0, 0, 1), physicsClientId=c)
         build_body(c, S.WALL_MARKER, (S.WALL_X, 0.0, 0.0006))
         self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
-        tf = pose_to_transform(HOME)
-        self.drive = p.createConstraint(self.gripper, -1, -1, -1, p.JOINT_FIXED, (0, 0, 0),
-                                        (0, 0, 0), tf[0], childFrameOrientation=tf[1],
-                                        physicsClientId=c)
+        self.hand = DrivenGripper(c, self.gripper, S.GRIPPER.mass, pose_to_transform(HOME), DT)
+        self.hand.on_step = self._on_step
         self.world = CollisionWorld(specs, S.GRIPPER, margin=0.001)
         for name in ("table", "pipe", "target"):
             self.world.sync({name: self._pose(name)})
@@ -88,14 +87,12 @@ class ToolUseEnv(SkillEnv):
         self.planner = MotionPlanner(motion or MotionConfig())
         self.held: str | None = None
         self.held_tf: Transform | None = None
-        self.grasp_cid: int | None = None
         self._plan_cache: tuple[tuple[int, bytes, int], list[Motion] | None] | None = None
         self._version = 0
         self.frame_sink: Callable[[np.ndarray], None] | None = None
         """If set, receives an RGB frame every ``frame_every`` physics steps (for videos)."""
         self.frame_every = 12
         self.frame_size = 256
-        self.physics_steps = 0
         self._masses = {s.name: s.mass for s in (S.TOOL, S.CUBE1, S.CUBE2)}
 
     @classmethod
@@ -193,17 +190,7 @@ class ToolUseEnv(SkillEnv):
     def _run(self, motion: Motion) -> None:
         if isinstance(motion, Move):
             radius = self.world.reach(self.held, self.held_tf)
-            for a, b in zip(motion.waypoints[:-1], motion.waypoints[1:], strict=True):
-                length = float(np.linalg.norm(b[:3] - a[:3])) + radius * abs(
-                    float(np.remainder(b[3] - a[3] + np.pi, 2 * np.pi) - np.pi))
-                n = max(1, int(np.ceil(length / (motion.speed * DT))))
-                for i in range(1, n + 1):
-                    s = i / n
-                    q = a + s * (b - a)
-                    q[3] = a[3] + s * (np.remainder(b[3] - a[3] + np.pi, 2 * np.pi) - np.pi)
-                    self._drive_to(q)
-                    self._step_physics(1)
-            self._step_physics(8)
+            self.hand.follow(motion.waypoints, motion.speed, radius, self._drive_to)
         elif isinstance(motion, Close):
             q = self.gripper_pose()
             self.world.sync({n: self._pose(n) for n in S.MOVABLE})
@@ -216,47 +203,32 @@ class ToolUseEnv(SkillEnv):
             self._step_physics(motion.steps)
 
     def _drive_to(self, q: np.ndarray) -> None:
-        tf = pose_to_transform(q)
-        p.changeConstraint(self.drive, tf[0], jointChildFrameOrientation=tf[1], maxForce=400,
-                           physicsClientId=self.client)
+        self.hand.drive_to(*pose_to_transform(q))
 
     def _set_gripper(self, q: np.ndarray) -> None:
-        tf = pose_to_transform(q)
-        p.resetBasePositionAndOrientation(self.gripper, tf[0], tf[1], physicsClientId=self.client)
-        p.resetBaseVelocity(self.gripper, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
-        self._drive_to(q)
+        self.hand.reset_to(*pose_to_transform(q))
 
-    def _attach(self, name: str) -> None:
-        c = self.client
-        g_tf = pose_to_transform(self.gripper_pose())
-        rel = compose(invert(g_tf), self._pose(name))
-        self.grasp_cid = p.createConstraint(
-            self.gripper, -1, self.ids[name], -1, p.JOINT_FIXED, (0, 0, 0), rel[0], (0, 0, 0),
-            parentFrameOrientation=rel[1], physicsClientId=c)
-        p.changeConstraint(self.grasp_cid, maxForce=2000, physicsClientId=c)
-        p.setCollisionFilterPair(self.gripper, self.ids[name], -1, -1, 0, physicsClientId=c)
+    def _attach(self, name: str, rel: Transform | None = None) -> None:
+        """Hold ``name`` where it is now (or at ``rel`` in the gripper frame, on restore)."""
+        if rel is None:
+            rel = compose(invert(pose_to_transform(self.gripper_pose())), self._pose(name))
+        self.hand.attach(self.ids[name], -1, rel, self._masses[name])
         self.held, self.held_tf = name, rel
 
     def _release(self) -> None:
-        if self.grasp_cid is not None:
-            p.removeConstraint(self.grasp_cid, physicsClientId=self.client)
-            assert self.held is not None
-            p.setCollisionFilterPair(self.gripper, self.ids[self.held], -1, -1, 1,
-                                     physicsClientId=self.client)
-        self.grasp_cid, self.held, self.held_tf = None, None, None
+        self.hand.release()
+        self.held, self.held_tf = None, None
 
     def _step_physics(self, n: int) -> None:
-        c = self.client
-        mass = S.GRIPPER.mass + (self._masses[self.held] if self.held else 0.0)
-        lift = (0.0, 0.0, 9.81 * mass)
-        for _ in range(n):
-            # gravity compensation of the gripper and what it holds
-            p.applyExternalForce(self.gripper, -1, lift, (0, 0, 0), p.LINK_FRAME,
-                                 physicsClientId=c)
-            p.stepSimulation(physicsClientId=c)
-            self.physics_steps += 1
-            if self.frame_sink is not None and self.physics_steps % self.frame_every == 0:
-                self.frame_sink(self._render_rgb(self.frame_size, self.frame_size))
+        self.hand.step(n)
+
+    @property
+    def physics_steps(self) -> int:
+        return self.hand.steps
+
+    def _on_step(self, steps: int) -> None:
+        if self.frame_sink is not None and steps % self.frame_every == 0:
+            self.frame_sink(self._render_rgb(self.frame_size, self.frame_size))
 
     # ------------------------------------------------------------- rendering
     def _render_rgb(self, width: int, height: int) -> np.ndarray:
@@ -290,17 +262,7 @@ class ToolUseEnv(SkillEnv):
         p.restoreState(stateId=snap.state_id, physicsClientId=self.client)
         if snap.held is not None:
             # the grasp constraint is not part of PyBullet's saved state: rebuild it
-            self.held = None
-            rel = snap.held_tf
-            assert rel is not None
-            c = self.client
-            self.grasp_cid = p.createConstraint(
-                self.gripper, -1, self.ids[snap.held], -1, p.JOINT_FIXED, (0, 0, 0), rel[0],
-                (0, 0, 0), parentFrameOrientation=rel[1], physicsClientId=c)
-            p.changeConstraint(self.grasp_cid, maxForce=2000, physicsClientId=c)
-            p.setCollisionFilterPair(self.gripper, self.ids[snap.held], -1, -1, 0,
-                                     physicsClientId=c)
-            self.held, self.held_tf = snap.held, rel
+            self._attach(snap.held, snap.held_tf)
         self._drive_to(self.gripper_pose())
         self.steps = snap.steps
         self._version += 1
