@@ -26,7 +26,6 @@ coffee). Image observation: RGB from a fixed camera.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -34,7 +33,7 @@ import numpy as np
 import pybullet as p
 
 from daf.envs import kitchen_scene as S
-from daf.envs.base import SkillEnv
+from daf.envs.physical import PhysicalSkillEnv
 from daf.sim.articulated import build_prismatic_body, build_sphere
 from daf.sim.bodies import build_body
 from daf.sim.camera import Camera, render
@@ -68,12 +67,13 @@ class Snapshot:
     steps: int = 0
 
 
-class KitchenEnv(SkillEnv):
+class KitchenEnv(PhysicalSkillEnv):
     """Gymnasium env of the Kitchen domain (see the module docstring)."""
 
     task_mixtures: ClassVar[dict[str, tuple[str, ...]]] = {"kitchen": ("get-tea", "get-coffee")}
     default_budgets: ClassVar[dict[str, int]] = {"get-tea": 10, "get-coffee": 15}
     skeletons: ClassVar[dict[str, tuple[str, ...]]] = K.SKELETONS
+    skill_planners = K.PLANNERS
 
     def __init__(self, task: str = "kitchen", obs: str = "state",
                  step_budget: int | None = None, image_size: int = 128,
@@ -104,8 +104,7 @@ class KitchenEnv(SkillEnv):
         self.released = {kind: 0 for kind in self.beads}
         self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
         home = ((float(HOME[0]), float(HOME[1]), float(HOME[2])), (0.0, 0.0, 0.0, 1.0))
-        self.hand = DrivenGripper(c, self.gripper, S.GRIPPER.mass, home, DT)
-        self.hand.on_step = self._on_step
+        self._init_physics(c, DrivenGripper(c, self.gripper, S.GRIPPER.mass, home, DT))
         specs = {n: spec for n, (spec, _) in placed.items()}
         specs.update(cabinet=S.CABINET, drawer=S.DRAWER, mug=S.MUG)
         self.world = K.KitchenWorld(specs, margin=0.001)
@@ -116,15 +115,6 @@ class KitchenEnv(SkillEnv):
         self.mode = "top"
         self.tilt = 0.0
         self._yaw = 0.0
-        self.held: str | None = None
-        self.held_tf: Transform | None = None
-        self._plan_cache: tuple[tuple[int, bytes, int], list[K.KitchenMotion] | None] | None
-        self._plan_cache = None
-        self._version = 0
-        self.frame_sink: Callable[[np.ndarray], None] | None = None
-        """If set, receives an RGB frame every ``frame_every`` physics steps (for videos)."""
-        self.frame_every = 12
-        self.frame_size = 256
 
     @classmethod
     def _build_library(cls) -> SkillLibrary:
@@ -232,15 +222,6 @@ class KitchenEnv(SkillEnv):
                               drawer_q=self.drawer_opening(), world=self.world,
                               planner=self.planner)
 
-    def _plan(self, skill: int, native: np.ndarray) -> list[K.KitchenMotion] | None:
-        key = (skill, np.asarray(native, dtype=np.float64).tobytes(), self._version)
-        if self._plan_cache is not None and self._plan_cache[0] == key:
-            return self._plan_cache[1]
-        spec = self.library.skills[skill]
-        plan = K.PLANNERS[spec.skill_type](self._context(), spec.obj, native)
-        self._plan_cache = (key, plan)
-        return plan
-
     def _feasible(self, skill: int, native: np.ndarray) -> bool:
         spec = self.library.skills[skill]
         if spec.is_goal:
@@ -323,21 +304,6 @@ class KitchenEnv(SkillEnv):
         yaw_tf: Transform = ((float(q[0]), float(q[1]), float(q[2])), K.yaw_quat(float(q[3])))
         self.held_tf = compose(invert(yaw_tf), self._pose(name))
 
-    def _release(self) -> None:
-        self.hand.release()
-        self.held, self.held_tf = None, None
-
-    def _step_physics(self, n: int) -> None:
-        self.hand.step(n)
-
-    @property
-    def physics_steps(self) -> int:
-        return self.hand.steps
-
-    def _on_step(self, steps: int) -> None:
-        if self.frame_sink is not None and steps % self.frame_every == 0:
-            self.frame_sink(self._render_rgb(self.frame_size, self.frame_size))
-
     # --------------------------------------------------------------- beads
     def _under_tap(self, kind: str) -> bool:
         (tx, ty), top = TAPS[kind]
@@ -392,9 +358,6 @@ class KitchenEnv(SkillEnv):
         self._drive_to(q)
         self.steps = snap.steps
         self._version += 1
-
-    def discard_state(self, snap: Snapshot) -> None:
-        p.removeState(snap.state_id, physicsClientId=self.client)
 
     def info_extra(self) -> dict[str, Any]:
         return {"held": self.held, "mode": self.mode}

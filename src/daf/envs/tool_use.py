@@ -14,7 +14,6 @@ a one-hot of what is held (nothing, tool, cube1, cube2).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -22,7 +21,7 @@ import numpy as np
 import pybullet as p
 
 from daf.envs import tool_use_scene as S
-from daf.envs.base import SkillEnv
+from daf.envs.physical import PhysicalSkillEnv
 from daf.sim.bodies import build_body
 from daf.sim.camera import Camera, render
 from daf.sim.collision import CollisionWorld
@@ -49,12 +48,13 @@ class Snapshot:
     steps: int
 
 
-class ToolUseEnv(SkillEnv):
+class ToolUseEnv(PhysicalSkillEnv):
     """Gymnasium env of the Tool-Use domain (see the module docstring)."""
 
     task_mixtures: ClassVar[dict[str, tuple[str, ...]]] = {"tool-use": ("red", "blue")}
     default_budgets: ClassVar[dict[str, int]] = {"red": 10, "blue": 10, "stack": 15}
     skeletons: ClassVar[dict[str, tuple[str, ...]]] = K.SKELETONS
+    skill_planners = K.PLANNERS
     """Ground-truth skeletons (for the oracle, the plan-skeleton baseline and config checks)."""
 
     def __init__(self, task: str = "tool-use", obs: str = "state",
@@ -78,21 +78,13 @@ class ToolUseEnv(SkillEnv):
                                           (0, 0, 0, 1), physicsClientId=c)
         build_body(c, S.WALL_MARKER, (S.WALL_X, 0.0, 0.0006))
         self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
-        self.hand = DrivenGripper(c, self.gripper, S.GRIPPER.mass, pose_to_transform(HOME), DT)
-        self.hand.on_step = self._on_step
+        self._init_physics(c, DrivenGripper(c, self.gripper, S.GRIPPER.mass,
+                                            pose_to_transform(HOME), DT))
         self.world = CollisionWorld(specs, S.GRIPPER, margin=0.001)
         for name in ("table", "pipe", "target"):
             self.world.sync({name: self._pose(name)})
         self.sensor = self.world.add_sensor(S.GRASP_REGION)
         self.planner = MotionPlanner(motion or MotionConfig())
-        self.held: str | None = None
-        self.held_tf: Transform | None = None
-        self._plan_cache: tuple[tuple[int, bytes, int], list[Motion] | None] | None = None
-        self._version = 0
-        self.frame_sink: Callable[[np.ndarray], None] | None = None
-        """If set, receives an RGB frame every ``frame_every`` physics steps (for videos)."""
-        self.frame_every = 12
-        self.frame_size = 256
         self._masses = {s.name: s.mass for s in (S.TOOL, S.CUBE1, S.CUBE2)}
 
     @classmethod
@@ -162,15 +154,6 @@ class ToolUseEnv(SkillEnv):
             grasped_at=lambda q: self.world.overlapping(self.sensor, q, S.MOVABLE),
         )
 
-    def _plan(self, skill: int, native: np.ndarray) -> list[Motion] | None:
-        key = (skill, np.asarray(native, dtype=np.float64).tobytes(), self._version)
-        if self._plan_cache is not None and self._plan_cache[0] == key:
-            return self._plan_cache[1]
-        spec = self.library.skills[skill]
-        plan = K.PLANNERS[spec.skill_type](self._context(), spec.obj, native)
-        self._plan_cache = (key, plan)
-        return plan
-
     def _feasible(self, skill: int, native: np.ndarray) -> bool:
         spec = self.library.skills[skill]
         if spec.is_goal:
@@ -215,21 +198,6 @@ class ToolUseEnv(SkillEnv):
         self.hand.attach(self.ids[name], -1, rel, self._masses[name])
         self.held, self.held_tf = name, rel
 
-    def _release(self) -> None:
-        self.hand.release()
-        self.held, self.held_tf = None, None
-
-    def _step_physics(self, n: int) -> None:
-        self.hand.step(n)
-
-    @property
-    def physics_steps(self) -> int:
-        return self.hand.steps
-
-    def _on_step(self, steps: int) -> None:
-        if self.frame_sink is not None and steps % self.frame_every == 0:
-            self.frame_sink(self._render_rgb(self.frame_size, self.frame_size))
-
     # ------------------------------------------------------------- rendering
     def _render_rgb(self, width: int, height: int) -> np.ndarray:
         return render(self.client, CAMERA, width, height)
@@ -266,9 +234,6 @@ class ToolUseEnv(SkillEnv):
         self._drive_to(self.gripper_pose())
         self.steps = snap.steps
         self._version += 1
-
-    def discard_state(self, snap: Snapshot) -> None:
-        p.removeState(snap.state_id, physicsClientId=self.client)
 
     def info_extra(self) -> dict[str, Any]:
         return {"held": self.held}

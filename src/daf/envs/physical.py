@@ -1,0 +1,77 @@
+"""What the PyBullet domains share: a driven gripper, skills planned before they execute.
+
+A :class:`PhysicalSkillEnv` decides a skill's affordance by planning it (a motion plan in
+the domain's collision world, or ``None``) and executes the same plan physically; the plan of
+the last query is cached, so ``step`` after ``is_feasible`` (or the step's own check) does not
+plan twice. Domains fill in ``_context`` (what a skill planner may look at) and
+``skill_planners`` (skill type -> planner function).
+"""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from collections.abc import Callable, Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+import pybullet as p
+
+from daf.envs.base import SkillEnv
+from daf.sim.gripper import DrivenGripper
+from daf.sim.transforms import Transform
+
+SkillPlanner = Callable[[Any, str, np.ndarray], Any]
+"""(context, object name, native theta) -> a list of motions, or None if infeasible."""
+
+
+class PhysicalSkillEnv(SkillEnv):
+    """Base of the PyBullet domains (Tool-Use, Kitchen)."""
+
+    skill_planners: ClassVar[Mapping[str, SkillPlanner]] = {}
+
+    def _init_physics(self, client: int, hand: DrivenGripper) -> None:
+        """Call once the gripper exists."""
+        self.client = client
+        self.hand = hand
+        hand.on_step = self._on_step
+        self.held: str | None = None
+        self.held_tf: Transform | None = None
+        self._plan_cache: tuple[tuple[int, bytes, int], Any] | None = None
+        self._version = 0
+        """Bumped whenever the world changes, so a cached plan is never reused stale."""
+        self.frame_sink: Callable[[np.ndarray], None] | None = None
+        """If set, receives an RGB frame every ``frame_every`` physics steps (for videos)."""
+        self.frame_every = 12
+        self.frame_size = 256
+
+    @abstractmethod
+    def _context(self) -> Any:
+        """What a skill planner may look at (synced collision world, poses, what is held)."""
+
+    def _plan(self, skill: int, native: np.ndarray) -> Any:
+        key = (skill, np.asarray(native, dtype=np.float64).tobytes(), self._version)
+        if self._plan_cache is not None and self._plan_cache[0] == key:
+            return self._plan_cache[1]
+        spec = self.library.skills[skill]
+        plan = self.skill_planners[spec.skill_type](self._context(), spec.obj, native)
+        self._plan_cache = (key, plan)
+        return plan
+
+    def _release(self) -> None:
+        self.hand.release()
+        self.held, self.held_tf = None, None
+
+    def _step_physics(self, n: int) -> None:
+        self.hand.step(n)
+
+    @property
+    def physics_steps(self) -> int:
+        return self.hand.steps
+
+    def _on_step(self, steps: int) -> None:
+        if self.frame_sink is not None and steps % self.frame_every == 0:
+            self.frame_sink(self._render_rgb(self.frame_size, self.frame_size))
+
+    def discard_state(self, snap: Any) -> None:
+        """Free a snapshot taken with ``save_state``."""
+        p.removeState(snap.state_id, physicsClientId=self.client)
