@@ -58,7 +58,7 @@ def test_grasp_in_empty_air_is_feasible_and_holds_nothing(tool_env: ToolUseEnv) 
     before = tool_env.poses()
     _, _, _, _, info = tool_env.step(act(tool_env, "grasp(tool)", [0.1, -0.15, 0.04]))
     assert info["feasible"]
-    assert tool_env.held is None
+    assert tool_env.held is None and info["held"] is None
     after = tool_env.poses()
     for name in S.MOVABLE:
         assert np.allclose(before[name][0], after[name][0], atol=1e-3)
@@ -112,7 +112,7 @@ def test_hook_drags_the_red_cube_across_the_wall(tool_env: ToolUseEnv) -> None:
     for seed in range(2):
         tool_env.reset(seed=seed)
         _, _, _, _, info = tool_env.step(act(tool_env, "grasp(tool)", GOOD_HOOK_GRASP))
-        assert info["feasible"] and tool_env.held == "tool"
+        assert info["feasible"] and tool_env.held == "tool" and info["held"] == "tool"
         x0 = tool_env.poses()["cube1"][0][0]
         _, _, _, _, info = tool_env.step(act(tool_env, "hook(cube1)", [-0.06, 0.0, 0.35, 0.0]))
         assert info["feasible"]

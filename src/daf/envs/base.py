@@ -164,7 +164,11 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     def _info(self, feasible: bool, success: bool = False) -> dict[str, Any]:
         return {"feasible": bool(feasible), "success": bool(success), "task": self.task,
-                "steps": self.steps}
+                "steps": self.steps, **self.info_extra()}
+
+    def info_extra(self) -> dict[str, Any]:
+        """Domain-specific entries of ``info`` (e.g. what the gripper holds)."""
+        return {}
 
     # ------------------------------------------------------------------- hooks
     @classmethod
