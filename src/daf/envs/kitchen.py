@@ -120,13 +120,6 @@ class KitchenEnv(PhysicalSkillEnv):
     def _build_library(cls) -> SkillLibrary:
         return K.build_library()
 
-    def close(self) -> None:
-        if getattr(self, "client", -1) >= 0:
-            p.disconnect(physicsClientId=self.client)
-            self.client = -1
-            self.world.close()
-        super().close()
-
     @staticmethod
     def _park_pos(k: int, i: int) -> tuple[float, float, float]:
         return (S.PARK[0] + 0.05 * i, S.PARK[1] + 0.1 * k, S.PARK[2] + S.BEAD_RADIUS + 1e-4)

@@ -28,6 +28,8 @@ class PhysicalSkillEnv(SkillEnv):
     """Base of the PyBullet domains (Tool-Use, Kitchen)."""
 
     skill_planners: ClassVar[Mapping[str, SkillPlanner]] = {}
+    world: Any
+    """The domain's collision world (queries only; closed with the env)."""
 
     def _init_physics(self, client: int, hand: DrivenGripper) -> None:
         """Call once the gripper exists."""
@@ -43,6 +45,14 @@ class PhysicalSkillEnv(SkillEnv):
         """If set, receives an RGB frame every ``frame_every`` physics steps (for videos)."""
         self.frame_every = 12
         self.frame_size = 256
+
+    def close(self) -> None:
+        """Disconnect the simulation and the collision world (safe to call twice)."""
+        if getattr(self, "client", -1) >= 0:
+            p.disconnect(physicsClientId=self.client)
+            self.client = -1
+            self.world.close()
+        super().close()
 
     @abstractmethod
     def _context(self) -> Any:

@@ -91,13 +91,6 @@ class ToolUseEnv(PhysicalSkillEnv):
     def _build_library(cls) -> SkillLibrary:
         return K.build_library()
 
-    def close(self) -> None:
-        if getattr(self, "client", -1) >= 0:
-            p.disconnect(physicsClientId=self.client)
-            self.client = -1
-            self.world.close()
-        super().close()
-
     # ------------------------------------------------------------------ state
     def _pose(self, name: str) -> Transform:
         pos, orn = p.getBasePositionAndOrientation(self.ids[name], physicsClientId=self.client)
