@@ -41,7 +41,7 @@ from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
 from daf.sim.transforms import Transform, compose, invert, quat_yaw
 from daf.skills import kitchen as K
-from daf.skills.library import SkillLibrary
+from daf.skills.library import SkillLibrary, SkillSpec
 from daf.skills.motions import Move, Release, Settle
 
 DT = 1.0 / 240.0
@@ -215,22 +215,12 @@ class KitchenEnv(PhysicalSkillEnv):
                               drawer_q=self.drawer_opening(), world=self.world,
                               planner=self.planner)
 
-    def _feasible(self, skill: int, native: np.ndarray) -> bool:
-        spec = self.library.skills[skill]
-        if spec.is_goal:
-            kind = "tea" if spec.skill_type == "filled_tea" else "coffee"
-            return self.bead_counts()["mug"][kind] >= K.FILLED
-        return self._plan(skill, native) is not None
+    def _goal_holds(self, spec: SkillSpec) -> bool:
+        kind = "tea" if spec.skill_type == "filled_tea" else "coffee"
+        return self.bead_counts()["mug"][kind] >= K.FILLED
 
-    def _execute(self, skill: int, native: np.ndarray) -> None:
-        if self.library.skills[skill].is_goal:
-            return
-        plan = self._plan(skill, native)
-        assert plan is not None, "_execute is only called on feasible skills"
-        for motion in plan:
-            self._run(motion)
+    def _after_execute(self) -> None:
         self._dispense()
-        self._version += 1
 
     # ------------------------------------------------------------- execution
     def _run(self, motion: K.KitchenMotion) -> None:

@@ -19,6 +19,7 @@ import pybullet as p
 from daf.envs.base import SkillEnv
 from daf.sim.gripper import DrivenGripper
 from daf.sim.transforms import Transform
+from daf.skills.library import SkillSpec
 
 SkillPlanner = Callable[[Any, str, np.ndarray], Any]
 """(context, object name, native theta) -> a list of motions, or None if infeasible."""
@@ -66,6 +67,33 @@ class PhysicalSkillEnv(SkillEnv):
         plan = self.skill_planners[spec.skill_type](self._context(), spec.obj, native)
         self._plan_cache = (key, plan)
         return plan
+
+    @abstractmethod
+    def _goal_holds(self, spec: SkillSpec) -> bool:
+        """Affordance of a goal skill: whether the current state is in its goal set."""
+
+    @abstractmethod
+    def _run(self, motion: Any) -> None:
+        """Execute one motion of a skill's plan physically."""
+
+    def _after_execute(self) -> None:
+        """What the world does after a skill (e.g. dispensers releasing beads)."""
+
+    def _feasible(self, skill: int, native: np.ndarray) -> bool:
+        spec = self.library.skills[skill]
+        if spec.is_goal:
+            return self._goal_holds(spec)
+        return self._plan(skill, native) is not None
+
+    def _execute(self, skill: int, native: np.ndarray) -> None:
+        if self.library.skills[skill].is_goal:
+            return  # goal skills are no-ops
+        plan = self._plan(skill, native)
+        assert plan is not None, "_execute is only called on feasible skills"
+        for motion in plan:
+            self._run(motion)
+        self._after_execute()
+        self._version += 1
 
     def _release(self) -> None:
         self.hand.release()

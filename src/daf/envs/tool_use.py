@@ -29,7 +29,7 @@ from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
 from daf.sim.transforms import Transform, compose, invert, pose_to_transform, transform_to_pose
 from daf.skills import tool_use as K
-from daf.skills.library import SkillLibrary
+from daf.skills.library import SkillLibrary, SkillSpec
 from daf.skills.motions import Close, Motion, Move, Release, Settle
 
 DT = 1.0 / 240.0
@@ -147,20 +147,8 @@ class ToolUseEnv(PhysicalSkillEnv):
             grasped_at=lambda q: self.world.overlapping(self.sensor, q, S.MOVABLE),
         )
 
-    def _feasible(self, skill: int, native: np.ndarray) -> bool:
-        spec = self.library.skills[skill]
-        if spec.is_goal:
-            return K.goal_holds(spec, self.poses(), self.held)
-        return self._plan(skill, native) is not None
-
-    def _execute(self, skill: int, native: np.ndarray) -> None:
-        if self.library.skills[skill].is_goal:
-            return
-        plan = self._plan(skill, native)
-        assert plan is not None, "_execute is only called on feasible skills"
-        for motion in plan:
-            self._run(motion)
-        self._version += 1
+    def _goal_holds(self, spec: SkillSpec) -> bool:
+        return K.goal_holds(spec, self.poses(), self.held)
 
     # ------------------------------------------------------------- execution
     def _run(self, motion: Motion) -> None:
