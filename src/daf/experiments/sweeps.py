@@ -22,8 +22,8 @@ import os
 import shutil
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, replace
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +42,14 @@ class Experiment:
     description: str = ""
     snapshot_episodes: tuple[int, ...] = (200, 400, 1000)
     """Collected-episode counts whose nearest seed-0 model snapshots are kept in results."""
+    budgets: dict[str, int] = field(default_factory=dict)
+    """Per-method episode budgets that differ from ``episodes``."""
+    sources: dict[str, str] = field(default_factory=dict)
+    """Fine-tuning: method -> the method whose final model of the same seed initialises it
+    (``RunConfig.init_from``); a run starts only after its source run has finished."""
+
+    def budget(self, method: str) -> int:
+        return self.budgets.get(method, self.episodes)
 
 
 EXPERIMENTS: dict[str, Experiment] = {
@@ -54,6 +62,14 @@ EXPERIMENTS: dict[str, Experiment] = {
                   "gc-planet": "stack-gcplanet"}, episodes=1500,
         snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack (the paper's Fig. 3, right plot)"),
+    "kitchen-transfer": Experiment(
+        "kitchen-transfer", {"get-tea": "kitchen-tea-features",
+                             "scratch": "kitchen-coffee-features",
+                             "finetune": "kitchen-coffee-finetune"},
+        episodes=900, budgets={"get-tea": 600, "finetune": 300},
+        sources={"finetune": "get-tea"}, snapshot_episodes=(300, 600, 900),
+        description="get-coffee from scratch vs fine-tuned from get-tea, on the hand-defined "
+                    "features (the paper's Fig. 6)"),
     "synthetic": Experiment(
         "synthetic", {"daf": "synthetic-fast"}, seeds=(0, 1), episodes=200,
         description="the lock-chain env; a smoke test of the sweep machinery"),
@@ -72,7 +88,8 @@ def run_name(method: str, seed: int) -> str:
     return f"{method}-seed{seed}"
 
 
-def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str) -> dict[str, object]:
+def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str,
+               init_from: str | None = None) -> dict[str, object]:
     """Worker: start, resume or skip one run; returns what it reached."""
     from daf.training import preset, resume, train
     from daf.training.checkpoint import CHECKPOINT_DIR, CONFIG_FILE, LATEST
@@ -85,7 +102,8 @@ def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str) -> dict
         if folder.exists():  # a run that died before its first checkpoint: start over
             shutil.rmtree(folder)
         cfg = preset(preset_name)
-        cfg = replace(cfg, seed=seed, loop=replace(cfg.loop, total_episodes=episodes))
+        cfg = replace(cfg, seed=seed, loop=replace(cfg.loop, total_episodes=episodes),
+                      init_from=init_from if init_from is not None else cfg.init_from)
         summary = train(cfg, folder)
     return {"run_dir": run_dir, "episodes": summary.episodes,
             "wall_s": time.perf_counter() - start}
@@ -104,27 +122,54 @@ def run_experiment(
                        f"{', '.join(exp.methods)}")
     if workers < 1:
         raise DafError(f"--workers must be at least 1, got {workers}")
-    budget = episodes or exp.episodes
-    jobs = [(exp.methods[m], s, budget, str(runs_root / exp.name / run_name(m, s)))
-            for m in chosen for s in (seeds or exp.seeds)]
+    missing = [f"{m} (needs {exp.sources[m]})" for m in chosen
+               if m in exp.sources and exp.sources[m] not in chosen
+               and not _finished(runs_root / exp.name, exp.sources[m], seeds or exp.seeds,
+                                 episodes or exp.budget(exp.sources[m]))]
+    if missing:
+        raise DafError(f"fine-tuned methods need their source runs: {', '.join(missing)}; "
+                       "add the source to --methods")
+
+    def job(method: str, seed: int) -> tuple[str, int, int, str, str | None]:
+        source = exp.sources.get(method)
+        init = (str(runs_root / exp.name / run_name(source, seed)) if source else None)
+        return (exp.methods[method], seed, episodes or exp.budget(method),
+                str(runs_root / exp.name / run_name(method, seed)), init)
+
+    pending = [(m, s) for m in chosen for s in (seeds or exp.seeds)]
+    done: set[tuple[str, int]] = set()
     wall: dict[str, float] = {}
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(_train_one, *job): job for job in jobs}
-        for fut in as_completed(futures):
-            res = fut.result()
-            name = Path(str(res["run_dir"])).name
-            wall[name] = float(res["wall_s"])  # type: ignore[arg-type]
-            collect_logs(Path(str(res["run_dir"])), results_root / exp.name / "logs" / name)
-            method, seed = name.rsplit("-seed", 1)
-            if seed == "0":
-                collect_snapshots(Path(str(res["run_dir"])),
-                                  results_root / exp.name / "snapshots" / method,
-                                  exp.snapshot_episodes)
-            _record_wall(results_root / exp.name, {name: wall[name]})
-            write_summary(results_root / exp.name)
-            print(f"{exp.name}/{name}: {res['episodes']} episodes, {wall[name]:.0f} s",
-                  flush=True)
+        running: dict[Future[dict[str, object]], tuple[str, int]] = {}
+        while pending or running:
+            for m, s in list(pending):
+                source = exp.sources.get(m)
+                if source is None or source not in chosen or (source, s) in done:
+                    running[pool.submit(_train_one, *job(m, s))] = (m, s)
+                    pending.remove((m, s))
+            finished, _ = wait(running, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                done.add(running.pop(fut))
+                res = fut.result()
+                name = Path(str(res["run_dir"])).name
+                wall[name] = float(res["wall_s"])  # type: ignore[arg-type]
+                collect_logs(Path(str(res["run_dir"])), results_root / exp.name / "logs" / name)
+                method, seed = name.rsplit("-seed", 1)
+                if seed == "0":
+                    collect_snapshots(Path(str(res["run_dir"])),
+                                      results_root / exp.name / "snapshots" / method,
+                                      exp.snapshot_episodes)
+                _record_wall(results_root / exp.name, {name: wall[name]})
+                write_summary(results_root / exp.name)
+                print(f"{exp.name}/{name}: {res['episodes']} episodes, {wall[name]:.0f} s",
+                      flush=True)
     return write_summary(results_root / exp.name)
+
+
+def _finished(exp_dir: Path, method: str, seeds: Sequence[int], budget: int) -> bool:
+    """Whether every seed of ``method`` has saved its model at ``budget`` episodes."""
+    return all((exp_dir / run_name(method, s) / "checkpoints" / f"model_{budget:06d}.pt")
+               .is_file() for s in seeds)
 
 
 def collect_logs(run_dir: Path, dest: Path) -> None:

@@ -209,3 +209,17 @@ def load_policy(path: Path) -> PolicyFile:
         )
     except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
         raise CheckpointError(f"corrupt checkpoint {path}: bad or missing field {err}") from None
+
+
+def model_source(path: Path) -> Path:
+    """The model file named by ``path``: the file itself, or for a run folder its latest
+    model snapshot (``checkpoints/model_<episodes>.pt`` with the most episodes)."""
+    if path.is_file():
+        return path
+    if path.is_dir():
+        snaps = sorted((path / CHECKPOINT_DIR).glob("model_*.pt"))
+        if snaps:
+            return snaps[-1]
+        raise CheckpointError(f"{path} holds no model snapshot {CHECKPOINT_DIR}/model_*.pt; "
+                              "pass a run folder written by daf train or a model file")
+    raise CheckpointError(f"init_from {path} does not exist; pass a model file or a run folder")

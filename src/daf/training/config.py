@@ -99,6 +99,11 @@ class RunConfig:
     loop: LoopConfig = field(default_factory=LoopConfig)
     seed: int = 0
     """Seed of every random number generator of the run."""
+    init_from: str | None = None
+    """Fine-tuning: a model file (``checkpoints/model_*.pt``, ``latest.pt`` or a shipped
+    policy) or a run folder (its latest model snapshot) whose weights initialise the model
+    before the seed episodes; the library, observation shape and model config must match.
+    The optimizer, replay buffer and counters start fresh."""
     method: Literal["daf", "gc-planet"] = "daf"
     """What is learned and planned with: "daf" (f_A trained on affordance labels, plans
     scored by predicted completion probability) or "gc-planet" (the paper's baseline: a
@@ -183,6 +188,8 @@ def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
             kwargs[key] = int(value)
         elif key == "method":
             kwargs[key] = str(value)
+        elif key == "init_from":
+            kwargs[key] = None if value is None else str(value)
         elif key in sections:
             cls = sections[key]
             allowed = {f.name for f in dataclasses.fields(cls)}
@@ -193,5 +200,5 @@ def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
             kwargs[key] = cls(**value)
         else:
             raise ConfigError(f"unknown config section {key!r}; allowed: "
-                              f"{', '.join([*sections, 'seed', 'method'])}")
+                              f"{', '.join([*sections, 'seed', 'init_from', 'method'])}")
     return RunConfig(**kwargs)

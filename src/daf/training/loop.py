@@ -54,6 +54,8 @@ from daf.training.checkpoint import (
     capture_rng,
     latest_checkpoint,
     load_checkpoint,
+    load_policy,
+    model_source,
     restore_rng,
     save_checkpoint,
     save_policy,
@@ -117,6 +119,20 @@ class Trainer:
         self.counters = _counters()
         self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
+
+    def init_weights(self, path: Path) -> None:
+        """Fine-tuning: start from the weights of another run's model (``cfg.init_from``)."""
+        source = model_source(path)
+        policy = load_policy(source)
+        if policy.library.describe() != self.library.describe():
+            raise ConfigError(f"init_from {source} was trained on a different skill library")
+        if policy.obs_shape != self.obs_shape:
+            raise ConfigError(f"init_from {source} reads observations of shape "
+                              f"{policy.obs_shape}, this env gives {self.obs_shape}")
+        if policy.config.model != self.cfg.model:
+            raise ConfigError(f"init_from {source} has a different model config; "
+                              "fine-tuning needs the same model section")
+        self.model.load_state_dict(policy.model)
 
     # ------------------------------------------------------------ checkpoints
     @property
@@ -286,6 +302,8 @@ def train(cfg: RunConfig, run_dir: Path, stop_after: int | None = None) -> Train
     if (run_dir / CONFIG_FILE).exists():
         raise ConfigError(f"run folder {run_dir} already holds a run; resume it or pick a new one")
     trainer = Trainer(cfg, run_dir)
+    if cfg.init_from is not None:  # a resumed run has these weights in its checkpoint
+        trainer.init_weights(Path(cfg.init_from))
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / CONFIG_FILE).write_text(json.dumps(config_to_dict(cfg), indent=2) + "\n")
     return trainer.run(stop_after=stop_after)

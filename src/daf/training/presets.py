@@ -42,6 +42,27 @@ _STACK = replace(
 )
 
 
+# Kitchen on the hand-defined features (object poses and bead counts), the setting of the
+# paper's transfer experiment (Fig. 6). H = 9 covers the 9-step get-coffee skeleton.
+_KITCHEN_TEA = replace(
+    _TOOL_USE,
+    env=EnvConfig(domain="kitchen", task="get-tea"),
+    loop=replace(_TOOL_USE_LOOP, total_episodes=600),
+)
+_KITCHEN_COFFEE = replace(
+    _KITCHEN_TEA, env=EnvConfig(domain="kitchen", task="get-coffee"),
+    loop=replace(_TOOL_USE_LOOP, total_episodes=900),
+)
+# Fine-tuning from a get-tea model: the model already knows the shared skills, so the
+# 300-episode budget starts with 20 feasible-walk episodes (enough for the first updates)
+# instead of 200, and is evaluated every 50 episodes. ``init_from`` is set by the
+# experiment (or ``daf train --config.init-from RUN_DIR``).
+_KITCHEN_COFFEE_FINETUNE = replace(
+    _KITCHEN_COFFEE,
+    loop=replace(_KITCHEN_COFFEE.loop, seed_episodes=20, total_episodes=300, eval_every=50),
+)
+
+
 def _mlp(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, dynamics="mlp"))
 
@@ -77,6 +98,9 @@ PRESETS: dict[str, RunConfig] = {
     "stack-mlp": _mlp(_STACK),
     "tool-use-gcplanet": _gc_planet(_TOOL_USE),
     "stack-gcplanet": _gc_planet(_STACK),
+    "kitchen-tea-features": _KITCHEN_TEA,
+    "kitchen-coffee-features": _KITCHEN_COFFEE,
+    "kitchen-coffee-finetune": _KITCHEN_COFFEE_FINETUNE,
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
