@@ -37,3 +37,25 @@ def test_unknown_experiment_is_one_line(capsys: pytest.CaptureFixture[str]) -> N
     assert main(["experiment", "fig9"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "unknown experiment 'fig9'; allowed:" in err[0]
+
+
+def test_fine_tuned_method_starts_from_its_source_run(tmp_path: Path,
+                                                      monkeypatch: pytest.MonkeyPatch,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    exp = sweeps.Experiment("ft", {"src": "synthetic-fast", "ft": "synthetic-fast"},
+                            seeds=(0,), episodes=110, budgets={"ft": 105},
+                            sources={"ft": "src"})
+    monkeypatch.setitem(sweeps.EXPERIMENTS, "ft", exp)
+    runs, results = tmp_path / "runs", tmp_path / "results"
+    base = ["experiment", "ft", "--runs", str(runs), "--results", str(results)]
+    # the fine-tuned run alone, before its source exists: one-line error, nothing written
+    assert main([*base, "--methods", "ft"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "need their source runs: ft (needs src)" in err[0]
+    assert not (runs / "ft" / "ft-seed0").exists()
+    assert main([*base, "--workers", "2"]) == 0
+    cfg = json.loads((runs / "ft" / "ft-seed0" / "config.json").read_text())
+    assert cfg["init_from"] == str(runs / "ft" / "src-seed0")
+    summary = json.loads((results / "ft" / "summary.json").read_text())
+    assert summary["src"]["chain"][-1]["episodes"] == 110
+    assert summary["ft"]["chain"][-1]["episodes"] == 105

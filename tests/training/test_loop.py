@@ -120,3 +120,37 @@ def test_synthetic_preset_learns_to_succeed(tmp_path: Path) -> None:
     summary = train(preset("synthetic-fast"), tmp_path / "run")
     assert summary.last_eval is not None
     assert summary.last_eval.success["chain"] >= 0.9
+
+
+def test_init_from_starts_from_the_source_weights(tmp_path: Path) -> None:
+    from daf.training.checkpoint import load_policy
+    from daf.training.loop import Trainer
+
+    src = tmp_path / "src"
+    train(tiny(), src)
+    snap = load_policy(src / "checkpoints" / "model_000030.pt")
+    ft_cfg = replace(tiny(), init_from=str(src), seed=5)
+    trainer = Trainer(ft_cfg, tmp_path / "ft")
+    fresh = {k: v.clone() for k, v in trainer.model.state_dict().items()}
+    trainer.init_weights(src)
+    loaded = trainer.model.state_dict()
+    assert all(torch.equal(loaded[k], snap.model[k]) for k in snap.model)
+    assert not all(torch.equal(fresh[k], snap.model[k]) for k in snap.model)
+    # a full fine-tuning run records where it started and trains on from there
+    summary = train(ft_cfg, tmp_path / "ft")
+    assert summary.episodes == 30
+    assert load_checkpoint(tmp_path / "ft" / "checkpoints" / "latest.pt").config.init_from \
+        == str(src)
+
+
+def test_init_from_rejects_missing_and_mismatched_sources(tmp_path: Path) -> None:
+    with pytest.raises(CheckpointError, match="does not exist"):
+        train(replace(tiny(), init_from=str(tmp_path / "nowhere")), tmp_path / "a")
+    src = tmp_path / "src"
+    train(tiny(), src)
+    wider = replace(tiny(), init_from=str(src),
+                    model=replace(tiny().model, hidden_dim=tiny().model.hidden_dim * 2))
+    with pytest.raises(ValueError, match="different model config") as err:
+        train(wider, tmp_path / "b")
+    assert len(str(err.value).splitlines()) == 1
+    assert not (tmp_path / "b").exists()
