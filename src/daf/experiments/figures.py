@@ -20,15 +20,19 @@ REFERENCE_AGENTS = {
 """Reference agent -> (legend label, line style, colour)."""
 
 PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-PlaNet",
-                "plan-skeleton": "plan skeleton", "oracle": "oracle"}
+                "plan-skeleton": "plan skeleton", "oracle": "oracle",
+                "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
+                "finetune": "DAF fine-tuned from get-tea"}
 
 
 def reference_success(agents: Path, task: str) -> dict[str, tuple[float, int]]:
-    """{agent: (success rate, episodes)} of the scripted agents measured on ``task``."""
+    """{agent: (success rate, episodes)} of the scripted agents measured on ``task``
+    (files ``<agent>_<task>.json``, or ``<domain>_<agent>_<task>.json``)."""
     out = {}
     for agent in REFERENCE_AGENTS:
-        path = agents / f"{agent}_{task}.json"
-        if path.is_file():
+        found = sorted(agents.glob(f"*{agent}_{task}.json"))
+        if found:
+            path = found[0]
             d = json.loads(path.read_text())
             rate = d.get("success_by_task", {}).get(task, d["success_rate"])
             out[agent] = (float(rate), int(d["episodes"]))
