@@ -94,9 +94,22 @@ class CollisionWorld:
 
         Distances above ``cap`` are reported as ``cap`` (a smaller cap is a faster query).
         """
+        return self.transform_clearance(pose_to_transform(q), held, held_tf, ignore, cap)
+
+    def transform_clearance(
+        self,
+        tf: Transform,
+        held: str | None = None,
+        held_tf: Transform | None = None,
+        ignore: Iterable[str] = (),
+        cap: float = _CAP,
+        stop_at: float | None = None,
+    ) -> float:
+        """:meth:`clearance` for the gripper at an arbitrary transform ``tf`` (any wrist
+        orientation). With ``stop_at``, returns as soon as a distance <= ``stop_at`` is seen
+        (enough to know a margin is violated)."""
         self.checks += 1
         c = self.client
-        tf = pose_to_transform(q)
         p.resetBasePositionAndOrientation(self.gripper, tf[0], tf[1], physicsClientId=c)
         moving = [self.gripper]
         if held is not None and held_tf is not None:
@@ -112,6 +125,8 @@ class CollisionWorld:
                 pts = p.getClosestPoints(m, body, cap, physicsClientId=c)
                 if pts:
                     best = min(best, min(pt[8] for pt in pts))
+                    if stop_at is not None and best <= stop_at:
+                        return best
         return best
 
     def pose_free(self, q: np.ndarray, held: str | None = None,

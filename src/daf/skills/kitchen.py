@@ -169,23 +169,9 @@ class KitchenWorld(CollisionWorld):
                        ignore: Iterable[str] = ()) -> bool:
         """Whether the gripper (current mode) at an arbitrary transform, with what it holds,
         keeps the margin to everything else."""
-        self.checks += 1
-        c, cap = self.client, 2 * self.margin
-        p.resetBasePositionAndOrientation(self.gripper, tf[0], tf[1], physicsClientId=c)
-        moving = [self.gripper]
-        if held is not None and held_tf is not None:
-            pos, orn = compose(tf, held_tf)
-            p.resetBasePositionAndOrientation(self.ids[held], pos, orn, physicsClientId=c)
-            moving.append(self.ids[held])
-        skip = set(ignore) | ({held} if held else set())
-        for name, body in self.ids.items():
-            if name in skip:
-                continue
-            for m in moving:
-                pts = p.getClosestPoints(m, body, cap, physicsClientId=c)
-                if pts and min(pt[8] for pt in pts) <= self.margin:
-                    return False
-        return True
+        clear = self.transform_clearance(tf, held, held_tf, ignore, cap=2 * self.margin,
+                                         stop_at=self.margin)
+        return clear > self.margin
 
 
 def build_library() -> SkillLibrary:
