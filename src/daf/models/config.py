@@ -7,16 +7,24 @@ from typing import Literal
 
 from daf.models.errors import ModelConfigError
 
-ENCODERS = ("mlp",)
+ENCODERS = ("mlp", "resnet")
 DYNAMICS = ("recurrent", "mlp")
+CONV_STRIDES = (1, 2)
+
+
+def conv_out(size: int, kernel: int, stride: int) -> int:
+    """Output length of a convolution with padding ``kernel // 2`` along one axis."""
+    return (size + 2 * (kernel // 2) - kernel) // stride + 1
 
 
 @dataclass(frozen=True)
 class ModelConfig:
     """Sizes and variants of the latent affordance model."""
 
-    encoder: Literal["mlp"] = "mlp"
-    """Observation encoder f_enc: "mlp" for state vectors (an image encoder plugs in here)."""
+    encoder: Literal["mlp", "resnet"] = "mlp"
+    """Observation encoder f_enc: "mlp" for state vectors, "resnet" for RGB images
+    ``(H, W, 3)`` (a small ResNet, spatial softmax and an MLP; see
+    :class:`~daf.models.encoder.ResNetEncoder`)."""
     latent_dim: int = 64
     """Size D of the latent state z."""
     hidden_dim: int = 256
@@ -31,6 +39,27 @@ class ModelConfig:
     reward_head: bool = False
     """Also build a task-conditioned reward head (for the GC-PlaNet baseline; unused by DAF)."""
 
+    # ------------------------------------------------ image encoder ("resnet")
+    conv_channels: tuple[int, ...] = (16, 32, 32)
+    """Output channels of each ResNet stage (the stem conv outputs the first entry)."""
+    conv_strides: tuple[int, ...] = (2, 1, 1)
+    """Stride (1 or 2) of the first residual block of each stage; one entry per stage."""
+    blocks_per_stage: int = 1
+    """Residual blocks (two 3x3 convs each) per stage."""
+    stem_kernel: int = 5
+    """Kernel size of the first (stem) conv, at least ``stem_stride``."""
+    stem_stride: int = 4
+    """Stride of the stem conv (128x128 frames: 4, then stage strides 2, 1, 1 give 16x16)."""
+    keypoint_temperature: float = 1.0
+    """Initial temperature of the spatial softmax (learned during training)."""
+
+    def __post_init__(self) -> None:
+        # configs read back from JSON carry lists where tuples were written
+        for name in ("conv_channels", "conv_strides"):
+            value = getattr(self, name)
+            if isinstance(value, list):
+                object.__setattr__(self, name, tuple(value))
+
     def validate(self) -> None:
         """Raise :class:`ModelConfigError` naming the first bad field."""
         if self.encoder not in ENCODERS:
@@ -41,7 +70,58 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.dynamics={self.dynamics!r} is unknown; allowed: {', '.join(DYNAMICS)}"
             )
-        for name in ("latent_dim", "hidden_dim", "num_layers", "rnn_dim"):
+        for name in ("latent_dim", "hidden_dim", "num_layers", "rnn_dim", "blocks_per_stage",
+                     "stem_kernel", "stem_stride"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            if not _positive_int(value):
                 raise ModelConfigError(f"model.{name} must be a positive int, got {value!r}")
+        channels, strides = self.conv_channels, self.conv_strides
+        if (not isinstance(channels, tuple) or not channels
+                or not all(_positive_int(c) for c in channels)):
+            raise ModelConfigError(
+                f"model.conv_channels must be a non-empty tuple of positive ints, "
+                f"got {channels!r}")
+        if (not isinstance(strides, tuple) or len(strides) != len(channels)
+                or not all(not isinstance(s, bool) and s in CONV_STRIDES for s in strides)):
+            raise ModelConfigError(
+                f"model.conv_strides must be a tuple of {len(channels)} entries (one per "
+                f"conv_channels stage), each 1 or 2, got {strides!r}")
+        if self.stem_kernel < self.stem_stride:
+            raise ModelConfigError(
+                f"model.stem_kernel={self.stem_kernel} must be >= model.stem_stride="
+                f"{self.stem_stride} (a smaller kernel skips pixels)")
+        t = self.keypoint_temperature
+        if isinstance(t, bool) or not isinstance(t, int | float) or not t > 0:
+            raise ModelConfigError(f"model.keypoint_temperature must be a number > 0, got {t!r}")
+
+    def feature_size(self, height: int, width: int) -> tuple[int, int]:
+        """Spatial size of the last ResNet feature map for ``height`` x ``width`` frames."""
+        h = conv_out(height, self.stem_kernel, self.stem_stride)
+        w = conv_out(width, self.stem_kernel, self.stem_stride)
+        for s in self.conv_strides:
+            h, w = conv_out(h, 3, s), conv_out(w, 3, s)
+        return h, w
+
+    def check_obs_shape(self, obs_shape: tuple[int, ...]) -> None:
+        """Raise :class:`ModelConfigError` if ``encoder`` cannot read observations of
+        ``obs_shape`` (state vectors ``(N,)`` need "mlp", images ``(H, W, 3)`` "resnet")."""
+        shape = tuple(obs_shape)
+        if self.encoder == "mlp" and len(shape) != 1:
+            raise ModelConfigError(
+                f"model.encoder='mlp' needs a state vector observation, got shape {shape}; "
+                f"use model.encoder='resnet' for images")
+        if self.encoder == "resnet":
+            if len(shape) != 3 or shape[-1] != 3:
+                raise ModelConfigError(
+                    f"model.encoder='resnet' needs an RGB image observation (H, W, 3), "
+                    f"got shape {shape}; use model.encoder='mlp' for state vectors")
+            h, w = self.feature_size(shape[0], shape[1])
+            if min(h, w) < 2:
+                raise ModelConfigError(
+                    f"model.conv_strides={self.conv_strides} with stem_stride="
+                    f"{self.stem_stride} shrink {shape[0]}x{shape[1]} images to {h}x{w}; "
+                    f"the spatial softmax needs at least 2x2")
+
+
+def _positive_int(value: object) -> bool:
+    return not isinstance(value, bool) and isinstance(value, int) and value >= 1

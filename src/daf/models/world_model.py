@@ -131,3 +131,14 @@ def obs_array(obs: dict[str, object]) -> np.ndarray:
     """The observation array the encoder reads: ``obs["state"]`` or else ``obs["image"]``."""
     key = "state" if "state" in obs else "image"
     return np.asarray(obs[key])
+
+
+def obs_tensor(obs: np.ndarray | torch.Tensor) -> torch.Tensor:
+    """Observations as the tensor f_enc reads: uint8 frames stay uint8 (the image encoder
+    scales them itself, so no 4x larger float32 copy is made), anything else is float32."""
+    if isinstance(obs, torch.Tensor):
+        return obs if obs.dtype == torch.uint8 else obs.to(torch.float32)
+    arr = np.asarray(obs)
+    if arr.dtype == np.uint8:
+        return torch.as_tensor(arr)
+    return torch.as_tensor(arr, dtype=torch.float32)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from daf.models.world_model import LatentModel, obs_array
+from daf.models.world_model import LatentModel, obs_array, obs_tensor
 from daf.skills.library import SkillLibrary
 
 
@@ -42,7 +42,7 @@ class AffordanceExplorer:
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         m = self.samples_per_skill
         skill = int(torch.randint(self.num_skills, (1,), generator=self.generator))
-        x = torch.as_tensor(obs_array(dict(obs)), dtype=torch.float32).unsqueeze(0)
+        x = obs_tensor(obs_array(dict(obs))).unsqueeze(0)  # uint8 frames stay uint8
         z = self.model.encode(x).expand(m, -1)  # (M, D)
         skills = torch.full((m,), skill, dtype=torch.long)  # (M,)
         u = torch.rand(m, self.max_params, generator=self.generator)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
-from daf.models.world_model import RewardModel
+from daf.models.world_model import RewardModel, obs_tensor
 from daf.planning.config import PlannerConfig
 from daf.planning.shooting import Plan, SkillSampler
 from daf.skills.library import SkillLibrary
@@ -97,7 +97,7 @@ class ReturnPlanner(SkillSampler):
 
     def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
         """The plan of highest predicted return for the task whose goal skill is ``goal``."""
-        x = torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0)  # (1, *obs)
+        x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
         samples = self.sample_returns(x, self.task_of(goal), generator)
         returns = samples.returns  # (N,)
         row = int(torch.argmax(returns))

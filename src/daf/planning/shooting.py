@@ -31,7 +31,7 @@ import numpy as np
 import torch
 from torch.nn import functional as F
 
-from daf.models.world_model import LatentModel
+from daf.models.world_model import LatentModel, obs_tensor
 from daf.planning.config import PlannerConfig
 from daf.skills.library import SkillLibrary
 
@@ -162,7 +162,7 @@ class ShootingPlanner(SkillSampler):
 
     def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
         """The best goal-directed plan from observation ``obs`` for goal skill ``goal``."""
-        x = torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0)  # (1, *obs)
+        x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
         samples = self.sample(x, goal, generator)
         n = self.cfg.num_samples
         lengths = torch.arange(1, self.cfg.horizon + 1, dtype=torch.float32)[:, None]  # (H, 1)

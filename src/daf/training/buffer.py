@@ -8,6 +8,13 @@ short episodes (and the last steps of long ones) still give windows.
 Each row also records the task index of its episode (``task``), which the task-conditioned
 reward model of GC-PlaNet needs; buffers saved before this field existed load with task -1
 ("unknown"), which the reward loss masks out.
+
+Observation dtype. Image frames are stored as they arrive, uint8 (one byte per channel,
+4x less than float32: ~49 kB per 128x128 RGB row instead of ~197 kB); every other
+observation (state vectors) is stored as float32, as before. The storage dtype is fixed by
+``obs_dtype`` or, if that is None, by the first episodes added (uint8 if their obs are
+uint8, else float32) or the arrays loaded from a checkpoint. Batches carry obs in the
+storage dtype; the image encoder converts uint8 to float itself.
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import DTypeLike
 
 
 @dataclass(frozen=True)
@@ -22,7 +30,7 @@ class Episode:
     """One episode: T attempted skills, the observation before each, and the outcomes."""
 
     obs: np.ndarray
-    """``(T, *obs_shape)`` o_t observed before attempting skill t."""
+    """``(T, *obs_shape)`` o_t observed before attempting skill t (uint8 frames or float32)."""
     skills: np.ndarray
     """``(T,)`` int64 pi_t."""
     params: np.ndarray
@@ -45,7 +53,7 @@ class Batch:
     """B windows of length H for overshooting."""
 
     obs: np.ndarray
-    """``(B, *obs_shape)`` o_1 of each window."""
+    """``(B, *obs_shape)`` o_1 of each window, in the buffer's ``obs_dtype``."""
     skills: np.ndarray
     """``(B, H)`` int64."""
     params: np.ndarray
@@ -59,16 +67,31 @@ class Batch:
 
 
 _FIELDS = ("obs", "skills", "params", "feasible", "episode", "task")
+OBS_DTYPES = (np.dtype(np.uint8), np.dtype(np.float32))
+
+
+def storage_dtype(obs: np.ndarray) -> np.dtype:
+    """How observations like ``obs`` are stored: uint8 stays uint8, the rest is float32."""
+    return np.dtype(np.uint8) if obs.dtype == np.uint8 else np.dtype(np.float32)
 
 
 class ReplayBuffer:
-    """Episodes in flat arrays; FIFO eviction of whole episodes beyond ``capacity`` steps."""
+    """Episodes in flat arrays; FIFO eviction of whole episodes beyond ``capacity`` steps.
 
-    def __init__(self, obs_shape: tuple[int, ...], max_params: int, capacity: int) -> None:
+    ``obs_dtype`` (uint8 or float32) fixes how observations are stored; None (the default)
+    takes it from the first episodes added or the arrays loaded.
+    """
+
+    def __init__(self, obs_shape: tuple[int, ...], max_params: int, capacity: int,
+                 obs_dtype: DTypeLike | None = None) -> None:
         self.obs_shape = obs_shape
         self.max_params = max_params
         self.capacity = capacity
-        self.obs = np.zeros((0, *obs_shape), dtype=np.float32)
+        self._fixed_dtype = obs_dtype is not None
+        dtype = np.dtype(np.float32 if obs_dtype is None else obs_dtype)
+        if dtype not in OBS_DTYPES:
+            raise ValueError(f"obs_dtype must be uint8 or float32, got {dtype}")
+        self.obs = np.zeros((0, *obs_shape), dtype=dtype)
         self.skills = np.zeros(0, dtype=np.int64)
         self.params = np.zeros((0, max_params), dtype=np.float32)
         self.feasible = np.zeros(0, dtype=np.float32)
@@ -80,12 +103,27 @@ class ReplayBuffer:
     def __len__(self) -> int:
         return int(self.skills.shape[0])
 
+    @property
+    def obs_dtype(self) -> np.dtype:
+        """The dtype observations are stored (and sampled) in."""
+        return self.obs.dtype
+
+    def _settle_dtype(self, dtype: np.dtype) -> None:
+        """Take ``dtype`` as the storage dtype if none is fixed yet and nothing is stored."""
+        if not self._fixed_dtype and len(self) == 0 and dtype != self.obs.dtype:
+            self.obs = np.zeros((0, *self.obs_shape), dtype=dtype)
+
     def add(self, episodes: list[Episode]) -> None:
         """Append episodes, then evict the oldest whole episodes beyond capacity."""
         if not episodes:
             return
+        self._settle_dtype(storage_dtype(np.asarray(episodes[0].obs)))
+        dtype = self.obs.dtype
+        if dtype == np.uint8 and any(np.asarray(e.obs).dtype != np.uint8 for e in episodes):
+            raise ValueError("this replay buffer stores uint8 frames; got an episode whose obs "
+                             "are not uint8")
         ids = [np.full(len(e), self.num_episodes + i, np.int64) for i, e in enumerate(episodes)]
-        self.obs = np.concatenate([self.obs, *(e.obs.astype(np.float32) for e in episodes)])
+        self.obs = np.concatenate([self.obs, *(np.asarray(e.obs, dtype) for e in episodes)])
         self.skills = np.concatenate([self.skills, *(e.skills for e in episodes)])
         self.params = np.concatenate([self.params, *(e.params for e in episodes)])
         self.feasible = np.concatenate([self.feasible, *(e.feasible for e in episodes)])
@@ -130,7 +168,10 @@ class ReplayBuffer:
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         """Restore from :meth:`state_arrays`; raises ValueError on mismatched shapes.
 
-        Arrays saved before ``task`` existed load with task -1 (unknown) on every row.
+        Arrays saved before ``task`` existed load with task -1 (unknown) on every row. The
+        obs keep their saved dtype if it is uint8 (else become float32; buffers saved
+        before uint8 storage hold float32), unless ``obs_dtype`` was given, in which case
+        they are converted to it (float32 to uint8 only if the values are whole 0..255).
         """
         n = len(arrays["skills"])
         if "task" not in arrays:
@@ -147,6 +188,13 @@ class ReplayBuffer:
             if tuple(arrays[name].shape) != shape:
                 raise ValueError(f"buffer array {name!r} has shape {arrays[name].shape}, "
                                  f"expected {shape}")
+        obs = np.asarray(arrays["obs"])
+        dtype = self.obs.dtype if self._fixed_dtype else storage_dtype(obs)
+        if dtype == np.uint8 and obs.dtype != np.uint8:
+            if not np.array_equal(obs, obs.astype(np.uint8)):
+                raise ValueError("buffer array 'obs' is not whole numbers in 0..255, cannot "
+                                 "be stored as uint8")
         for name in _FIELDS:
             setattr(self, name, np.array(arrays[name]))
+        self.obs = self.obs.astype(dtype, copy=False)
         self.num_episodes = int(arrays["num_episodes"])

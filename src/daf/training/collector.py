@@ -90,7 +90,7 @@ class SerialCollector:
             params.append(theta)
             feasible.append(float(env.is_feasible({"skill": goal, "params": theta})))
         return Episode(
-            obs=np.stack(rows_obs).astype(np.float32),
+            obs=_stack_obs(rows_obs),
             skills=np.asarray(skills, dtype=np.int64),
             params=np.stack(params).astype(np.float32),
             feasible=np.asarray(feasible, dtype=np.float32),
@@ -98,3 +98,9 @@ class SerialCollector:
             success=success,
             env_steps=env_steps,
         )
+
+
+def _stack_obs(rows: list[np.ndarray]) -> np.ndarray:
+    """``(T, *obs_shape)``: uint8 frames stay uint8 (4x smaller), state vectors float32."""
+    obs = np.stack(rows)
+    return obs if obs.dtype == np.uint8 else obs.astype(np.float32)
