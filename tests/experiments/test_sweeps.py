@@ -59,3 +59,17 @@ def test_fine_tuned_method_starts_from_its_source_run(tmp_path: Path,
     summary = json.loads((results / "ft" / "summary.json").read_text())
     assert summary["src"]["chain"][-1]["episodes"] == 110
     assert summary["ft"]["chain"][-1]["episodes"] == 105
+
+
+def test_every_experiment_names_known_presets_and_sources() -> None:
+    from daf.training.presets import PRESETS
+
+    for exp in sweeps.EXPERIMENTS.values():
+        assert set(exp.methods.values()) <= set(PRESETS), exp.name
+        assert set(exp.sources) <= set(exp.methods), exp.name
+        assert set(exp.sources.values()) <= set(exp.methods), exp.name
+        assert set(exp.budgets) <= set(exp.methods), exp.name
+    transfer = sweeps.EXPERIMENTS["kitchen-transfer"]
+    ft, src = PRESETS[transfer.methods["finetune"]], PRESETS[transfer.methods["get-tea"]]
+    assert ft.model == src.model and ft.env.domain == src.env.domain  # weights can carry over
+    assert transfer.budget("finetune") == 300

@@ -63,3 +63,24 @@ def test_unknown_env_and_fields_are_reported() -> None:
         train(replace(cfg, env=replace(cfg.env, domain="mars")), Path("/nonexistent/run"))
     with pytest.raises(ConfigError, match="unknown optim fields"):
         config_from_dict({"optim": {"batch": 3}})
+
+
+def test_pixel_preset_builds_its_model_on_the_kitchen_frames() -> None:
+    import numpy as np
+    import torch
+
+    from daf.models import DAFModel
+    from daf.training.envs import make_env, obs_shape
+
+    cfg = preset("kitchen-pixels-rnn")
+    env = make_env(cfg.env)
+    try:
+        obs, _ = env.reset(seed=0)
+        shape = obs_shape(env)
+        assert shape == (128, 128, 3) and obs["image"].dtype == np.uint8
+        model = DAFModel(env.library, shape, cfg.model)
+        with torch.no_grad():
+            z = model.encode(torch.from_numpy(obs["image"])[None])
+        assert z.shape == (1, cfg.model.latent_dim) and torch.isfinite(z).all()
+    finally:
+        env.close()

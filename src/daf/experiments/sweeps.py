@@ -62,6 +62,11 @@ EXPERIMENTS: dict[str, Experiment] = {
                   "gc-planet": "stack-gcplanet"}, episodes=1500,
         snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack (the paper's Fig. 3, right plot)"),
+    "kitchen-pixels": Experiment(
+        "kitchen-pixels", {"daf": "kitchen-pixels-rnn", "gc-planet": "kitchen-pixels-gcplanet"},
+        episodes=1500, snapshot_episodes=(300, 900, 1500),
+        description="get-tea and get-coffee learned jointly from 128 x 128 RGB frames "
+                    "(the paper's Fig. 5)"),
     "kitchen-transfer": Experiment(
         "kitchen-transfer", {"get-tea": "kitchen-tea-features",
                              "scratch": "kitchen-coffee-features",

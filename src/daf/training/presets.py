@@ -63,6 +63,17 @@ _KITCHEN_COFFEE_FINETUNE = replace(
 )
 
 
+# Kitchen from pixels (the paper's Fig. 5): get-tea and get-coffee drawn per episode, RGB
+# 128 x 128 frames from the fixed camera, the ResNet + spatial-softmax encoder. Frames are
+# stored as uint8; 100k rows hold about 1500 feasible-walk-rich episodes.
+_KITCHEN_PIXELS = replace(
+    _KITCHEN_TEA,
+    env=EnvConfig(domain="kitchen", task="kitchen", kwargs={"obs": "image"}),
+    model=replace(_TOOL_USE.model, encoder="resnet"),
+    loop=replace(_TOOL_USE_LOOP, total_episodes=1500, buffer_capacity=100_000),
+)
+
+
 def _mlp(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, dynamics="mlp"))
 
@@ -101,6 +112,8 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-tea-features": _KITCHEN_TEA,
     "kitchen-coffee-features": _KITCHEN_COFFEE,
     "kitchen-coffee-finetune": _KITCHEN_COFFEE_FINETUNE,
+    "kitchen-pixels-rnn": _KITCHEN_PIXELS,
+    "kitchen-pixels-gcplanet": _gc_planet(_KITCHEN_PIXELS),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
