@@ -28,7 +28,7 @@ import numpy as np
 import torch
 
 from daf.errors import DafError
-from daf.models.world_model import DAFModel
+from daf.models.world_model import DAFModel, obs_tensor
 from daf.planning.config import PlannerConfig
 from daf.planning.returns import ReturnPlanner
 from daf.planning.shooting import ShootingPlanner
@@ -99,7 +99,7 @@ def plan_scores(
     """The best plan score over ``continuations`` plans starting with each of the M first
     steps ``(first_skill, first_params[m])``: ``(M, P) -> (M,)``."""
     m, k = first_params.shape[0], continuations
-    x = torch.as_tensor(obs, dtype=torch.float32).unsqueeze(0)  # (1, *obs)
+    x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
     skills = torch.full((m * k,), first_skill, dtype=torch.long)
     params = torch.from_numpy(first_params).repeat_interleave(k, dim=0)  # (M * K, P)
     if method == "gc-planet":
