@@ -106,10 +106,13 @@ def plot_experiment(folder: Path, agents: Path | None = None) -> list[Path]:
     if not snaps:
         return out
     env_cfg = load_policy(next(iter(snaps.values()))[0]).config.env
-    if env_cfg.domain == "tool-use":
-        tasks = ("red", "blue") if env_cfg.task == "tool-use" else (env_cfg.task,)
-        out.append(plan_score_heatmaps(snaps, folder / "plan_scores.png",
-                                       HeatmapConfig(tasks=tasks)))
+    if env_cfg.domain != "tool-use":
+        # The heatmaps grid grasp(tool) over the hook, and calibration replays episodes
+        # (minutes for Kitchen); both are drawn for Tool-Use experiments only.
+        return out
+    tasks = ("red", "blue") if env_cfg.task == "tool-use" else (env_cfg.task,)
+    out.append(plan_score_heatmaps(snaps, folder / "plan_scores.png",
+                                   HeatmapConfig(tasks=tasks)))
     if "DAF" in snaps:
         calibration_figure(snaps["DAF"][-1], folder / "calibration.png",
                            folder / "calibration.json")
