@@ -81,6 +81,8 @@ class MotionPlanner:
                 segment_ok(u, v) for u, v in zip(via[:-1], via[1:], strict=True)
             ):
                 return via
+        if not pose_ok(q0):  # RRT-Connect cannot grow a tree from a start in collision
+            return None
         return self._rrt(q0, q1, pose_ok, segment_ok)
 
     def _rrt(
