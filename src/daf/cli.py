@@ -162,6 +162,10 @@ class Eval:
     seed: int = 1_000_000
     """Episode j of every task uses seed + j."""
     json: bool = False
+    num_samples: int | None = None
+    """Override the run's planner N (a planner ablation on the same model)."""
+    refine_iters: int | None = None
+    """Override the run's rounds of parameter refinement (DAF only; 0 = random shooting)."""
 
 
 def run_eval(cmd: Eval) -> int:
@@ -169,8 +173,11 @@ def run_eval(cmd: Eval) -> int:
 
     if cmd.episodes < 1:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
-    result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed)
-    out = {"checkpoint": str(cmd.checkpoint), **result.to_dict()}
+    overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
+                                   ("refine_iters", cmd.refine_iters)) if v is not None}
+    result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,
+                                 planner_overrides=overrides)
+    out = {"checkpoint": str(cmd.checkpoint), **result.to_dict(), "planner_overrides": overrides}
     if cmd.json:
         print(json.dumps(out))
     else:

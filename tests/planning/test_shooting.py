@@ -184,9 +184,66 @@ def test_mpc_with_perfect_model_solves_the_env(seed: int) -> None:
         (PlannerConfig(horizon=-1), "horizon"),
         (PlannerConfig(uniform_mix=1.5), "uniform_mix"),
         (PlannerConfig(length_penalty=-0.1), "length_penalty"),
+        (PlannerConfig(refine_iters=-1), "refine_iters"),
+        (PlannerConfig(refine_elites=0), "refine_elites"),
+        (PlannerConfig(refine_std=0.0), "refine_std"),
     ],
 )
 def test_bad_planner_config_names_the_field(cfg: PlannerConfig, field: str) -> None:
     env = _env()
     with pytest.raises(PlannerConfigError, match=f"planner.{field}"):
         ShootingPlanner(ChainOracleModel(env), env.library, cfg)
+
+
+class WindowModel:
+    """One skill whose affordance peaks smoothly at theta = 0.73; the goal is afforded after
+    it. Random shooting with few samples rarely lands near the peak."""
+
+    PEAK = 0.73
+
+    def __init__(self, library: SkillLibrary) -> None:
+        self.num_skills = library.num_skills
+
+    def encode(self, obs: torch.Tensor) -> torch.Tensor:
+        return torch.zeros(obs.shape[0], 1)
+
+    def initial(self, z: torch.Tensor) -> torch.Tensor:
+        return z
+
+    def latent(self, s: torch.Tensor) -> torch.Tensor:
+        return s
+
+    def transition(
+        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        return torch.where((skill == 0)[:, None], torch.ones_like(s), s)
+
+    def affordance_logits(
+        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        push = 8.0 * torch.exp(-(((params[:, 0] - self.PEAK) / 0.1) ** 2)) - 4.0
+        return torch.where(skill == 0, push, torch.where(z[:, 0] > 0.5, BIG, -BIG))
+
+    def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
+        return torch.zeros(z.shape[0], self.num_skills)
+
+
+def test_refinement_never_loses_the_best_plan_and_finds_narrow_parameters() -> None:
+    from daf.skills.library import SkillSpec
+
+    lib = SkillLibrary(skills=(SkillSpec("push", "box", (-1.0,), (1.0,), ("a",)),
+                               SkillSpec("done", "box", goal_for=("t",))), tasks=("t",))
+    model = WindowModel(lib)
+    obs = np.zeros(1, dtype=np.float32)
+    base = PlannerConfig(num_samples=16, horizon=2, uniform_mix=0.0)
+    plain = ShootingPlanner(model, lib, base)
+    refined = ShootingPlanner(model, lib, PlannerConfig(
+        num_samples=16, horizon=2, uniform_mix=0.0, refine_iters=3, refine_elites=4))
+    gains = []
+    for seed in range(20):
+        a = plain.plan(obs, 1, torch.Generator().manual_seed(seed))
+        b = refined.plan(obs, 1, torch.Generator().manual_seed(seed))
+        assert b.score >= a.score - 1e-6  # the originals' best is kept
+        assert b.skills == (0, 1)
+        gains.append(abs(a.params[0] - WindowModel.PEAK) - abs(b.params[0] - WindowModel.PEAK))
+    assert np.mean(gains) > 0.01  # refined parameters sit closer to the narrow peak

@@ -22,6 +22,13 @@ class PlannerConfig:
     length_penalty: float = 0.02
     """Subtracted from log C per plan step, so that of two plans about equally likely to
     complete the shorter wins (0 = the paper's pure completion probability)."""
+    refine_iters: int = 0
+    """Rounds of elite perturbation of the sampled parameters after random shooting
+    (beyond the paper; 0 = the paper's random shooting). Each round re-scores N plans."""
+    refine_elites: int = 20
+    """Plans whose skill sequences seed each refinement round."""
+    refine_std: float = 0.1
+    """Std of the first round's parameter noise (parameters live in [-1, 1]); halved per round."""
 
     def validate(self) -> None:
         """Raise :class:`PlannerConfigError` naming the first bad field."""
@@ -33,6 +40,17 @@ class PlannerConfig:
             raise PlannerConfigError(
                 f"planner.uniform_mix must be in [0, 1], got {self.uniform_mix!r}"
             )
+        for name in ("refine_iters",):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise PlannerConfigError(f"planner.{name} must be a non-negative int, "
+                                         f"got {value!r}")
+        if (isinstance(self.refine_elites, bool) or not isinstance(self.refine_elites, int)
+                or self.refine_elites < 1):
+            raise PlannerConfigError(f"planner.refine_elites must be a positive int, "
+                                     f"got {self.refine_elites!r}")
+        if not self.refine_std > 0.0:
+            raise PlannerConfigError(f"planner.refine_std must be > 0, got {self.refine_std!r}")
         if not self.length_penalty >= 0.0:
             raise PlannerConfigError(
                 f"planner.length_penalty must be >= 0, got {self.length_penalty!r}"

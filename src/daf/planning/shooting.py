@@ -141,15 +141,8 @@ class ShootingPlanner(SkillSampler):
                     theta = first_params * self.param_mask[pi]
                 else:
                     theta = self._uniform_params(pi, generator)
-            # f_A for the sampled skill and the forced goal skill in one batched call.
-            logits = self.model.affordance_logits(
-                torch.cat([z, z]),
-                torch.cat([pi, goal_skill]),
-                torch.cat([theta, goal_params[:, i]]),
-            )  # (2N,)
-            log_scores[i] = log_done + F.logsigmoid(logits[n:])
-            log_done = log_done + F.logsigmoid(logits[:n])
-            s = self.model.transition(s, pi, theta)
+            s, log_done, log_scores[i] = self._advance(
+                s, z, pi, theta, goal_skill, goal_params[:, i], log_done)
             skills.append(pi)
             params.append(theta)
         empty = torch.empty(n, 0, dtype=torch.long)
@@ -160,13 +153,90 @@ class ShootingPlanner(SkillSampler):
             log_scores=log_scores,
         )
 
+    def _advance(
+        self, s: torch.Tensor, z: torch.Tensor, pi: torch.Tensor, theta: torch.Tensor,
+        goal_skill: torch.Tensor, goal_theta: torch.Tensor, log_done: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """One plan position for all N plans: (next state, log prod a_{<=i}, log C(., i))."""
+        n = pi.shape[0]
+        # f_A for the sampled skill and the forced goal skill in one batched call.
+        logits = self.model.affordance_logits(
+            torch.cat([z, z]),
+            torch.cat([pi, goal_skill]),
+            torch.cat([theta, goal_theta]),
+        )  # (2N,)
+        score = log_done + F.logsigmoid(logits[n:])
+        log_done = log_done + F.logsigmoid(logits[:n])
+        return self.model.transition(s, pi, theta), log_done, score
+
+    @torch.inference_mode()
+    def score(
+        self, z1: torch.Tensor, skills: torch.Tensor, params: torch.Tensor,
+        goal: int, goal_params: torch.Tensor,
+    ) -> torch.Tensor:
+        """log C(n, i) ``(H, N)`` of given plans: skills ``(N, H - 1)``, params
+        ``(N, H - 1, P)``, goal params ``(N, H, P)`` from the latent z_1 ``(1, D)``."""
+        n, h = skills.shape[0], self.cfg.horizon
+        goal_skill = torch.full((n,), goal, dtype=torch.long)
+        s = self.model.initial(z1.expand(n, -1))
+        log_done = torch.zeros(n)
+        log_scores = torch.empty(h, n)
+        for i in range(h - 1):
+            z = self.model.latent(s)
+            s, log_done, log_scores[i] = self._advance(
+                s, z, skills[:, i], params[:, i], goal_skill, goal_params[:, i], log_done)
+        g = self.model.affordance_logits(self.model.latent(s), goal_skill, goal_params[:, h - 1])
+        log_scores[h - 1] = log_done + F.logsigmoid(g)
+        return log_scores
+
+    def _ranked(self, log_scores: torch.Tensor) -> torch.Tensor:
+        lengths = torch.arange(1, self.cfg.horizon + 1, dtype=torch.float32)[:, None]  # (H, 1)
+        return log_scores - self.cfg.length_penalty * lengths  # (H, N)
+
+    def _refine(
+        self, obs: torch.Tensor, goal: int, samples: PlanSamples, generator: torch.Generator
+    ) -> PlanSamples:
+        """``cfg.refine_iters`` rounds of elite perturbation (beyond the paper): the plans
+        (rows) of the ``refine_elites`` best candidates are copied to fill N, their skill
+        sequences kept and every parameter moved by Gaussian noise of std
+        ``refine_std * 0.5^k`` (clipped to [-1, 1], masked), and re-scored; the returned
+        samples hold the best N plans of all rounds (the originals' best included)."""
+        cfg = self.cfg
+        with torch.inference_mode():
+            z1 = self.model.encode(obs)
+        n = samples.skills.shape[0]
+        for k in range(cfg.refine_iters):
+            best_per_row = self._ranked(samples.log_scores).max(dim=0).values  # (N,)
+            elites = torch.topk(best_per_row, min(cfg.refine_elites, n)).indices  # (E,)
+            rows = elites[torch.arange(n) % elites.shape[0]]  # (N,)
+            std = cfg.refine_std * 0.5**k
+            skills = samples.skills[rows]
+            noise = torch.randn(samples.params[rows].shape, generator=generator)
+            params = ((samples.params[rows] + std * noise).clamp(-1.0, 1.0)
+                      * self.param_mask[skills])
+            gnoise = torch.randn(samples.goal_params[rows].shape, generator=generator)
+            goal_params = ((samples.goal_params[rows] + std * gnoise).clamp(-1.0, 1.0)
+                           * self.param_mask[goal])
+            new_scores = self.score(z1, skills, params, goal, goal_params)
+            # keep the best N rows of old and new, so a round never loses the best plan
+            all_scores = torch.cat([samples.log_scores, new_scores], dim=1)  # (H, 2N)
+            keep = torch.topk(self._ranked(all_scores).max(dim=0).values, n).indices
+            samples = PlanSamples(
+                skills=torch.cat([samples.skills, skills])[keep],
+                params=torch.cat([samples.params, params])[keep],
+                goal_params=torch.cat([samples.goal_params, goal_params])[keep],
+                log_scores=all_scores[:, keep],
+            )
+        return samples
+
     def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
         """The best goal-directed plan from observation ``obs`` for goal skill ``goal``."""
         x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
         samples = self.sample(x, goal, generator)
-        n = self.cfg.num_samples
-        lengths = torch.arange(1, self.cfg.horizon + 1, dtype=torch.float32)[:, None]  # (H, 1)
-        ranked = samples.log_scores - self.cfg.length_penalty * lengths  # (H, N)
+        if self.cfg.refine_iters > 0 and self.cfg.horizon > 1:
+            samples = self._refine(x, goal, samples, generator)
+        n = samples.log_scores.shape[1]
+        ranked = self._ranked(samples.log_scores)  # (H, N)
         best = int(torch.argmax(ranked.reshape(-1)))  # first max: shortest plan
         end, row = divmod(best, n)
         plan_skills = (*samples.skills[row, :end].tolist(), goal)

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -16,6 +17,7 @@ from daf.planning.policy import Planner, PlannerPolicy
 from daf.planning.shooting import ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.collector import Collector, SerialCollector
+from daf.training.config import ConfigError
 from daf.training.envs import make_env
 
 
@@ -76,19 +78,29 @@ def evaluate_planner(
     return EvalResult(success=success, episodes=episodes, seed=seed)
 
 
-def evaluate_checkpoint(path: Path, episodes: int, seed: int) -> EvalResult:
+def evaluate_checkpoint(path: Path, episodes: int, seed: int,
+                        planner_overrides: Mapping[str, Any] | None = None) -> EvalResult:
     """Success per task of the model in checkpoint ``path`` on seeds ``seed..seed+episodes-1``.
 
     ``path`` is a full training checkpoint or a model-only policy file, of either method
     (DAF plans with :class:`ShootingPlanner`, GC-PlaNet with its return planner).
+    ``planner_overrides`` replace fields of the run's planner config (a planner ablation on
+    a fixed model).
     """
     from daf.planning.methods import make_planner
 
     ckpt = load_policy(path)
+    planner_cfg = replace(ckpt.config.planner, **dict(planner_overrides or {}))
+    try:
+        planner_cfg.validate()
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
+    if ckpt.config.method != "daf" and planner_cfg.refine_iters > 0:
+        raise ConfigError("planner.refine_iters applies to DAF's shooting planner only; "
+                          f"this checkpoint is {ckpt.config.method!r}")
     env = make_env(ckpt.config.env)
     try:
-        planner = make_planner(ckpt.config.method, load_model(path), env.library,
-                               ckpt.config.planner)
+        planner = make_planner(ckpt.config.method, load_model(path), env.library, planner_cfg)
         tasks = task_members(env, ckpt.config.env.task)
         return evaluate_planner(planner, env, tasks, episodes, seed)
     finally:
