@@ -17,8 +17,10 @@ With one torch thread, on the Kitchen env (task "kitchen", the get-tea / get-cof
   B = 64, H = 9 with the default ``ModelConfig(encoder="resnet")`` on windows from a
   buffer filled with the real frames of the random and feasible-walk episodes above; the
   same update on 28-dim state vectors (``encoder="mlp"``) for comparison;
-* replay memory: a buffer filled with N episodes of the measured mean length (random
-  uint8 frames) in uint8 and in float32 storage; obs bytes per 1000 episodes.
+* replay memory: a buffer filled with N of the episodes above (their real frames, cycled),
+  in uint8 and in float32 storage; the bytes the buffer stores for observations (distinct
+  frames + the per-row frame index) per 1000 episodes, next to what the flat layout of one
+  obs row per attempted skill (the buffer before distinct frames) would take.
 
 Writes ``results/bench/pixels.json``.
 
@@ -133,23 +135,24 @@ def training_update(model: DAFModel, buf: ReplayBuffer, batch_size: int, horizon
     return update
 
 
-def buffer_bytes(obs_shape: tuple[int, ...], rows_per_episode: int, n: int, max_params: int,
-                 dtype: type, rng: np.random.Generator) -> int:
+def buffer_memory(eps: list[Episode], obs_shape: tuple[int, ...], n: int, max_params: int,
+                  dtype: type) -> dict[str, int]:
+    """What a buffer holding ``n`` of ``eps`` (cycled) stores, in bytes and counts."""
     buf = ReplayBuffer(obs_shape, max_params, capacity=10**9, obs_dtype=dtype)
-    frames = rng.integers(0, 256, (rows_per_episode, *obs_shape), dtype=np.uint8)
-    ep = Episode(obs=frames, skills=np.zeros(rows_per_episode, np.int64),
-                 params=np.zeros((rows_per_episode, max_params), np.float32),
-                 feasible=np.ones(rows_per_episode, np.float32), task=0, success=False,
-                 env_steps=rows_per_episode)
-    buf.add([ep] * n)
-    return int(buf.obs.nbytes)
+    for i in range(n):
+        buf.add([eps[i % len(eps)]])
+    return {"rows": len(buf), "frames": len(buf.frames),
+            "obs_bytes": int(buf.frames.nbytes + buf.frame_index.nbytes),
+            "flat_obs_bytes": len(buf) * int(np.prod(obs_shape)) * np.dtype(dtype).itemsize,
+            "total_bytes": buf.nbytes}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=10, help="episodes per policy")
     ap.add_argument("--updates", type=int, default=30)
-    ap.add_argument("--fill", type=int, default=20, help="episodes in the memory test")
+    ap.add_argument("--fill", type=int, default=20,
+                    help="episodes in the memory test (the measured ones, cycled)")
     ap.add_argument("--out", type=Path, default=Path("results/bench/pixels.json"))
     args = ap.parse_args()
     torch.set_num_threads(1)
@@ -223,19 +226,29 @@ def main() -> None:
     }
 
     memory: dict[str, object] = {
-        "what": f"ReplayBuffer obs nbytes after adding {args.fill} episodes of the mean "
-                "measured length (rows rounded), scaled to 1000 episodes",
-        "bytes_per_row_uint8": int(np.prod(shape)),
-        "bytes_per_row_float32": 4 * int(np.prod(shape)),
+        "what": f"ReplayBuffer observation storage (distinct frames + int64 frame index per "
+                f"row) after adding {args.fill} of the measured episodes (cycled), scaled to "
+                "1000 episodes; 'flat' is the one-obs-row-per-attempt layout of the buffer "
+                "before distinct frames (rows x bytes per row); 'total' adds the per-row "
+                "skill, params, feasible, episode and task arrays",
+        "bytes_per_frame_uint8": int(np.prod(shape)),
+        "bytes_per_frame_float32": 4 * int(np.prod(shape)),
     }
+    per_1000 = 1000 / args.fill / 1e6
     for name, eps in (("random", random_eps), ("feasible_walk", walk_eps)):
-        rows = round(float(np.mean([len(e) for e in eps])))
-        u8 = buffer_bytes(shape, rows, args.fill, lib.max_params, np.uint8, rng)
-        f32 = buffer_bytes(shape, rows, args.fill, lib.max_params, np.float32, rng)
-        memory[name] = {"rows_per_episode": rows,
-                        "uint8_MB_per_1000_episodes": u8 * 1000 / args.fill / 1e6,
-                        "float32_MB_per_1000_episodes": f32 * 1000 / args.fill / 1e6,
-                        "ratio": f32 / u8}
+        u8 = buffer_memory(eps, shape, args.fill, lib.max_params, np.uint8)
+        f32 = buffer_memory(eps, shape, args.fill, lib.max_params, np.float32)
+        memory[name] = {
+            "rows_per_episode": u8["rows"] / args.fill,
+            "frames_per_episode": u8["frames"] / args.fill,
+            "uint8_MB_per_1000_episodes": u8["obs_bytes"] * per_1000,
+            "float32_MB_per_1000_episodes": f32["obs_bytes"] * per_1000,
+            "flat_uint8_MB_per_1000_episodes": u8["flat_obs_bytes"] * per_1000,
+            "flat_float32_MB_per_1000_episodes": f32["flat_obs_bytes"] * per_1000,
+            "total_uint8_MB_per_1000_episodes": u8["total_bytes"] * per_1000,
+            "flat_over_distinct": u8["flat_obs_bytes"] / u8["obs_bytes"],
+            "float32_over_uint8": f32["obs_bytes"] / u8["obs_bytes"],
+        }
     out["buffer_memory"] = memory
     env.close()
     out["bench_wall_s"] = time.perf_counter() - start
@@ -253,9 +266,12 @@ def main() -> None:
     for name in ("random", "feasible_walk"):
         m = memory[name]
         assert isinstance(m, dict)
-        print(f"buffer, {name} episodes ({m['rows_per_episode']} rows): "
-              f"{m['uint8_MB_per_1000_episodes']:.0f} MB / 1000 episodes as uint8 vs "
-              f"{m['float32_MB_per_1000_episodes']:.0f} MB as float32")
+        print(f"buffer, {name} episodes ({m['rows_per_episode']:.1f} rows, "
+              f"{m['frames_per_episode']:.1f} distinct frames): "
+              f"{m['uint8_MB_per_1000_episodes']:.0f} MB / 1000 episodes as uint8 "
+              f"(flat layout {m['flat_uint8_MB_per_1000_episodes']:.0f} MB), "
+              f"{m['float32_MB_per_1000_episodes']:.0f} MB as float32 "
+              f"(flat {m['flat_float32_MB_per_1000_episodes']:.0f} MB)")
     print(f"wrote {args.out} ({out['bench_wall_s']:.0f} s)")
 
 

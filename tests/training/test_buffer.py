@@ -1,6 +1,6 @@
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ import torch
 
 import daf
 from daf.planning import RandomSkillPolicy
-from daf.training.buffer import Episode, ReplayBuffer
+from daf.training.buffer import Batch, Episode, ReplayBuffer
 from daf.training.collector import SerialCollector
 
 
@@ -78,7 +78,8 @@ def test_uint8_frames_are_stored_as_uint8() -> None:
     buf = ReplayBuffer((16, 16, 3), 2, capacity=1000)
     buf.add([_frame_episode(0, 5), _frame_episode(1, 3)])
     assert buf.obs_dtype == np.uint8
-    assert buf.obs.nbytes == 8 * 16 * 16 * 3  # one byte per channel, not four
+    assert buf.frames.nbytes == 8 * 16 * 16 * 3  # one byte per channel, not four
+    assert buf.obs.dtype == np.uint8 and buf.obs.shape == (8, 16, 16, 3)
     batch = buf.sample(32, 3, np.random.default_rng(0))
     assert batch.obs.dtype == np.uint8 and batch.obs.shape == (32, 16, 16, 3)
     ep, t0 = np.divmod(batch.skills[:, 0], 100)
@@ -114,8 +115,9 @@ def test_uint8_frames_round_trip_through_a_checkpoint() -> None:
 def test_float32_arrays_of_old_checkpoints_still_load() -> None:
     buf = ReplayBuffer((16, 16, 3), 2, capacity=1000)
     buf.add([_frame_episode(0, 3)])
-    old = {**buf.state_arrays(), "obs": buf.obs.astype(np.float32)}  # as saved before
-    del old["task"]
+    old = _flat_arrays(buf)  # the one-row-per-attempt layout saved before
+    old["obs"] = old["obs"].astype(np.float32)  # as saved before uint8 storage
+    del old["task"]  # as saved before the task field
     loose = ReplayBuffer((16, 16, 3), 2, capacity=1000)
     loose.load_arrays(old)
     assert loose.obs.dtype == np.float32 and (loose.task == -1).all()
@@ -137,3 +139,194 @@ def test_collector_keeps_image_observations_uint8() -> None:
     (state,) = SerialCollector(state_env).collect(
         RandomSkillPolicy(state_env.library, np.random.default_rng(0)), [0])
     assert state.obs.dtype == np.float32
+
+
+# ------------------------------------------------------- distinct frames, growth, layouts
+def _flat_arrays(buf: ReplayBuffer) -> dict[str, np.ndarray]:
+    """What a checkpoint of the flat layout (one obs row per attempt) held."""
+    return {"obs": buf.obs, "skills": buf.skills.copy(), "params": buf.params.copy(),
+            "feasible": buf.feasible.copy(), "episode": buf.episode.copy(),
+            "task": buf.task.copy(), "num_episodes": np.array(buf.num_episodes)}
+
+
+class _FlatReference:
+    """The flat layout: every array concatenated per add, one obs row per attempt."""
+
+    def __init__(self, capacity: int, dtype: type = np.float32) -> None:
+        self.capacity, self.dtype, self.num_episodes = capacity, dtype, 0
+        self.arrays: dict[str, list[np.ndarray]] = {}
+
+    def add(self, episodes: list[Episode]) -> None:
+        new = {
+            "obs": [np.asarray(e.obs, self.dtype) for e in episodes],
+            "skills": [e.skills for e in episodes],
+            "params": [e.params for e in episodes],
+            "feasible": [e.feasible for e in episodes],
+            "episode": [np.full(len(e), self.num_episodes + i) for i, e in enumerate(episodes)],
+            "task": [np.full(len(e), e.task) for e in episodes],
+        }
+        for name, parts in new.items():
+            self.arrays[name] = [np.concatenate(self.arrays.get(name, []) + parts)]
+        self.num_episodes += len(episodes)
+        episode = self.arrays["episode"][0]
+        n = len(episode)
+        if n > self.capacity:
+            first_kept = episode[n - self.capacity]
+            if episode[n - self.capacity - 1] == first_kept:
+                first_kept += 1
+            keep = episode >= first_kept
+            self.arrays = {name: [a[0][keep]] for name, a in self.arrays.items()}
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.arrays[name][0]
+
+    def sample(self, batch_size: int, horizon: int, rng: np.random.Generator) -> Batch:
+        n = len(self["skills"])
+        start = rng.integers(n, size=batch_size)
+        idx = start[:, None] + np.arange(horizon)[None, :]
+        inside = idx < n
+        idx = np.minimum(idx, n - 1)
+        inside &= self["episode"][idx] == self["episode"][start][:, None]
+        return Batch(obs=self["obs"][start], skills=self["skills"][idx],
+                     params=self["params"][idx], feasible=self["feasible"][idx],
+                     mask=inside.astype(np.float32), task=self["task"][start])
+
+
+def _repeating_episode(ep_id: int, length: int, rng: np.random.Generator,
+                       shape: tuple[int, ...] = (3,), image: bool = False) -> Episode:
+    """Like :func:`_episode`, but the observation changes only at some steps (as after
+    infeasible attempts and rejected probes); the first obs often equals the last one of
+    the previous episode."""
+    changes = np.r_[0, np.cumsum(rng.random(length - 1) < 0.4)]
+    values = (ep_id + changes) % 256
+    obs = np.stack([np.full(shape, v) for v in values]).astype(np.uint8 if image else np.float32)
+    return replace(_episode(ep_id, length), obs=obs, task=ep_id % 3)
+
+
+def _assert_batches_equal(a: Batch, b: Batch) -> None:
+    for f in fields(Batch):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        assert x.dtype == y.dtype and x.shape == y.shape, f.name
+        np.testing.assert_array_equal(x, y, err_msg=f.name)
+
+
+def test_repeated_observations_are_stored_once() -> None:
+    frame = np.zeros((16, 16, 3), np.uint8)
+    obs = np.stack([frame, frame, frame + 1, frame + 1, frame + 1, frame])  # 3 distinct runs
+    ep = replace(_episode(0, 6), obs=obs)
+    buf = ReplayBuffer((16, 16, 3), 2, capacity=1000)
+    buf.add([ep])
+    assert len(buf) == 6 and len(buf.frames) == 3
+    assert buf.frames.nbytes == 3 * 16 * 16 * 3  # not 6 rows' worth
+    np.testing.assert_array_equal(buf.frame_index, [0, 0, 1, 1, 1, 2])
+    np.testing.assert_array_equal(buf.obs, obs)  # the flat view is unchanged
+    buf.add([ep])  # an episode never reuses a frame of another one
+    assert len(buf) == 12 and len(buf.frames) == 6
+    np.testing.assert_array_equal(buf.frame_index[6:], [3, 3, 4, 4, 4, 5])
+    # equal values with different bytes are different frames
+    signed = ReplayBuffer((2,), 2, capacity=10)
+    signed.add([replace(_episode(0, 2), obs=np.array([[0.0, 1.0], [-0.0, 1.0]], np.float32))])
+    assert len(signed.frames) == 2
+
+
+@pytest.mark.parametrize("image", [False, True])
+def test_sample_equals_the_flat_layout(image: bool) -> None:
+    rng = np.random.default_rng(3)
+    shape = (8, 8, 3) if image else (3,)
+    buf = ReplayBuffer(shape, 2, capacity=60)
+    ref = _FlatReference(60, np.uint8 if image else np.float32)
+    ep_id = 0
+    for step in range(40):  # fills, then evicts on most adds
+        eps = []
+        for _ in range(int(rng.integers(1, 4))):
+            eps.append(_repeating_episode(ep_id, int(rng.integers(1, 12)), rng, shape, image))
+            ep_id += 1
+        buf.add(eps)
+        ref.add(eps)
+        assert len(buf) == len(ref["skills"]) and buf.num_episodes == ref.num_episodes
+        np.testing.assert_array_equal(buf.episode, ref["episode"])
+        np.testing.assert_array_equal(buf.obs, ref["obs"])
+        _assert_batches_equal(buf.sample(64, 5, np.random.default_rng(step)),
+                              ref.sample(64, 5, np.random.default_rng(step)))
+    assert len(buf.frames) < len(buf)
+    # a checkpoint restores the same samples
+    other = ReplayBuffer(shape, 2, capacity=60)
+    other.load_arrays({k: np.array(v) for k, v in buf.state_arrays().items()})
+    _assert_batches_equal(other.sample(64, 5, np.random.default_rng(9)),
+                          ref.sample(64, 5, np.random.default_rng(9)))
+
+
+def test_eviction_drops_unreferenced_frames() -> None:
+    rng = np.random.default_rng(0)
+    buf = ReplayBuffer((3,), 2, capacity=20)
+    eps = [_repeating_episode(i, 8, rng) for i in range(3)]
+    buf.add(eps[:2])
+    assert len(buf.frames) == sum(len(np.unique(e.obs[:, 0])) for e in eps[:2])
+    buf.add(eps[2:])  # 24 rows > 20: episode 0 and its frames go
+    assert set(buf.episode.tolist()) == {1, 2}
+    kept = np.concatenate([e.obs for e in eps[1:]])
+    changed = np.r_[True, (kept[1:] != kept[:-1]).any(axis=1)] | np.r_[True, np.arange(1, 16) == 8]
+    np.testing.assert_array_equal(buf.frames, kept[changed])
+    assert buf.frame_index[0] == 0 and buf.frame_index[-1] == len(buf.frames) - 1
+    np.testing.assert_array_equal(buf.obs, kept)
+    # a long run of adds and evictions keeps the storage bounded
+    for i in range(3, 2000):
+        buf.add([_repeating_episode(i, int(rng.integers(1, 9)), rng)])
+        assert len(buf) <= 20
+    assert buf.allocated_rows <= 4 * 20 and buf.allocated_frames <= 4 * 20
+
+
+def test_many_small_adds_grow_the_arrays_geometrically() -> None:
+    buf = ReplayBuffer((3,), 2, capacity=10**9)
+    sizes = [buf.allocated_rows]
+    for i in range(3000):
+        skills = buf.skills
+        buf.add([_episode(i, 1 + i % 3)])
+        if buf.allocated_rows == sizes[-1]:
+            # no reallocation: the add wrote into the room already there, no copy
+            assert np.shares_memory(skills, buf.skills)
+        else:
+            sizes.append(buf.allocated_rows)
+    assert len(buf) == 6000 and buf.allocated_rows >= len(buf)
+    growth = np.array(sizes[2:]) / np.array(sizes[1:-1])
+    assert (growth >= 2).all()  # doubling: O(log n) reallocations, O(n) copies in all
+    assert len(sizes) - 1 <= np.ceil(np.log2(6000)) + 1
+    # the checkpoint holds the used part only
+    arrays = buf.state_arrays()
+    assert arrays["skills"].shape == (6000,) and len(arrays["frames"]) == 6000
+    assert arrays["frame_index"].tolist() == list(range(6000))
+
+
+def test_flat_layout_arrays_of_old_checkpoints_load() -> None:
+    rng = np.random.default_rng(1)
+    eps = [_repeating_episode(i, 9, rng, (16, 16, 3), image=True) for i in range(4)]
+    ref = _FlatReference(1000, np.uint8)
+    ref.add(eps)
+    old = {name: ref[name] for name in ("obs", "skills", "params", "feasible", "episode")}
+    old["num_episodes"] = np.array(4)
+    buf = ReplayBuffer((16, 16, 3), 2, capacity=1000)
+    buf.load_arrays({**old, "task": ref["task"]})
+    assert buf.num_episodes == 4 and buf.obs_dtype == np.uint8
+    assert len(buf.frames) < len(buf) == 36
+    fresh = ReplayBuffer((16, 16, 3), 2, capacity=1000)
+    fresh.add(eps)  # repeats merge as an add merges them
+    np.testing.assert_array_equal(buf.frames, fresh.frames)
+    np.testing.assert_array_equal(buf.frame_index, fresh.frame_index)
+    _assert_batches_equal(buf.sample(32, 4, np.random.default_rng(2)),
+                          ref.sample(32, 4, np.random.default_rng(2)))
+    no_task = ReplayBuffer((16, 16, 3), 2, capacity=1000)
+    no_task.load_arrays(old)
+    assert (no_task.task == -1).all()
+    with pytest.raises(ValueError, match="'obs' has shape"):
+        no_task.load_arrays({**old, "obs": old["obs"][:-1]})
+
+
+def test_load_rejects_a_frame_index_that_skips_frames() -> None:
+    buf = ReplayBuffer((3,), 2, capacity=100)
+    buf.add([_episode(0, 4)])
+    arrays = dict(buf.state_arrays())
+    other = ReplayBuffer((3,), 2, capacity=100)
+    with pytest.raises(ValueError, match="frame_index"):
+        other.load_arrays({**arrays, "frame_index": np.array([0, 2, 2, 3])})
+    with pytest.raises(ValueError, match="'frames' has shape"):
+        other.load_arrays({**arrays, "frames": np.zeros((4, 2), np.float32)})

@@ -1,16 +1,41 @@
 """Replay buffer D of skill episodes {(o_t, pi_t, theta_t, a_t)} and window sampling.
 
-Episodes are stored step by step in flat numpy arrays (one row per attempted skill) with the
-id of the episode each row belongs to. A training window of length H starts at a uniformly
-drawn row t and covers rows t..t+H-1; rows past the end of the episode are masked out, so
-short episodes (and the last steps of long ones) still give windows.
+Episodes are stored step by step (one row per attempted skill) with the id of the episode
+each row belongs to. A training window of length H starts at a uniformly drawn row t and
+covers rows t..t+H-1; rows past the end of the episode are masked out, so short episodes
+(and the last steps of long ones) still give windows.
 
 Each row also records the task index of its episode (``task``), which the task-conditioned
 reward model of GC-PlaNet needs; buffers saved before this field existed load with task -1
 ("unknown"), which the reward loss masks out.
 
+Layout. Observations are stored once per distinct frame: ``frames`` holds the unique
+observations in the order they arrived and each row holds ``frame_index``, the index of
+its observation in ``frames``. Infeasible attempts and the rejected probes a feasible walk
+records leave the world unchanged, so consecutive rows of an episode often see the same
+observation; a row whose observation is byte-for-byte equal to the previous row's of the
+same episode reuses that frame (rows of different episodes never share one). A Kitchen
+feasible walk records ~36 rows (13 env steps) but only ~10 distinct 128x128 frames, so
+this stores ~3.6x fewer bytes (``benchmarks/bench_pixels.py``).
+``obs`` still gives the flat ``(rows, *obs_shape)`` view (a copy, ``frames[frame_index]``);
+sampling reads the same rows and the same observation values as a flat layout would.
+Frame indices are non-decreasing along the rows, so the frames of evicted rows are a
+prefix of ``frames``.
+
+Storage. Every array is preallocated with spare room and a used region; an add writes
+into the room and grows an array (to twice its size, so n rows cost O(n) copies in all)
+only when the room runs out. FIFO eviction of whole episodes beyond ``capacity`` rows
+advances the start of the used region of the rows and drops the frames no row refers to
+any more; the used region is moved back to the front of its array (in place) when the
+room at the end runs out and at least a quarter of the array would be free after the
+move, else the array grows. ``len(buffer)`` is the number of rows. Checkpoints
+(:meth:`ReplayBuffer.state_arrays`) hold only the used regions: ``frames`` and
+``frame_index`` (from 0) plus the per-row arrays; :meth:`ReplayBuffer.load_arrays` also
+reads the flat layout of older checkpoints (``obs`` with one row per attempt), merging
+repeated frames as :meth:`ReplayBuffer.add` does.
+
 Observation dtype. Image frames are stored as they arrive, uint8 (one byte per channel,
-4x less than float32: ~49 kB per 128x128 RGB row instead of ~197 kB); every other
+4x less than float32: ~49 kB per 128x128 RGB frame instead of ~197 kB); every other
 observation (state vectors) is stored as float32, as before. The storage dtype is fixed by
 ``obs_dtype`` or, if that is None, by the first episodes added (uint8 if their obs are
 uint8, else float32) or the arrays loaded from a checkpoint. Batches carry obs in the
@@ -20,6 +45,7 @@ storage dtype; the image encoder converts uint8 to float itself.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import DTypeLike
@@ -66,8 +92,10 @@ class Batch:
     """``(B,)`` int64 task index of each window's episode (-1: unknown, an old buffer)."""
 
 
-_FIELDS = ("obs", "skills", "params", "feasible", "episode", "task")
+_ROW_FIELDS = ("skills", "params", "feasible", "episode", "task")
 OBS_DTYPES = (np.dtype(np.uint8), np.dtype(np.float32))
+_MIN_ROOM = 16
+"""Smallest allocation (rows or frames) of a non-empty store."""
 
 
 def storage_dtype(obs: np.ndarray) -> np.dtype:
@@ -75,8 +103,80 @@ def storage_dtype(obs: np.ndarray) -> np.dtype:
     return np.dtype(np.uint8) if obs.dtype == np.uint8 else np.dtype(np.float32)
 
 
+def new_frames(obs: np.ndarray, episode: np.ndarray | None = None) -> np.ndarray:
+    """``(T,)`` bool: which rows of ``obs`` need a frame of their own.
+
+    Row t reuses the frame of row t-1 if their observations are equal byte for byte and
+    (if ``episode`` ids are given) the two rows belong to the same episode; the first row
+    always gets a frame. Bytes, not values, are compared, so a reused frame is exactly the
+    array that would have been stored (0.0 and -0.0 stay apart).
+    """
+    n = int(obs.shape[0])
+    new = np.ones(n, dtype=bool)
+    if n > 1:
+        flat = np.ascontiguousarray(obs).reshape(n, -1).view(np.uint8)
+        new[1:] = (flat[1:] != flat[:-1]).any(axis=1)
+        if episode is not None:
+            new[1:] |= episode[1:] != episode[:-1]
+    return new
+
+
+class _Store:
+    """Aligned growable arrays (same first axis) with a used region ``[start, end)``."""
+
+    def __init__(self, columns: dict[str, tuple[tuple[int, ...], np.dtype]]) -> None:
+        self.arrays = {name: np.zeros((0, *shape), dtype)
+                       for name, (shape, dtype) in columns.items()}
+        self.start = 0
+        self.end = 0
+        self.grown = 0
+        """How many times the arrays were reallocated (for tests)."""
+
+    @property
+    def allocated(self) -> int:
+        return int(next(iter(self.arrays.values())).shape[0])
+
+    def __len__(self) -> int:
+        return self.end - self.start
+
+    def view(self, name: str) -> np.ndarray:
+        """The used region of one array (a view: valid until the next reserve)."""
+        return self.arrays[name][self.start:self.end]
+
+    def reserve(self, k: int) -> int:
+        """Make room for ``k`` more rows at ``end``; returns how many positions the used
+        region moved towards the front (0 if it stayed)."""
+        room = self.allocated
+        if self.end + k <= room:
+            return 0
+        shift, used = self.start, len(self)
+        if used + k <= room - room // 4:
+            # Move the used region to the front in place, in chunks that do not overlap
+            # their source (shift > room / 4 > used / 3 here, so at most three chunks).
+            for array in self.arrays.values():
+                for i in range(0, used, shift):
+                    j = min(i + shift, used)
+                    array[i:j] = array[shift + i:shift + j]
+        else:
+            size = max(2 * room, used + k, _MIN_ROOM)
+            for name, array in self.arrays.items():
+                grown = np.empty((size, *array.shape[1:]), array.dtype)
+                grown[:used] = array[self.start:self.end]
+                self.arrays[name] = grown
+            self.grown += 1
+        self.start, self.end = 0, used
+        return shift
+
+    def assign(self, arrays: dict[str, np.ndarray]) -> None:
+        """Replace the contents by ``arrays`` (copied; no spare room)."""
+        for name in self.arrays:
+            self.arrays[name] = np.array(arrays[name], dtype=self.arrays[name].dtype)
+        self.start, self.end = 0, len(arrays[next(iter(self.arrays))])
+
+
 class ReplayBuffer:
-    """Episodes in flat arrays; FIFO eviction of whole episodes beyond ``capacity`` steps.
+    """Episodes in growable arrays of rows and distinct frames; FIFO eviction of whole
+    episodes beyond ``capacity`` rows.
 
     ``obs_dtype`` (uint8 or float32) fixes how observations are stored; None (the default)
     takes it from the first episodes added or the arrays loaded.
@@ -91,66 +191,165 @@ class ReplayBuffer:
         dtype = np.dtype(np.float32 if obs_dtype is None else obs_dtype)
         if dtype not in OBS_DTYPES:
             raise ValueError(f"obs_dtype must be uint8 or float32, got {dtype}")
-        self.obs = np.zeros((0, *obs_shape), dtype=dtype)
-        self.skills = np.zeros(0, dtype=np.int64)
-        self.params = np.zeros((0, max_params), dtype=np.float32)
-        self.feasible = np.zeros(0, dtype=np.float32)
-        self.episode = np.zeros(0, dtype=np.int64)
-        self.task = np.zeros(0, dtype=np.int64)
+        self._frames = self._frame_store(dtype)
+        self._rows = _Store({
+            "frame": ((), np.dtype(np.int64)),
+            "skills": ((), np.dtype(np.int64)),
+            "params": ((max_params,), np.dtype(np.float32)),
+            "feasible": ((), np.dtype(np.float32)),
+            "episode": ((), np.dtype(np.int64)),
+            "task": ((), np.dtype(np.int64)),
+        })
+        # A row's "frame" is the frame's serial number (frames ever stored, from 0); the
+        # frame sits at position frame - self._frame_base of the frame array.
+        self._frame_base = 0
         self.num_episodes = 0
         """Episodes ever added (ids are 0, 1, ...), including evicted ones."""
 
+    def _frame_store(self, dtype: np.dtype) -> _Store:
+        return _Store({"frames": (self.obs_shape, dtype)})
+
     def __len__(self) -> int:
-        return int(self.skills.shape[0])
+        return len(self._rows)
+
+    # ----------------------------------------------------------------- arrays
+    @property
+    def frames(self) -> np.ndarray:
+        """``(F, *obs_shape)`` the distinct observations stored, oldest first (a view)."""
+        return self._frames.view("frames")
+
+    @property
+    def frame_index(self) -> np.ndarray:
+        """``(rows,)`` int64: the row's observation is ``frames[frame_index[row]]``."""
+        return self._rows.view("frame") - (self._frame_base + self._frames.start)
+
+    @property
+    def obs(self) -> np.ndarray:
+        """``(rows, *obs_shape)`` the observation of every row (a copy, in the flat layout)."""
+        return self.frames[self.frame_index]
+
+    @property
+    def skills(self) -> np.ndarray:
+        """``(rows,)`` int64 (a view of the used rows, as are the fields below)."""
+        return self._rows.view("skills")
+
+    @property
+    def params(self) -> np.ndarray:
+        return self._rows.view("params")
+
+    @property
+    def feasible(self) -> np.ndarray:
+        return self._rows.view("feasible")
+
+    @property
+    def episode(self) -> np.ndarray:
+        return self._rows.view("episode")
+
+    @property
+    def task(self) -> np.ndarray:
+        return self._rows.view("task")
 
     @property
     def obs_dtype(self) -> np.dtype:
         """The dtype observations are stored (and sampled) in."""
-        return self.obs.dtype
+        return self._frames.arrays["frames"].dtype
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the stored data: used frames and rows (spare room not counted)."""
+        return (self.frames.nbytes
+                + sum(self._rows.view(name).nbytes for name in self._rows.arrays))
+
+    @property
+    def allocated_rows(self) -> int:
+        """Rows the row arrays have room for (used + spare)."""
+        return self._rows.allocated
+
+    @property
+    def allocated_frames(self) -> int:
+        """Frames the frame array has room for (used + spare)."""
+        return self._frames.allocated
+
+    # ------------------------------------------------------------------- adds
     def _settle_dtype(self, dtype: np.dtype) -> None:
         """Take ``dtype`` as the storage dtype if none is fixed yet and nothing is stored."""
-        if not self._fixed_dtype and len(self) == 0 and dtype != self.obs.dtype:
-            self.obs = np.zeros((0, *self.obs_shape), dtype=dtype)
+        if not self._fixed_dtype and len(self) == 0 and dtype != self.obs_dtype:
+            self._frames = self._frame_store(dtype)
+            self._frame_base = 0
+
+    def _check_episode(self, e: Episode, obs: np.ndarray) -> None:
+        t = len(e)
+        for name, array, shape in (("obs", obs, (t, *self.obs_shape)),
+                                   ("params", np.asarray(e.params), (t, self.max_params)),
+                                   ("feasible", np.asarray(e.feasible), (t,))):
+            if tuple(array.shape) != shape:
+                raise ValueError(f"episode {name} has shape {array.shape}, expected {shape}")
 
     def add(self, episodes: list[Episode]) -> None:
         """Append episodes, then evict the oldest whole episodes beyond capacity."""
         if not episodes:
             return
         self._settle_dtype(storage_dtype(np.asarray(episodes[0].obs)))
-        dtype = self.obs.dtype
+        dtype = self.obs_dtype
         if dtype == np.uint8 and any(np.asarray(e.obs).dtype != np.uint8 for e in episodes):
             raise ValueError("this replay buffer stores uint8 frames; got an episode whose obs "
                              "are not uint8")
-        ids = [np.full(len(e), self.num_episodes + i, np.int64) for i, e in enumerate(episodes)]
-        self.obs = np.concatenate([self.obs, *(np.asarray(e.obs, dtype) for e in episodes)])
-        self.skills = np.concatenate([self.skills, *(e.skills for e in episodes)])
-        self.params = np.concatenate([self.params, *(e.params for e in episodes)])
-        self.feasible = np.concatenate([self.feasible, *(e.feasible for e in episodes)])
-        self.episode = np.concatenate([self.episode, *ids])
-        self.task = np.concatenate(
-            [self.task, *(np.full(len(e), e.task, np.int64) for e in episodes)])
+        obs = [np.asarray(e.obs, dtype) for e in episodes]
+        for e, o in zip(episodes, obs, strict=True):
+            self._check_episode(e, o)
+        new = [new_frames(o) for o in obs]
+        self._frame_base += self._frames.reserve(sum(int(m.sum()) for m in new))
+        self._rows.reserve(sum(len(e) for e in episodes))
+        frames, rows = self._frames, self._rows
+        for i, (e, o, m) in enumerate(zip(episodes, obs, new, strict=True)):
+            f, t = int(m.sum()), len(e)
+            serial = self._frame_base + frames.end
+            frames.arrays["frames"][frames.end:frames.end + f] = o[m]
+            frames.end += f
+            r = slice(rows.end, rows.end + t)
+            rows.arrays["frame"][r] = serial + np.cumsum(m) - 1
+            rows.arrays["skills"][r] = e.skills
+            rows.arrays["params"][r] = e.params
+            rows.arrays["feasible"][r] = e.feasible
+            rows.arrays["episode"][r] = self.num_episodes + i
+            rows.arrays["task"][r] = e.task
+            rows.end += t
         self.num_episodes += len(episodes)
-        if len(self) > self.capacity:
-            # Drop every row of any episode that starts before the cut.
-            first_kept = self.episode[len(self) - self.capacity]
-            if self.episode[len(self) - self.capacity - 1] == first_kept:
-                first_kept += 1
-            keep = self.episode >= first_kept
-            for name in _FIELDS:
-                setattr(self, name, getattr(self, name)[keep])
+        self._evict()
 
+    def _evict(self) -> None:
+        """Drop every row of any episode that starts before the cut ``capacity`` rows from
+        the end, and the frames only those rows referred to."""
+        n = len(self)
+        if n <= self.capacity:
+            return
+        episode = self.episode
+        first_kept = episode[n - self.capacity]
+        if episode[n - self.capacity - 1] == first_kept:
+            first_kept += 1
+        # episode ids never decrease along the rows: the rows kept are a suffix
+        self._rows.start += int(np.searchsorted(episode, first_kept, side="left"))
+        if len(self._rows):
+            first_frame = int(self._rows.arrays["frame"][self._rows.start])
+            self._frames.start = first_frame - self._frame_base
+        else:
+            self._frames.start = self._frames.end
+
+    # ----------------------------------------------------------------- sample
     def sample(self, batch_size: int, horizon: int, rng: np.random.Generator) -> Batch:
         """B windows of H steps with uniformly drawn start rows."""
-        if len(self) == 0:
+        n = len(self)
+        if n == 0:
             raise ValueError("cannot sample from an empty replay buffer")
-        start = rng.integers(len(self), size=batch_size)  # (B,)
+        start = rng.integers(n, size=batch_size)  # (B,)
         idx = start[:, None] + np.arange(horizon)[None, :]  # (B, H)
-        inside = idx < len(self)
-        idx = np.minimum(idx, len(self) - 1)
-        inside &= self.episode[idx] == self.episode[start][:, None]
+        inside = idx < n
+        idx = np.minimum(idx, n - 1)
+        episode = self.episode
+        inside &= episode[idx] == episode[start][:, None]
+        frame = self._rows.view("frame")[start] - self._frame_base
         return Batch(
-            obs=self.obs[start],
+            obs=self._frames.arrays["frames"][frame],
             skills=self.skills[idx],
             params=self.params[idx],
             feasible=self.feasible[idx],
@@ -160,41 +359,68 @@ class ReplayBuffer:
 
     # --------------------------------------------------------------- checkpoint
     def state_arrays(self) -> dict[str, np.ndarray]:
-        """Every array needed to restore the buffer (for checkpoints)."""
-        out = {name: getattr(self, name) for name in _FIELDS}
+        """Every array needed to restore the buffer (for checkpoints): the used frames,
+        ``frame_index`` into them and the used rows (views: copy them before the next add)."""
+        out = {"frames": self.frames, "frame_index": self.frame_index}
+        out.update({name: getattr(self, name) for name in _ROW_FIELDS})
         out["num_episodes"] = np.array(self.num_episodes, dtype=np.int64)
         return out
 
     def load_arrays(self, arrays: dict[str, np.ndarray]) -> None:
         """Restore from :meth:`state_arrays`; raises ValueError on mismatched shapes.
 
-        Arrays saved before ``task`` existed load with task -1 (unknown) on every row. The
-        obs keep their saved dtype if it is uint8 (else become float32; buffers saved
-        before uint8 storage hold float32), unless ``obs_dtype`` was given, in which case
-        they are converted to it (float32 to uint8 only if the values are whole 0..255).
+        Also reads the flat layout of older checkpoints (``obs``, one row per attempt, in
+        place of ``frames`` and ``frame_index``): repeated observations of consecutive rows
+        of an episode are merged into one frame, as :meth:`add` does. Arrays saved before
+        ``task`` existed load with task -1 (unknown) on every row. The obs keep their saved
+        dtype if it is uint8 (else become float32; buffers saved before uint8 storage hold
+        float32), unless ``obs_dtype`` was given, in which case they are converted to it
+        (float32 to uint8 only if the values are whole 0..255).
         """
         n = len(arrays["skills"])
         if "task" not in arrays:
             arrays = {**arrays, "task": np.full(n, -1, dtype=np.int64)}
-        expected = {
-            "obs": (n, *self.obs_shape),
+        flat = "frames" not in arrays
+        obs_name = "obs" if flat else "frames"
+        obs = np.asarray(arrays[obs_name])
+        expected: dict[str, tuple[int, ...]] = {
             "skills": (n,),
             "params": (n, self.max_params),
             "feasible": (n,),
             "episode": (n,),
             "task": (n,),
         }
+        if flat:
+            expected["obs"] = (n, *self.obs_shape)
+        else:
+            expected["frames"] = (len(obs), *self.obs_shape)
+            expected["frame_index"] = (n,)
         for name, shape in expected.items():
             if tuple(arrays[name].shape) != shape:
                 raise ValueError(f"buffer array {name!r} has shape {arrays[name].shape}, "
                                  f"expected {shape}")
-        obs = np.asarray(arrays["obs"])
-        dtype = self.obs.dtype if self._fixed_dtype else storage_dtype(obs)
+        episode = np.asarray(arrays["episode"], dtype=np.int64)
+        if n and (np.diff(episode) < 0).any():
+            raise ValueError("buffer array 'episode' is not in order")
+        dtype = self.obs_dtype if self._fixed_dtype else storage_dtype(obs)
         if dtype == np.uint8 and obs.dtype != np.uint8:
             if not np.array_equal(obs, obs.astype(np.uint8)):
-                raise ValueError("buffer array 'obs' is not whole numbers in 0..255, cannot "
-                                 "be stored as uint8")
-        for name in _FIELDS:
-            setattr(self, name, np.array(arrays[name]))
-        self.obs = self.obs.astype(dtype, copy=False)
+                raise ValueError(f"buffer array {obs_name!r} is not whole numbers in 0..255, "
+                                 "cannot be stored as uint8")
+        obs = obs.astype(dtype, copy=False)
+        if flat:
+            new = new_frames(obs, episode)
+            frames, index = obs[new], np.cumsum(new) - 1
+        else:
+            frames, index = obs, np.asarray(arrays["frame_index"], dtype=np.int64)
+            steps = np.diff(index)
+            if (n and (index[0] != 0 or index[-1] != len(frames) - 1
+                       or ((steps != 0) & (steps != 1)).any())) or (not n and len(frames)):
+                raise ValueError("buffer array 'frame_index' does not refer to every frame "
+                                 "in order")
+        self._frames = self._frame_store(dtype)
+        self._frames.assign({"frames": frames})
+        self._frame_base = 0
+        rows: dict[str, Any] = {name: arrays[name] for name in _ROW_FIELDS}
+        self._rows.assign({**rows, "frame": index})
         self.num_episodes = int(arrays["num_episodes"])
