@@ -24,7 +24,10 @@ class PlannerConfig:
     complete the shorter wins (0 = the paper's pure completion probability)."""
     refine_iters: int = 0
     """Rounds of elite perturbation of the sampled parameters after random shooting
-    (beyond the paper; 0 = the paper's random shooting). Each round re-scores N plans."""
+    (beyond the paper; 0 = the paper's random shooting). Each round re-scores N plans.
+    Measured on the tool-use DAF models at 1000 episodes (``scripts/ablate_refinement.sh``),
+    2 rounds *lower* success (blue 0.65 -> 0.58 and 0.83 -> 0.55 on two seeds): the search
+    exploits the model's optimistic errors, so the default stays 0."""
     refine_elites: int = 20
     """Plans whose skill sequences seed each refinement round."""
     refine_std: float = 0.1
