@@ -26,8 +26,8 @@ class PlannerConfig:
     """Rounds of elite perturbation of the sampled parameters after random shooting
     (beyond the paper; 0 = the paper's random shooting). Each round re-scores N plans.
     Measured on the tool-use DAF models at 1000 episodes (``scripts/ablate_refinement.sh``),
-    2 rounds *lower* success (blue 0.65 -> 0.58 and 0.83 -> 0.55 on two seeds): the search
-    exploits the model's optimistic errors, so the default stays 0."""
+    2 rounds *lower* success (3 seeds, 40 episodes each: red 1.00 -> 0.80, blue 0.75 ->
+    0.58): the search exploits the model's optimistic errors, so the default stays 0."""
     refine_elites: int = 20
     """Plans whose skill sequences seed each refinement round."""
     refine_std: float = 0.1
