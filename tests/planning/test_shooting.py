@@ -195,23 +195,11 @@ def test_bad_planner_config_names_the_field(cfg: PlannerConfig, field: str) -> N
         ShootingPlanner(ChainOracleModel(env), env.library, cfg)
 
 
-class WindowModel:
+class WindowModel(CounterModel):
     """One skill whose affordance peaks smoothly at theta = 0.73; the goal is afforded after
     it. Random shooting with few samples rarely lands near the peak."""
 
     PEAK = 0.73
-
-    def __init__(self, library: SkillLibrary) -> None:
-        self.num_skills = library.num_skills
-
-    def encode(self, obs: torch.Tensor) -> torch.Tensor:
-        return torch.zeros(obs.shape[0], 1)
-
-    def initial(self, z: torch.Tensor) -> torch.Tensor:
-        return z
-
-    def latent(self, s: torch.Tensor) -> torch.Tensor:
-        return s
 
     def transition(
         self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
@@ -224,16 +212,13 @@ class WindowModel:
         push = 8.0 * torch.exp(-(((params[:, 0] - self.PEAK) / 0.1) ** 2)) - 4.0
         return torch.where(skill == 0, push, torch.where(z[:, 0] > 0.5, BIG, -BIG))
 
-    def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
-        return torch.zeros(z.shape[0], self.num_skills)
-
 
 def test_refinement_never_loses_the_best_plan_and_finds_narrow_parameters() -> None:
     from daf.skills.library import SkillSpec
 
     lib = SkillLibrary(skills=(SkillSpec("push", "box", (-1.0,), (1.0,), ("a",)),
                                SkillSpec("done", "box", goal_for=("t",))), tasks=("t",))
-    model = WindowModel(lib)
+    model = WindowModel(lib, goal=1)
     obs = np.zeros(1, dtype=np.float32)
     base = PlannerConfig(num_samples=16, horizon=2, uniform_mix=0.0)
     plain = ShootingPlanner(model, lib, base)
