@@ -19,7 +19,7 @@ def test_every_preset_is_valid_and_round_trips_through_json_dicts() -> None:
         validate(cfg)
         assert config_from_dict(config_to_dict(cfg)) == cfg, name
     assert preset("stack-mlp").model.dynamics == "mlp"
-    assert preset("stack-rnn").env.task == "stack"
+    assert preset("stack-rnn").env.task == "tool-use-stack"
     assert preset("tool-use-rnn").env.task == "tool-use"
 
 

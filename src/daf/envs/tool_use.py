@@ -51,7 +51,8 @@ class Snapshot:
 class ToolUseEnv(PhysicalSkillEnv):
     """Gymnasium env of the Tool-Use domain (see the module docstring)."""
 
-    task_mixtures: ClassVar[dict[str, tuple[str, ...]]] = {"tool-use": ("red", "blue")}
+    task_mixtures: ClassVar[dict[str, tuple[str, ...]]] = {
+        "tool-use": ("red", "blue"), "tool-use-stack": ("red", "blue", "stack")}
     default_budgets: ClassVar[dict[str, int]] = {"red": 10, "blue": 10, "stack": 15}
     skeletons: ClassVar[dict[str, tuple[str, ...]]] = K.SKELETONS
     skill_planners = K.PLANNERS

@@ -95,3 +95,84 @@ class FeasibleWalk:
             action = self._propose()
         keep = rejected[-self.record_rejected:] if self.record_rejected else []
         return {**action, "rejected": keep}
+
+
+class SteppingStones:
+    """Exploration through goals already learned: plan to other tasks' goals first.
+
+    A long task whose goal no training episode has reached gives f_A no positive label for
+    its goal skill, so every goal-directed plan scores about the same and neither MPC nor
+    random exploration gets there (Tool-Use stack: feasible walks reach its goal in 0 of
+    200 episodes, and 0 of 40 even when started from the red-on-target state). Its goal
+    state often lies beyond the goal states of shorter tasks trained alongside it (red on
+    the target is on the way to stacking blue on it).
+
+    At the start of an episode whose own best plan is predicted to complete with
+    probability below ``below``, with probability ``prob`` the episode becomes a chain: the
+    goals of the other training tasks the model believes it can reach from here (best plan
+    at least ``below``), in random order, then its own. At each step the planner plans for
+    the first goal of the chain whose goal skill is not yet afforded (asked of the env's
+    feasibility checker, as :class:`FeasibleWalk` does; goal skills are no-ops, so the check
+    changes nothing), so the episode first does what the model already knows and explores
+    from there (with the loop's epsilon steps mixed in as usual). Tasks solved confidently
+    are never chained, and before any task is learned there are no stepping stones, so the
+    loop then is Algorithm 1 unchanged. Reached goals are not revisited; only the episode's
+    own task ends it.
+    """
+
+    def __init__(
+        self,
+        planner: Any,
+        library: SkillLibrary,
+        tasks: tuple[str, ...],
+        is_feasible: Any,
+        generator: torch.Generator,
+        rng: np.random.Generator,
+        prob: float,
+        below: float,
+    ) -> None:
+        self.planner = planner
+        self.library = library
+        self.tasks = tasks
+        self.is_feasible = is_feasible
+        self.generator = generator
+        self.rng = rng
+        self.prob = prob
+        self.below = below
+        self.chain: list[str] = []
+        self.chained_episodes = 0
+
+    def _goal_holds(self, task: str) -> bool:
+        goal = self.library.goal_skill(task)
+        return bool(self.is_feasible({"skill": goal,
+                                      "params": np.zeros(self.library.max_params, np.float32)}))
+
+    def begin_episode(self, obs: Mapping[str, Any]) -> None:
+        """Decide whether this episode is a chain (called by the collector after reset)."""
+        own = self.library.tasks[int(obs["task"])]
+        self.chain = [own]
+        others = [t for t in self.tasks if t != own]
+        if not others or self.rng.random() >= self.prob:
+            return
+        if self._score(obs, own) >= self.below:
+            return
+        stones = [t for t in others if self._score(obs, t) >= self.below]
+        if not stones:
+            return
+        order = self.rng.permutation(len(stones))
+        self.chain = [stones[int(i)] for i in order] + [own]
+        self.chained_episodes += 1
+
+    def _score(self, obs: Mapping[str, Any], task: str) -> float:
+        """Predicted completion probability of the best plan for ``task`` from ``obs``."""
+        goal = self.library.goal_skill(task)
+        return float(self.planner.plan(obs_array(dict(obs)), goal, self.generator).score)
+
+    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        if not self.chain:  # called without begin_episode: behave like plain MPC
+            self.chain = [self.library.tasks[int(obs["task"])]]
+        while len(self.chain) > 1 and self._goal_holds(self.chain[0]):
+            self.chain.pop(0)
+        goal = self.library.goal_skill(self.chain[0])
+        plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
+        return {"skill": plan.skill, "params": plan.params}

@@ -13,7 +13,16 @@ from daf.planning.shooting import Plan
 from daf.skills.library import SkillLibrary
 
 Policy = Callable[[Mapping[str, Any]], dict[str, Any]]
-"""Maps an env observation to an action ``{"skill": int, "params": (P,) float32}``."""
+"""Maps an env observation to an action ``{"skill": int, "params": (P,) float32}``. A policy
+that keeps per-episode state may also have ``begin_episode(obs)``, which the collector calls
+with the first observation of every episode (see :func:`begin_episode`)."""
+
+
+def begin_episode(policy: Policy, obs: Mapping[str, Any]) -> None:
+    """Tell ``policy`` that a new episode starts at ``obs`` (if it wants to know)."""
+    hook = getattr(policy, "begin_episode", None)
+    if hook is not None:
+        hook(obs)
 
 
 class Planner(Protocol):
@@ -69,6 +78,10 @@ class EpsilonExplore:
         self.explore = explore
         self.epsilon = epsilon
         self.rng = rng
+
+    def begin_episode(self, obs: Mapping[str, Any]) -> None:
+        begin_episode(self.policy, obs)
+        begin_episode(self.explore, obs)
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         if self.epsilon > 0.0 and self.rng.random() < self.epsilon:

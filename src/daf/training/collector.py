@@ -26,7 +26,7 @@ import numpy as np
 
 from daf.envs.base import SkillEnv
 from daf.models.world_model import obs_array
-from daf.planning.policy import Policy
+from daf.planning.policy import Policy, begin_episode
 from daf.training.buffer import Episode
 
 
@@ -62,6 +62,7 @@ class SerialCollector:
         env, lib = self.env, self.env.library
         options = {"task": task} if task is not None else None
         obs, _ = env.reset(seed=seed, options=options)
+        begin_episode(policy, obs)
         rows_obs, skills, params, feasible = [], [], [], []
         success, done = False, False
         while not done:

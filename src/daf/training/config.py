@@ -73,6 +73,14 @@ class LoopConfig:
     """Seed episodes: "random" (uniformly random skills) or "feasible-walk"."""
     walk_tries: int = 30
     """Proposals a feasible-walk step may check before executing the last one anyway."""
+    chain_prob: float = 0.0
+    """Stepping-stone exploration (beyond the paper; 0 = off): the probability that a
+    training episode whose own task the model cannot yet plan for first plans to the goals
+    of the other training tasks it can reach (:class:`~daf.planning.explore.SteppingStones`).
+    Needs a task mixture."""
+    chain_below: float = 0.2
+    """Predicted completion probability below which a task counts as not yet plannable (and
+    at or above which another task's goal is a stepping stone)."""
     eval_every: int = 100
     """E: evaluate every E collected episodes (0: only at the end)."""
     eval_episodes: int = 20
@@ -148,6 +156,10 @@ def validate(cfg: RunConfig) -> None:
             raise ConfigError(f"loop.{name} must be one of {', '.join(allowed)}, "
                               f"got {getattr(cfg.loop, name)!r}")
     _positive("loop", cfg.loop, ("walk_tries",))
+    for name in ("chain_prob", "chain_below"):
+        value = getattr(cfg.loop, name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
+            raise ConfigError(f"loop.{name} must be in [0, 1], got {value!r}")
     if not 0.0 <= cfg.loop.explore_epsilon <= 1.0:
         raise ConfigError(f"loop.explore_epsilon must be in [0, 1], got {cfg.loop.explore_epsilon}")
     if cfg.method not in METHODS:

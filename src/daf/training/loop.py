@@ -35,7 +35,7 @@ from tqdm import tqdm
 
 from daf.envs.base import SkillEnv
 from daf.models.world_model import DAFModel
-from daf.planning.explore import AffordanceExplorer, FeasibleWalk
+from daf.planning.explore import AffordanceExplorer, FeasibleWalk, SteppingStones
 from daf.planning.methods import make_planner
 from daf.planning.policy import (
     EpsilonExplore,
@@ -117,6 +117,8 @@ class Trainer:
         self.collector = collector or SerialCollector(self.env)
         self.planner = make_planner(cfg.method, self.model, self.library, cfg.planner)
         self.counters = _counters()
+        self.chained = 0
+        """Episodes of the last collection that ran as stepping-stone chains."""
         self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
 
@@ -186,6 +188,8 @@ class Trainer:
     def _collect(self, n: int, random_only: bool) -> list[Episode]:
         loop = self.cfg.loop
         policy: Policy
+        self.chained = 0
+        stones: SteppingStones | None = None
         if random_only:
             policy = (self._walk() if loop.seed_policy == "feasible-walk"
                       else RandomSkillPolicy(self.library, self.rng))
@@ -193,11 +197,15 @@ class Trainer:
             explore: Policy = (
                 self._walk() if loop.explorer == "feasible-walk"
                 else AffordanceExplorer(self.model, self.library, self.planner_gen))
-            policy = EpsilonExplore(
-                PlannerPolicy(self.planner, self.library, self.planner_gen),
-                explore, loop.explore_epsilon, self.rng,
-            )
+            act: Policy = PlannerPolicy(self.planner, self.library, self.planner_gen)
+            if loop.chain_prob > 0 and len(self.tasks) > 1:
+                act = stones = SteppingStones(
+                    self.planner, self.library, self.tasks, self.collector.is_feasible,
+                    self.planner_gen, self.rng, loop.chain_prob, loop.chain_below)
+            policy = EpsilonExplore(act, explore, loop.explore_epsilon, self.rng)
         episodes = self.collector.collect(policy, self._train_seeds(n), task=self.cfg.env.task)
+        if stones is not None:
+            self.chained = stones.chained_episodes
         self.buffer.add(episodes)
         self.counters["episodes"] += len(episodes)
         return episodes
@@ -267,6 +275,11 @@ class Trainer:
                 c["iterations"] += 1
                 bar.update(len(episodes))
                 stats["train_success"] = float(np.mean([e.success for e in episodes]))
+                for index in sorted({e.task for e in episodes}):
+                    mine = [e.success for e in episodes if e.task == index]
+                    stats[f"train_success/{self.library.tasks[index]}"] = float(np.mean(mine))
+                if self.cfg.loop.chain_prob > 0:
+                    stats["chained_episodes"] = self.chained
                 stats["buffer_steps"] = len(self.buffer)
                 stats["wall_s"] = time.perf_counter() - start
                 logger.log("train", c["episodes"], stats)

@@ -35,10 +35,13 @@ _TOOL_USE = RunConfig(
     planner=PlannerConfig(num_samples=1000, horizon=9, uniform_mix=0.1),
     loop=_TOOL_USE_LOOP,
 )
+# The paper's "tool-use + stack": red, blue and stack drawn per episode and learned jointly.
+# Stack episodes the model cannot plan for yet first plan to red's or blue's goal (whichever
+# it can reach) half of the time: feasible walks alone never reach the stack goal.
 _STACK = replace(
     _TOOL_USE,
-    env=EnvConfig(domain="tool-use", task="stack"),
-    loop=replace(_TOOL_USE_LOOP, total_episodes=2000),
+    env=EnvConfig(domain="tool-use", task="tool-use-stack"),
+    loop=replace(_TOOL_USE_LOOP, total_episodes=1500, chain_prob=0.5),
 )
 
 

@@ -1,0 +1,137 @@
+"""SteppingStones: chains of other tasks' goals for episodes the model cannot plan for yet."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+
+import daf
+from daf.planning.explore import SteppingStones
+from daf.planning.policy import EpsilonExplore
+from daf.planning.shooting import Plan
+from daf.skills.library import SkillLibrary, SkillSpec
+from daf.training.collector import SerialCollector
+from daf.training.config import ConfigError, LoopConfig, RunConfig, validate
+
+TASKS = ("red", "blue", "stack")
+LIB = SkillLibrary(
+    skills=(
+        SkillSpec("move", "thing", (0.0,), (1.0,), ("x",)),
+        *(SkillSpec("done", t, goal_for=(t,)) for t in TASKS),
+    ),
+    tasks=TASKS,
+)
+
+
+class FakePlanner:
+    """Scores each task's best plan from a table; records which goal each call asked for."""
+
+    def __init__(self, scores: dict[str, float]) -> None:
+        self.scores = scores
+        self.asked: list[str] = []
+
+    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
+        task = LIB.skills[goal].obj
+        self.asked.append(task)
+        return Plan(skill=0, params=np.zeros(1, np.float32), skills=(0, goal),
+                    score=self.scores[task])
+
+
+class FakeWorld:
+    """Which goals hold now (what the feasibility checker answers for goal skills)."""
+
+    def __init__(self) -> None:
+        self.holds: set[str] = set()
+
+    def is_feasible(self, action: dict[str, Any]) -> bool:
+        spec = LIB.skills[int(action["skill"])]
+        return spec.obj in self.holds if spec.is_goal else True
+
+
+def _stones(scores: dict[str, float], prob: float = 1.0) -> tuple[SteppingStones, FakePlanner,
+                                                                  FakeWorld]:
+    planner, world = FakePlanner(scores), FakeWorld()
+    stones = SteppingStones(planner, LIB, TASKS, world.is_feasible, torch.Generator(),
+                            np.random.default_rng(0), prob=prob, below=0.2)
+    return stones, planner, world
+
+
+def _obs(task: str) -> dict[str, Any]:
+    return {"task": LIB.task_index(task), "state": np.zeros(2, np.float32)}
+
+
+def test_unplannable_task_plans_to_reachable_goals_first_then_its_own() -> None:
+    stones, planner, world = _stones({"red": 0.9, "blue": 0.1, "stack": 0.01})
+    stones.begin_episode(_obs("stack"))
+    assert stones.chain == ["red", "stack"]  # blue is not reachable: not a stone
+    planner.asked.clear()
+    stones(_obs("stack"))
+    stones(_obs("stack"))
+    assert planner.asked == ["red", "red"]  # red's goal does not hold yet
+    world.holds.add("red")
+    stones(_obs("stack"))
+    assert planner.asked[-1] == "stack"
+    world.holds.discard("red")  # a reached stone is not revisited
+    stones(_obs("stack"))
+    assert planner.asked[-1] == "stack"
+    assert stones.chained_episodes == 1
+
+
+def test_every_reachable_stone_comes_before_the_own_goal_in_some_order() -> None:
+    orders = set()
+    for seed in range(20):
+        planner, world = FakePlanner({"red": 0.9, "blue": 0.8, "stack": 0.0}), FakeWorld()
+        stones = SteppingStones(planner, LIB, TASKS, world.is_feasible, torch.Generator(),
+                                np.random.default_rng(seed), prob=1.0, below=0.2)
+        stones.begin_episode(_obs("stack"))
+        assert stones.chain[-1] == "stack" and sorted(stones.chain[:-1]) == ["blue", "red"]
+        orders.add(tuple(stones.chain))
+    assert len(orders) == 2
+
+
+@pytest.mark.parametrize("scores, prob", [
+    ({"red": 0.9, "blue": 0.9, "stack": 0.5}, 1.0),  # the own task is plannable already
+    ({"red": 0.1, "blue": 0.1, "stack": 0.0}, 1.0),  # nothing learned yet: no stones
+    ({"red": 0.9, "blue": 0.9, "stack": 0.0}, 0.0),  # chaining switched off
+])
+def test_no_chain_means_plain_mpc_for_the_own_goal(scores: dict[str, float],
+                                                   prob: float) -> None:
+    stones, planner, _ = _stones(scores, prob)
+    stones.begin_episode(_obs("stack"))
+    assert stones.chain == ["stack"] and stones.chained_episodes == 0
+    planner.asked.clear()
+    stones(_obs("stack"))
+    assert planner.asked == ["stack"]
+
+
+def test_the_collector_starts_every_episode_of_a_wrapped_policy() -> None:
+    class Counting:
+        def __init__(self) -> None:
+            self.begun: list[int] = []
+            self.lib = env.library
+
+        def begin_episode(self, obs: dict[str, Any]) -> None:
+            self.begun.append(int(obs["task"]))
+
+        def __call__(self, obs: dict[str, Any]) -> dict[str, Any]:
+            return {"skill": 0, "params": np.zeros(self.lib.max_params, np.float32)}
+
+    env = daf.make("synthetic", task="chain")
+    inner = Counting()
+    policy = EpsilonExplore(inner, inner, 0.5, np.random.default_rng(0))
+    SerialCollector(env).collect(policy, seeds=[0, 1, 2], task="chain")
+    assert len(inner.begun) == 6  # once as the policy, once as the explorer, per episode
+    env.close()
+
+
+@pytest.mark.parametrize("field, value", [("chain_prob", 1.5), ("chain_below", -0.1),
+                                          ("chain_prob", True)])
+def test_chain_fields_outside_the_unit_interval_are_rejected(field: str, value: Any) -> None:
+    from dataclasses import replace
+
+    cfg = RunConfig(loop=replace(LoopConfig(), **{field: value}))
+    with pytest.raises(ConfigError, match=f"loop.{field} must be in"):
+        validate(cfg)
