@@ -1,9 +1,11 @@
 """One planning decision (Algorithm 2) at N = 1000, H = 9 with Tool-Use-sized dimensions.
 
-Reports the median latency over repeats and the achieved FLOP rate (FLOPs of every linear
-and GRU layer the decision runs, counted by forward hooks) as a fraction of the FLOP rate of
-a dense 1024^3 matmul measured in the same run (``fraction_of_matmul``), and of a matmul of
-the planner's own largest layer shape. Writes ``results/bench/planner.json``.
+Reports, for the float32 planner and the bfloat16-autocast one (``planner.precision``,
+measured interleaved in the same run), the median latency over repeats and the achieved FLOP
+rate (FLOPs of every linear and GRU layer the decision runs, counted by forward hooks) as a
+fraction of the FLOP rate of a dense 1024^3 matmul of the same dtype measured in the same run
+(``fraction_of_matmul``), and of a matmul of the planner's own largest layer shape. Writes
+``results/bench/planner.json``.
 
     python benchmarks/bench_planner.py [--threads 2] [--repeats 30]
 """
@@ -64,9 +66,10 @@ def count_flops(model: nn.Module, run: object) -> int:
     return total
 
 
-def matmul_rate(m: int, k: int, n: int, repeats: int) -> float:
-    """FLOP/s of a dense (m x k) @ (k x n) matmul, median over repeats."""
-    a, b = torch.randn(m, k), torch.randn(k, n)
+def matmul_rate(m: int, k: int, n: int, repeats: int,
+                dtype: torch.dtype = torch.float32) -> float:
+    """FLOP/s of a dense (m x k) @ (k x n) matmul in ``dtype``, median over repeats."""
+    a, b = torch.randn(m, k, dtype=dtype), torch.randn(k, n, dtype=dtype)
     for _ in range(3):
         a @ b
     times = []
@@ -75,6 +78,20 @@ def matmul_rate(m: int, k: int, n: int, repeats: int) -> float:
         a @ b
         times.append(time.perf_counter() - t)
     return 2 * m * k * n / statistics.median(times)
+
+
+def decision_latency(planner: ShootingPlanner, obs: object, goal: int,
+                     repeats: int) -> list[float]:
+    """Seconds per planning decision, after 5 warm-up decisions."""
+    gen = torch.Generator().manual_seed(0)
+    for _ in range(5):
+        planner.plan(obs, goal, gen)  # type: ignore[arg-type]
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        planner.plan(obs, goal, gen)  # type: ignore[arg-type]
+        times.append(time.perf_counter() - t)
+    return times
 
 
 def main() -> None:
@@ -91,27 +108,36 @@ def main() -> None:
     from dataclasses import replace
 
     model = DAFModel(lib, (OBS_DIM,), replace(cfg, dynamics=args.dynamics)).eval()
-    planner = ShootingPlanner(model, lib, PlannerConfig(num_samples=1000, horizon=9))
     obs = torch.randn(OBS_DIM).numpy()
     goal = lib.goal_skill("stack")
+    planners = {p: ShootingPlanner(model, lib, PlannerConfig(num_samples=1000, horizon=9,
+                                                             precision=p))
+                for p in ("float32", "bfloat16")}
     gen = torch.Generator().manual_seed(0)
-
-    def decide() -> None:
-        planner.plan(obs, goal, gen)
-
-    flops = count_flops(model, decide)
-    for _ in range(5):
-        decide()
-    times = []
-    for _ in range(args.repeats):
-        t = time.perf_counter()
-        decide()
-        times.append(time.perf_counter() - t)
-    latency = statistics.median(times)
-    achieved = flops / latency
-    peak = matmul_rate(1024, 1024, 1024, args.repeats)
-    # the planner's largest layer shape: f_A's hidden layer on the 2N sampled+goal rows
-    same_shape = matmul_rate(2000, cfg.hidden_dim, cfg.hidden_dim, args.repeats)
+    flops = count_flops(model, lambda: planners["float32"].plan(obs, goal, gen))
+    # interleave the two precisions so that machine load affects both alike
+    times: dict[str, list[float]] = {p: [] for p in planners}
+    for _ in range(3):
+        for p, planner in planners.items():
+            times[p] += decision_latency(planner, obs, goal, max(1, args.repeats // 3))
+    dtypes = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+    per_precision = {}
+    for p in planners:
+        latency = statistics.median(times[p])
+        achieved = flops / latency
+        peak = matmul_rate(1024, 1024, 1024, args.repeats, dtypes[p])
+        # the planner's largest layer shape: f_A's hidden layer on the 2N sampled+goal rows
+        same_shape = matmul_rate(2000, cfg.hidden_dim, cfg.hidden_dim, args.repeats, dtypes[p])
+        per_precision[p] = {
+            "median_latency_ms": latency * 1e3,
+            "min_latency_ms": min(times[p]) * 1e3,
+            "achieved_gflops": achieved / 1e9,
+            "matmul_1024_gflops": peak / 1e9,
+            "fraction_of_matmul": achieved / peak,
+            "matmul_2000x256x256_gflops": same_shape / 1e9,
+            "fraction_of_same_shape_matmul": achieved / same_shape,
+        }
+    f32, b16 = per_precision["float32"], per_precision["bfloat16"]
     result = {
         "what": "one planning decision, N=1000 plans, H=9, tool-use-sized dims",
         "num_samples": 1000,
@@ -123,14 +149,11 @@ def main() -> None:
                   "hidden_dim": cfg.hidden_dim, "rnn_dim": cfg.rnn_dim},
         "threads": args.threads,
         "repeats": args.repeats,
-        "median_latency_ms": latency * 1e3,
-        "min_latency_ms": min(times) * 1e3,
         "flops_per_decision": flops,
-        "achieved_gflops": achieved / 1e9,
-        "matmul_1024_gflops": peak / 1e9,
-        "fraction_of_matmul": achieved / peak,
-        "matmul_2000x256x256_gflops": same_shape / 1e9,
-        "fraction_of_same_shape_matmul": achieved / same_shape,
+        "float32": f32,
+        "bfloat16": b16,
+        "bf16_speedup": f32["median_latency_ms"] / b16["median_latency_ms"],
+        "bf16_fraction_of_float32_matmul": b16["achieved_gflops"] / f32["matmul_1024_gflops"],
         "torch": torch.__version__,
         "cpu": platform.processor() or platform.machine(),
     }

@@ -166,6 +166,8 @@ class Eval:
     """Override the run's planner N (a planner ablation on the same model)."""
     refine_iters: int | None = None
     """Override the run's rounds of parameter refinement (DAF only; 0 = random shooting)."""
+    precision: str | None = None
+    """Override the planner's arithmetic: float32 or bfloat16."""
 
 
 def run_eval(cmd: Eval) -> int:
@@ -174,7 +176,8 @@ def run_eval(cmd: Eval) -> int:
     if cmd.episodes < 1:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
     overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
-                                   ("refine_iters", cmd.refine_iters)) if v is not None}
+                                   ("refine_iters", cmd.refine_iters),
+                                   ("precision", cmd.precision)) if v is not None}
     result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,
                                  planner_overrides=overrides)
     out = {"checkpoint": str(cmd.checkpoint), **result.to_dict(), "planner_overrides": overrides}

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+PRECISIONS = ("float32", "bfloat16")
+
 
 class PlannerConfigError(ValueError):
     """A planner configuration field outside what is allowed (one-line message)."""
@@ -33,6 +35,12 @@ class PlannerConfig:
     refine_std: float = 0.1
     """Std of the first round's parameter noise (parameters live in [-1, 1]); halved per round."""
 
+    precision: str = "float32"
+    """Arithmetic of the latent rollout (beyond the paper): "float32", or "bfloat16", which
+    runs the networks under CPU autocast (bf16 matrix products, on CPUs with AMX several
+    times faster than float32) while scores are accumulated in float32. Measured by
+    ``benchmarks/bench_planner.py`` and ``scripts/ablate_precision.sh``."""
+
     def validate(self) -> None:
         """Raise :class:`PlannerConfigError` naming the first bad field."""
         for name in ("num_samples", "horizon"):
@@ -52,6 +60,9 @@ class PlannerConfig:
                 or self.refine_elites < 1):
             raise PlannerConfigError(f"planner.refine_elites must be a positive int, "
                                      f"got {self.refine_elites!r}")
+        if self.precision not in PRECISIONS:
+            raise PlannerConfigError(f"planner.precision must be one of {', '.join(PRECISIONS)}, "
+                                     f"got {self.precision!r}")
         if not self.refine_std > 0.0:
             raise PlannerConfigError(f"planner.refine_std must be > 0, got {self.refine_std!r}")
         if not self.length_penalty >= 0.0:

@@ -107,16 +107,17 @@ class SteppingStones:
     state often lies beyond the goal states of shorter tasks trained alongside it (red on
     the target is on the way to stacking blue on it).
 
-    At the start of an episode whose own best plan is predicted to complete with
-    probability below ``below``, with probability ``prob`` the episode becomes a chain: the
-    goals of the other training tasks the model believes it can reach from here (best plan
-    at least ``below``), in random order, then its own. At each step the planner plans for
-    the first goal of the chain whose goal skill is not yet afforded (asked of the env's
-    feasibility checker, as :class:`FeasibleWalk` does; goal skills are no-ops, so the check
-    changes nothing), so the episode first does what the model already knows and explores
-    from there (with the loop's epsilon steps mixed in as usual). Tasks solved confidently
-    are never chained, and before any task is learned there are no stepping stones, so the
-    loop then is Algorithm 1 unchanged. Reached goals are not revisited; only the episode's
+    At the start of an episode whose own best plan is predicted to reach the goal with
+    probability below ``below`` (:attr:`~daf.planning.shooting.Plan.confidence`), with
+    probability ``prob`` the episode becomes a chain: the goals of the other training tasks
+    the model believes it can reach from here (best plan at least ``below``), in random
+    order, then its own. At each step the planner plans for the first goal of the chain
+    whose goal skill is not yet afforded (asked of the env's feasibility checker, as
+    :class:`FeasibleWalk` does; goal skills are no-ops, so the check changes nothing), so the
+    episode first does what the model already knows and explores from there (with the loop's
+    epsilon steps mixed in as usual). Tasks solved confidently are never chained, and before
+    any task is learned there are no stepping stones, so the loop then is Algorithm 1
+    unchanged. Reached goals are not revisited; only the episode's
     own task ends it.
     """
 
@@ -166,7 +167,7 @@ class SteppingStones:
     def _score(self, obs: Mapping[str, Any], task: str) -> float:
         """Predicted completion probability of the best plan for ``task`` from ``obs``."""
         goal = self.library.goal_skill(task)
-        return float(self.planner.plan(obs_array(dict(obs)), goal, self.generator).score)
+        return self.planner.plan(obs_array(dict(obs)), goal, self.generator).confidence
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         if not self.chain:  # called without begin_episode: behave like plain MPC

@@ -73,8 +73,9 @@ class ReturnPlanner(SkillSampler):
         n = self.cfg.num_samples if first_skill is None else int(first_skill.shape[0])
         h = self.cfg.horizon
         tasks = torch.full((n,), task, dtype=torch.long)
-        z1 = self.model.encode(obs)  # (1, D)
-        s = self.model.initial(z1.expand(n, -1))  # (N, S_dyn)
+        with self._arithmetic():
+            z1 = self.model.encode(obs)  # (1, D)
+            s = self.model.initial(z1.expand(n, -1))  # (N, S_dyn)
         skills, params, rewards = [], [], []
         for i in range(h):
             z = self.model.latent(s)  # (N, D)
@@ -84,11 +85,12 @@ class ReturnPlanner(SkillSampler):
                 pi = first_skill
                 if first_params is not None:
                     theta = first_params * self.param_mask[pi]
-            s = self.model.transition(s, pi, theta)
-            r = self.reward_model.reward_logits(self.model.latent(s), tasks)  # (N,)
+            with self._arithmetic():
+                s = self.model.transition(s, pi, theta)
+                r = self.reward_model.reward_logits(self.model.latent(s), tasks)  # (N,)
             skills.append(pi)
             params.append(theta)
-            rewards.append(torch.sigmoid(r))
+            rewards.append(torch.sigmoid(r.float()))
         return ReturnSamples(
             skills=torch.stack(skills, dim=1),
             params=torch.stack(params, dim=1),
@@ -107,4 +109,5 @@ class ReturnPlanner(SkillSampler):
             skills=tuple(int(k) for k in samples.skills[row].tolist()),
             score=float(returns[row]),
             all_params=samples.params[row].numpy().astype(np.float32),
+            completion=float(samples.rewards[row].max()),
         )

@@ -25,6 +25,7 @@ step of every plan to a given skill and parameters; the rest is sampled as usual
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,6 +65,14 @@ class Plan:
     """Predicted completion probability of the whole plan."""
     all_params: np.ndarray | None = None
     """``(len(skills), P)`` theta of every step of the plan (None where not recorded)."""
+    completion: float | None = None
+    """The planner's predicted probability that the plan reaches the goal (DAF: ``score``;
+    GC-PlaNet: the highest predicted per-step reward along it); None: use ``score``."""
+
+    @property
+    def confidence(self) -> float:
+        """Predicted probability of reaching the goal, comparable across planners."""
+        return self.score if self.completion is None else self.completion
 
 
 class SkillSampler:
@@ -76,6 +85,12 @@ class SkillSampler:
         self.num_skills = library.num_skills
         self.max_params = library.max_params
         self.param_mask = torch.from_numpy(library.param_mask())  # (S, P)
+
+    def _arithmetic(self) -> contextlib.AbstractContextManager[object]:
+        """The networks' arithmetic during a rollout (``cfg.precision``)."""
+        if self.cfg.precision == "bfloat16":
+            return torch.autocast("cpu", dtype=torch.bfloat16)
+        return contextlib.nullcontext()
 
     def _uniform_params(
         self, skills: torch.Tensor, generator: torch.Generator
@@ -91,7 +106,9 @@ class SkillSampler:
 
         A single row of z (the shared z_1) is evaluated once and sampled N times.
         """
-        probs = F.softmax(self.model.proposal_logits(z), dim=-1)  # (N or 1, S)
+        with self._arithmetic():
+            logits = self.model.proposal_logits(z)
+        probs = F.softmax(logits.float(), dim=-1)  # (N or 1, S)
         eps = self.cfg.uniform_mix
         probs = (1.0 - eps) * probs + eps / self.num_skills
         if probs.shape[0] == 1:
@@ -122,16 +139,18 @@ class ShootingPlanner(SkillSampler):
         goal_params = self._uniform_params(
             torch.full((n, h), goal, dtype=torch.long), generator
         )  # (N, H, P)
-        z1 = self.model.encode(obs)  # (1, D)
-        s = self.model.initial(z1.expand(n, -1))  # (N, S_dyn)
-        log_done = torch.zeros(n)  # log prod_{j<i} a_j, (N,)
+        log_done = torch.zeros(n)  # log prod_{j<i} a_j, (N,), float32 whatever the precision
         log_scores = torch.empty(h, n)
         skills, params = [], []
+        with self._arithmetic():
+            z1 = self.model.encode(obs)  # (1, D)
+            s = self.model.initial(z1.expand(n, -1))  # (N, S_dyn)
         for i in range(h):
             z = self.model.latent(s)  # (N, D)
             if i == h - 1:
-                g = self.model.affordance_logits(z, goal_skill, goal_params[:, i])
-                log_scores[i] = log_done + F.logsigmoid(g)
+                with self._arithmetic():
+                    g = self.model.affordance_logits(z, goal_skill, goal_params[:, i])
+                log_scores[i] = log_done + F.logsigmoid(g.float())
                 break
             pi = self._sample_skills(z1 if i == 0 else z, n, generator)  # (N,)
             theta = self._uniform_params(pi, generator)  # (N, P)
@@ -159,15 +178,17 @@ class ShootingPlanner(SkillSampler):
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """One plan position for all N plans: (next state, log prod a_{<=i}, log C(., i))."""
         n = pi.shape[0]
-        # f_A for the sampled skill and the forced goal skill in one batched call.
-        logits = self.model.affordance_logits(
-            torch.cat([z, z]),
-            torch.cat([pi, goal_skill]),
-            torch.cat([theta, goal_theta]),
-        )  # (2N,)
+        with self._arithmetic():
+            # f_A for the sampled skill and the forced goal skill in one batched call.
+            logits = self.model.affordance_logits(
+                torch.cat([z, z]),
+                torch.cat([pi, goal_skill]),
+                torch.cat([theta, goal_theta]),
+            ).float()  # (2N,)
+            s = self.model.transition(s, pi, theta)
         score = log_done + F.logsigmoid(logits[n:])
         log_done = log_done + F.logsigmoid(logits[:n])
-        return self.model.transition(s, pi, theta), log_done, score
+        return s, log_done, score
 
     @torch.inference_mode()
     def score(
@@ -185,8 +206,10 @@ class ShootingPlanner(SkillSampler):
             z = self.model.latent(s)
             s, log_done, log_scores[i] = self._advance(
                 s, z, skills[:, i], params[:, i], goal_skill, goal_params[:, i], log_done)
-        g = self.model.affordance_logits(self.model.latent(s), goal_skill, goal_params[:, h - 1])
-        log_scores[h - 1] = log_done + F.logsigmoid(g)
+        with self._arithmetic():
+            g = self.model.affordance_logits(self.model.latent(s), goal_skill,
+                                             goal_params[:, h - 1])
+        log_scores[h - 1] = log_done + F.logsigmoid(g.float())
         return log_scores
 
     def _ranked(self, log_scores: torch.Tensor) -> torch.Tensor:
@@ -202,7 +225,7 @@ class ShootingPlanner(SkillSampler):
         ``refine_std * 0.5^k`` (clipped to [-1, 1], masked), and re-scored; the returned
         samples hold the best N plans of all rounds (the originals' best included)."""
         cfg = self.cfg
-        with torch.inference_mode():
+        with torch.inference_mode(), self._arithmetic():
             z1 = self.model.encode(obs)
         n = samples.skills.shape[0]
         for k in range(cfg.refine_iters):
