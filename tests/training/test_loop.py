@@ -44,6 +44,8 @@ def test_run_folder_holds_logs_checkpoint_and_config(tmp_path: Path) -> None:
     assert any((run / "tb").iterdir())
     train_rows = read_csv(run / "train.csv")
     assert [int(r["episodes"]) for r in train_rows] == [14, 18, 22, 26, 30]
+    for r in train_rows:  # success per training task, here the one task
+        assert r["train_success/chain"] == r["train_success"]
     eval_rows = read_csv(run / "eval.csv")
     assert [int(r["episodes"]) for r in eval_rows] == [14, 18, 26, 30]
     assert set(eval_rows[0]) == {"episodes", "success/chain", "success/mean"}

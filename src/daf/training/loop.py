@@ -275,9 +275,10 @@ class Trainer:
                 c["iterations"] += 1
                 bar.update(len(episodes))
                 stats["train_success"] = float(np.mean([e.success for e in episodes]))
-                for index in sorted({e.task for e in episodes}):
-                    mine = [e.success for e in episodes if e.task == index]
-                    stats[f"train_success/{self.library.tasks[index]}"] = float(np.mean(mine))
+                for task in self.tasks:  # every task every row: the CSV header is fixed
+                    mine = [e.success for e in episodes
+                            if e.task == self.library.task_index(task)]
+                    stats[f"train_success/{task}"] = float(np.mean(mine)) if mine else np.nan
                 if self.cfg.loop.chain_prob > 0:
                     stats["chained_episodes"] = self.chained
                 stats["buffer_steps"] = len(self.buffer)
