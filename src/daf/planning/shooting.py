@@ -104,16 +104,22 @@ class SkillSampler:
     ) -> torch.Tensor:
         """pi ~ (1 - eps) f_pi(z) + eps * uniform: ``(N or 1, D) -> (N,)``.
 
-        A single row of z (the shared z_1) is evaluated once and sampled N times.
+        A single row of z (the shared z_1) is evaluated once and sampled N times. Sampling
+        is by inverse CDF (one uniform number per plan against the cumulative
+        probabilities), the same distribution as ``torch.multinomial`` at a fraction of its
+        cost on N rows of a few skills (it took 15% of a decision).
         """
         with self._arithmetic():
             logits = self.model.proposal_logits(z)
         probs = F.softmax(logits.float(), dim=-1)  # (N or 1, S)
         eps = self.cfg.uniform_mix
         probs = (1.0 - eps) * probs + eps / self.num_skills
-        if probs.shape[0] == 1:
-            return torch.multinomial(probs[0], n, replacement=True, generator=generator)
-        return torch.multinomial(probs, 1, generator=generator).squeeze(-1)
+        cdf = probs.cumsum(dim=-1)  # (N or 1, S)
+        u = torch.rand(n, 1, generator=generator) * cdf[:, -1:]  # (N, 1), in [0, total)
+        # the first skill whose cumulative probability exceeds u: skills of probability 0
+        # are never drawn; the clamp guards against rounding at the top end
+        index = torch.searchsorted(cdf.expand(n, -1).contiguous(), u, right=True)
+        return index.squeeze(-1).clamp(max=self.num_skills - 1)
 
 
 class ShootingPlanner(SkillSampler):
