@@ -202,7 +202,10 @@ class Demo:
     task: str = "tool-use"
     """red, blue, or tool-use (red or blue drawn per episode)."""
     episodes: int = 2
-    seed: int = 0
+    seed: int = 3
+    """Episode j uses env seed seed + j. The shipped model solves red in 39 and blue in 32 of
+    40 held-out episodes (``daf eval --checkpoint src/daf/assets/tool_use_demo.pt
+    --episodes 40``), so some seeds show a failure; the default shows two blue episodes."""
     video: Path | None = Path("daf-demo.mp4")
     """Video of the first episode (.mp4 or .gif); --video None to skip."""
 
