@@ -110,7 +110,9 @@ def plot_experiment(folder: Path, agents: Path | None = None) -> list[Path]:
         # The heatmaps grid grasp(tool) over the hook, and calibration replays episodes
         # (minutes for Kitchen); both are drawn for Tool-Use experiments only.
         return out
-    tasks = ("red", "blue") if env_cfg.task == "tool-use" else (env_cfg.task,)
+    from daf.envs.tool_use import ToolUseEnv
+
+    tasks = tuple(ToolUseEnv.task_mixtures.get(env_cfg.task, (env_cfg.task,)))
     out.append(plan_score_heatmaps(snaps, folder / "plan_scores.png",
                                    HeatmapConfig(tasks=tasks)))
     if "DAF" in snaps:

@@ -1,0 +1,80 @@
+"""Where stack fails: the learned blue planner started from the state with red on the target.
+
+The privileged oracle executes the red task (grasp tool, hook, grasp, place on target) in the
+stack env; then the learned model plans for blue's goal (and, once cube2 is held, for the
+stack goal) for up to 8 steps. Prints how often cube2 was poked out of the pipe, held, and
+stacked. With ``--oracle`` the oracle plays blue's skeleton instead (the reference: what
+is physically possible from those states; the model file is still read).
+
+    python scripts/probe_blue_after_red.py runs/stack/daf-seed0/checkpoints/model_001500.pt
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import torch
+
+from daf.agents.oracle import ToolUseOracle
+from daf.envs.tool_use import ToolUseEnv
+from daf.models.world_model import obs_array
+from daf.planning.shooting import ShootingPlanner
+from daf.training.checkpoint import load_policy
+from daf.training.evaluate import load_model
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("model", type=Path)
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--oracle", action="store_true", help="the oracle plays blue's skeleton")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    policy, model = load_policy(args.model), load_model(args.model)
+    env = ToolUseEnv(task="stack", render_mode=None)
+    planner = ShootingPlanner(model, env.library, policy.config.planner)
+    gen = torch.Generator().manual_seed(0)
+    blue, stack = env.library.goal_skill("blue"), env.library.goal_skill("stack")
+    started = poked = held = stacked = 0
+    start = time.perf_counter()
+    for seed in range(args.episodes):
+        obs, info = env.reset(seed=seed)
+        oracle = ToolUseOracle(seed=seed)
+        oracle.reset(env, obs, info)
+        oracle._skeleton = env.skeletons["red"]  # the red task inside the stack episode
+        for _ in range(7):
+            if env.goal_reached("red"):
+                break
+            obs, _, _, _, info = env.step(oracle.act(obs, info))
+        if not env.goal_reached("red"):
+            continue
+        started += 1
+        was_poked = was_held = False
+        if args.oracle:
+            oracle = ToolUseOracle(seed=seed)
+            oracle.reset(env, obs, info)
+            oracle._skeleton = env.skeletons["blue"]
+        for _ in range(8):
+            if args.oracle:
+                action = oracle.act(obs, info)
+            else:
+                goal = stack if env.held == "cube2" else blue
+                plan = planner.plan(obs_array(obs), goal, gen)
+                action = {"skill": plan.skill, "params": plan.params}
+            obs, _, terminated, _, info = env.step(action)
+            was_poked |= env.poses()["cube2"][0][0] < 0.06
+            was_held |= env.held == "cube2"
+            if terminated:
+                break
+        poked += was_poked
+        held += was_held
+        stacked += bool(info["success"])
+    print(f"{args.model}: {started} episodes from red on target: cube2 poked out {poked}, "
+          f"held {held}, stacked {stacked} ({time.perf_counter() - start:.0f} s)")
+    env.close()
+
+
+if __name__ == "__main__":
+    main()
