@@ -205,7 +205,8 @@ class Demo:
     seed: int = 3
     """Episode j uses env seed seed + j. The shipped model solves red in 39 and blue in 32 of
     40 held-out episodes (``daf eval --checkpoint src/daf/assets/tool_use_demo.pt
-    --episodes 40``), so some seeds show a failure; the default shows two blue episodes."""
+    --episodes 40``), so some episodes fail; with the default the first episode (the one in
+    the video) is a solved blue one and the second a failed one (1/2)."""
     video: Path | None = Path("daf-demo.mp4")
     """Video of the first episode (.mp4 or .gif); --video None to skip."""
 
