@@ -42,8 +42,7 @@ def main() -> None:
     for seed in range(args.episodes):
         obs, info = env.reset(seed=seed)
         oracle = ToolUseOracle(seed=seed)
-        oracle.reset(env, obs, info)
-        oracle._skeleton = env.skeletons["red"]  # the red task inside the stack episode
+        oracle.reset(env, obs, info, task="red")  # the red task inside the stack episode
         for _ in range(7):
             if env.goal_reached("red"):
                 break
@@ -54,8 +53,7 @@ def main() -> None:
         was_poked = was_held = False
         if args.oracle:
             oracle = ToolUseOracle(seed=seed)
-            oracle.reset(env, obs, info)
-            oracle._skeleton = env.skeletons["blue"]
+            oracle.reset(env, obs, info, task="blue")
         for _ in range(8):
             if args.oracle:
                 action = oracle.act(obs, info)

@@ -33,3 +33,20 @@ def test_plan_skeleton_baseline_follows_the_skeleton_open_loop() -> None:
     env.close()
     assert summary.success_rate < 0.5
     assert summary.mean_steps == env.step_budget
+
+
+def test_oracle_plays_another_tasks_skeleton_inside_an_episode() -> None:
+    from daf.agents.oracle import ToolUseOracle
+    from daf.envs.tool_use import ToolUseEnv
+
+    env = ToolUseEnv(task="stack", render_mode=None)
+    obs, info = env.reset(seed=0)
+    oracle = ToolUseOracle(seed=0)
+    oracle.reset(env, obs, info, task="red")
+    for _ in range(7):
+        if env.goal_reached("red"):
+            break
+        obs, _, terminated, _, info = env.step(oracle.act(obs, info))
+        assert not terminated  # red on the target does not end a stack episode
+    assert env.goal_reached("red") and not env.goal_reached("stack")
+    env.close()

@@ -33,12 +33,15 @@ class SkeletonSearchOracle(ABC):
         self._k = 0
         self._trials = 0
 
-    def reset(self, env: Any, obs: dict[str, Any], info: dict[str, Any]) -> None:
+    def reset(self, env: Any, obs: dict[str, Any], info: dict[str, Any],
+              task: str | None = None) -> None:
+        """Start following the skeleton of ``task`` (default: the episode's own task; another
+        task's skeleton plays that task inside the episode, e.g. red within stack)."""
         if not isinstance(env, self.env_type):
             raise TypeError(f"{type(self).__name__} needs the {self.domain} env "
                             "(privileged access)")
         self.env = env
-        self._skeleton = self.env.skeletons[info["task"]]
+        self._skeleton = self.env.skeletons[task or info["task"]]
         self._k = 0
         self._plan = []
 
