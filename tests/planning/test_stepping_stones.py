@@ -107,6 +107,45 @@ def test_no_chain_means_plain_mpc_for_the_own_goal(scores: dict[str, float],
     assert planner.asked == ["stack"]
 
 
+def test_lead_chains_put_reachable_goals_in_front_of_a_plannable_task() -> None:
+    planner, world = FakePlanner({"red": 0.9, "blue": 0.8, "stack": 0.0}), FakeWorld()
+    stones = SteppingStones(planner, LIB, TASKS, world.is_feasible, torch.Generator(),
+                            np.random.default_rng(0), prob=0.0, below=0.2, lead_prob=1.0)
+    stones.begin_episode(_obs("blue"))
+    assert stones.chain == ["red", "blue"]  # stack is not reachable: not a stone
+    assert (stones.led_episodes, stones.chained_episodes) == (1, 0)
+    planner.asked.clear()
+    stones(_obs("blue"))
+    assert planner.asked == ["red"]
+    stones.begin_episode(_obs("stack"))  # not plannable, and chain_prob is 0
+    assert stones.chain == ["stack"] and stones.chained_episodes == 0
+
+
+@pytest.mark.parametrize("lead", [0.0, 0.3])
+def test_lead_prob_leaves_unplannable_chains_and_their_draws_alone(lead: float) -> None:
+    """With lead_prob = 0 the chains are those of chain_prob alone, draw for draw; a
+    positive lead_prob adds chains to plannable tasks, whose own goal comes last."""
+    def chains(lead_prob: float) -> list[tuple[str, ...]]:
+        planner, world = FakePlanner({"red": 0.9, "blue": 0.8, "stack": 0.0}), FakeWorld()
+        stones = SteppingStones(planner, LIB, TASKS, world.is_feasible, torch.Generator(),
+                                np.random.default_rng(7), prob=0.5, below=0.2,
+                                lead_prob=lead_prob)
+        out = []
+        for task in ["stack", "red", "stack", "blue"] * 10:
+            stones.begin_episode(_obs(task))
+            out.append(tuple(stones.chain))
+        return out
+
+    base, mixed = chains(0.0), chains(lead)
+    if lead == 0.0:
+        assert base == mixed
+    stack_chains = [c for c in base if c[-1] == "stack"]
+    assert 0 < sum(len(c) > 1 for c in stack_chains) < len(stack_chains)
+    led = [c for c in mixed if c[-1] != "stack" and len(c) > 1]
+    assert (len(led) > 0) == (lead > 0)
+    assert all(c[-1] not in c[:-1] for c in led)
+
+
 def test_the_collector_starts_every_episode_of_a_wrapped_policy() -> None:
     class Counting:
         def __init__(self) -> None:
@@ -128,7 +167,7 @@ def test_the_collector_starts_every_episode_of_a_wrapped_policy() -> None:
 
 
 @pytest.mark.parametrize("field, value", [("chain_prob", 1.5), ("chain_below", -0.1),
-                                          ("chain_prob", True)])
+                                          ("chain_prob", True), ("lead_prob", 2.0)])
 def test_chain_fields_outside_the_unit_interval_are_rejected(field: str, value: Any) -> None:
     from dataclasses import replace
 

@@ -62,6 +62,12 @@ EXPERIMENTS: dict[str, Experiment] = {
                   "gc-planet": "stack-gcplanet"}, episodes=1500,
         snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack (the paper's Fig. 3, right plot)"),
+    "stack-no-lead": Experiment(
+        "stack-no-lead", {"daf": "stack-rnn-no-lead", "daf-no-rnn": "stack-mlp-no-lead",
+                          "gc-planet": "stack-gcplanet-no-lead"}, episodes=1500,
+        snapshot_episodes=(200, 400, 1000, 1500),
+        description="the stack runs without stepping stones in front of plannable tasks "
+                    "(loop.lead_prob = 0)"),
     "kitchen-pixels": Experiment(
         "kitchen-pixels", {"daf": "kitchen-pixels-rnn", "gc-planet": "kitchen-pixels-gcplanet"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),

@@ -119,6 +119,13 @@ class SteppingStones:
     any task is learned there are no stepping stones, so the loop then is Algorithm 1
     unchanged. Reached goals are not revisited; only the episode's
     own task ends it.
+
+    ``lead_prob`` (default 0) chains episodes whose own task *is* plannable as well, with
+    that probability: a blue episode that starts with red put on the target. Those episodes
+    teach the shared skills (grasping the tool, poking blue out) from the states other
+    tasks leave behind, which the long task passes through (stack: blue after red), while
+    the task's own start state is what training episodes otherwise always begin from.
+    With ``lead_prob = 0`` the random draws are exactly those of the chains alone.
     """
 
     def __init__(
@@ -131,6 +138,7 @@ class SteppingStones:
         rng: np.random.Generator,
         prob: float,
         below: float,
+        lead_prob: float = 0.0,
     ) -> None:
         self.planner = planner
         self.library = library
@@ -140,8 +148,12 @@ class SteppingStones:
         self.rng = rng
         self.prob = prob
         self.below = below
+        self.lead_prob = lead_prob
         self.chain: list[str] = []
         self.chained_episodes = 0
+        """Episodes chained because their own task was not plannable yet."""
+        self.led_episodes = 0
+        """Episodes chained although their own task was plannable (``lead_prob``)."""
 
     def _goal_holds(self, task: str) -> bool:
         goal = self.library.goal_skill(task)
@@ -153,16 +165,21 @@ class SteppingStones:
         own = self.library.tasks[int(obs["task"])]
         self.chain = [own]
         others = [t for t in self.tasks if t != own]
-        if not others or self.rng.random() >= self.prob:
-            return
-        if self._score(obs, own) >= self.below:
+        u = self.rng.random() if others else 1.0
+        if u >= max(self.prob, self.lead_prob):
+            return  # neither kind of chain this episode (decided before any planning)
+        plannable = self._score(obs, own) >= self.below
+        if u >= (self.lead_prob if plannable else self.prob):
             return
         stones = [t for t in others if self._score(obs, t) >= self.below]
         if not stones:
             return
         order = self.rng.permutation(len(stones))
         self.chain = [stones[int(i)] for i in order] + [own]
-        self.chained_episodes += 1
+        if plannable:
+            self.led_episodes += 1
+        else:
+            self.chained_episodes += 1
 
     def _score(self, obs: Mapping[str, Any], task: str) -> float:
         """Predicted completion probability of the best plan for ``task`` from ``obs``."""

@@ -81,6 +81,11 @@ class LoopConfig:
     chain_below: float = 0.2
     """Predicted completion probability below which a task counts as not yet plannable (and
     at or above which another task's goal is a stepping stone)."""
+    lead_prob: float = 0.0
+    """Stepping stones in front of plannable tasks too (beyond the paper; 0 = off): the
+    probability that a training episode whose own task the model can plan for first plans
+    to the other reachable tasks' goals, so shared skills are also learned from the states
+    those tasks leave behind (blue after red, on the way to stack). Needs a task mixture."""
     eval_every: int = 100
     """E: evaluate every E collected episodes (0: only at the end)."""
     eval_episodes: int = 20
@@ -156,7 +161,7 @@ def validate(cfg: RunConfig) -> None:
             raise ConfigError(f"loop.{name} must be one of {', '.join(allowed)}, "
                               f"got {getattr(cfg.loop, name)!r}")
     _positive("loop", cfg.loop, ("walk_tries",))
-    for name in ("chain_prob", "chain_below"):
+    for name in ("chain_prob", "chain_below", "lead_prob"):
         value = getattr(cfg.loop, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
             raise ConfigError(f"loop.{name} must be in [0, 1], got {value!r}")

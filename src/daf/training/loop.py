@@ -119,6 +119,8 @@ class Trainer:
         self.counters = _counters()
         self.chained = 0
         """Episodes of the last collection that ran as stepping-stone chains."""
+        self.led = 0
+        """Episodes of the last collection chained behind other goals although plannable."""
         self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
 
@@ -188,7 +190,7 @@ class Trainer:
     def _collect(self, n: int, random_only: bool) -> list[Episode]:
         loop = self.cfg.loop
         policy: Policy
-        self.chained = 0
+        self.chained = self.led = 0
         stones: SteppingStones | None = None
         if random_only:
             policy = (self._walk() if loop.seed_policy == "feasible-walk"
@@ -198,14 +200,15 @@ class Trainer:
                 self._walk() if loop.explorer == "feasible-walk"
                 else AffordanceExplorer(self.model, self.library, self.planner_gen))
             act: Policy = PlannerPolicy(self.planner, self.library, self.planner_gen)
-            if loop.chain_prob > 0 and len(self.tasks) > 1:
+            if (loop.chain_prob > 0 or loop.lead_prob > 0) and len(self.tasks) > 1:
                 act = stones = SteppingStones(
                     self.planner, self.library, self.tasks, self.collector.is_feasible,
-                    self.planner_gen, self.rng, loop.chain_prob, loop.chain_below)
+                    self.planner_gen, self.rng, loop.chain_prob, loop.chain_below,
+                    loop.lead_prob)
             policy = EpsilonExplore(act, explore, loop.explore_epsilon, self.rng)
         episodes = self.collector.collect(policy, self._train_seeds(n), task=self.cfg.env.task)
         if stones is not None:
-            self.chained = stones.chained_episodes
+            self.chained, self.led = stones.chained_episodes, stones.led_episodes
         self.buffer.add(episodes)
         self.counters["episodes"] += len(episodes)
         return episodes
@@ -281,6 +284,8 @@ class Trainer:
                     stats[f"train_success/{task}"] = float(np.mean(mine)) if mine else np.nan
                 if self.cfg.loop.chain_prob > 0:
                     stats["chained_episodes"] = self.chained
+                if self.cfg.loop.lead_prob > 0:
+                    stats["led_episodes"] = self.led
                 stats["buffer_steps"] = len(self.buffer)
                 stats["wall_s"] = time.perf_counter() - start
                 logger.log("train", c["episodes"], stats)

@@ -37,11 +37,14 @@ _TOOL_USE = RunConfig(
 )
 # The paper's "tool-use + stack": red, blue and stack drawn per episode and learned jointly.
 # Stack episodes the model cannot plan for yet first plan to red's or blue's goal (whichever
-# it can reach) half of the time: feasible walks alone never reach the stack goal.
+# it can reach) half of the time: feasible walks alone never reach the stack goal. Half of
+# the red and blue episodes, once plannable, start with the other's goal too: without them
+# (``lead_prob = 0``, results/stack-no-lead/) blue was never learned from the states red
+# leaves behind, and stack stayed at 0.
 _STACK = replace(
     _TOOL_USE,
     env=EnvConfig(domain="tool-use", task="tool-use-stack"),
-    loop=replace(_TOOL_USE_LOOP, total_episodes=1500, chain_prob=0.5),
+    loop=replace(_TOOL_USE_LOOP, total_episodes=1500, chain_prob=0.5, lead_prob=0.5),
 )
 
 
@@ -86,6 +89,11 @@ def _gc_planet(cfg: RunConfig) -> RunConfig:
     return replace(cfg, method="gc-planet", model=replace(cfg.model, reward_head=True))
 
 
+def _no_lead(cfg: RunConfig) -> RunConfig:
+    """The stack runs as first measured: stepping stones only for unplannable tasks."""
+    return replace(cfg, loop=replace(cfg.loop, lead_prob=0.0))
+
+
 SYNTHETIC_FAST = RunConfig(
     env=EnvConfig(domain="synthetic", task="chain", kwargs={"num_locks": 3, "window": 0.4},
                   step_budget=12),
@@ -112,6 +120,9 @@ PRESETS: dict[str, RunConfig] = {
     "stack-mlp": _mlp(_STACK),
     "tool-use-gcplanet": _gc_planet(_TOOL_USE),
     "stack-gcplanet": _gc_planet(_STACK),
+    "stack-rnn-no-lead": _no_lead(_STACK),
+    "stack-mlp-no-lead": _no_lead(_mlp(_STACK)),
+    "stack-gcplanet-no-lead": _no_lead(_gc_planet(_STACK)),
     "kitchen-tea-features": _KITCHEN_TEA,
     "kitchen-coffee-features": _KITCHEN_COFFEE,
     "kitchen-coffee-finetune": _KITCHEN_COFFEE_FINETUNE,
