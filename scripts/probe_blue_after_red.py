@@ -6,7 +6,7 @@ stack goal) for up to 8 steps. Prints how often cube2 was poked out of the pipe,
 stacked. With ``--oracle`` the oracle plays blue's skeleton instead (the reference: what
 is physically possible from those states; the model file is still read).
 
-    python scripts/probe_blue_after_red.py runs/stack-no-lead/daf-seed0/checkpoints/model_001500.pt
+    python scripts/probe_blue_after_red.py runs/stack-v1/daf-seed0/checkpoints/model_001500.pt
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ the target at some step, those in which additionally cube2 was out of its pipe, 
 which cube2 was held while red was on the target (state layout of ToolUseEnv: tool, cube1,
 cube2 poses of 7 numbers each, gripper pose of 5, then the held one-hot none/tool/cube1/cube2).
 
-    python scripts/stack_exploration_stats.py runs/stack-no-lead/daf-seed0/checkpoints/latest.pt
+    python scripts/stack_exploration_stats.py runs/stack-v1/daf-seed0/checkpoints/latest.pt
 """
 
 from __future__ import annotations

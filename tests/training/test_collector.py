@@ -52,3 +52,50 @@ def test_failed_episodes_have_no_goal_step_and_labels_match_the_env() -> None:
     for a, b in zip(episodes, again, strict=True):
         np.testing.assert_array_equal(a.skills, b.skills)
         np.testing.assert_array_equal(a.obs, b.obs)
+
+
+class OraclePolicy:
+    """The privileged Tool-Use oracle as a collector policy (tests only)."""
+
+    def __init__(self, env: Any, task: str) -> None:
+        from daf.agents.oracle import ToolUseOracle
+
+        self.env, self.task, self.oracle = env, task, ToolUseOracle(seed=0)
+
+    def begin_episode(self, obs: Mapping[str, Any]) -> None:
+        self.oracle.reset(self.env, dict(obs), {}, task=self.task)
+
+    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        return self.oracle.act(dict(obs), {})
+
+
+def test_all_goal_labels_say_which_goal_holds_at_the_end_of_each_episode() -> None:
+    env = daf.make("tool-use", task="red")
+    lib = env.library
+    goals = {t: lib.goal_skill(t) for t in ("red", "blue", "stack")}
+    (ep,) = SerialCollector(env, goal_labels="all").collect(OraclePolicy(env, "red"), [3],
+                                                            task="red")
+    assert ep.success
+    # the own goal first (afforded), then every other goal skill of the library (not)
+    tail = len(ep) - ep.env_steps
+    assert tail == 3
+    assert list(ep.skills[-3:]) == [goals["red"], *sorted([goals["blue"], goals["stack"]])]
+    np.testing.assert_array_equal(ep.feasible[-3:], [1, 0, 0])
+    assert all((ep.obs[-1] == ep.obs[-k]).all() for k in (2, 3))  # all at the final state
+    (own,) = SerialCollector(env).collect(OraclePolicy(env, "red"), [3], task="red")
+    assert len(own) == ep.env_steps + 1  # the goal step alone
+    np.testing.assert_array_equal(own.skills, ep.skills[:-2])
+    # a failed episode ends with every goal skill, each labelled by the env
+    walk = RandomSkillPolicy(lib, np.random.default_rng(0))
+    (failed,) = SerialCollector(env, goal_labels="all").collect(walk, [4], task="blue")
+    assert not failed.success and len(failed) == failed.env_steps + 3
+    assert sorted(failed.skills[-3:]) == sorted(goals.values())
+    np.testing.assert_array_equal(failed.feasible[-3:], [0, 0, 0])
+    env.close()
+
+
+def test_unknown_goal_labels_are_rejected() -> None:
+    import pytest
+
+    with pytest.raises(ValueError, match="goal_labels must be one of own, all"):
+        SerialCollector(daf.make("synthetic"), goal_labels="some")

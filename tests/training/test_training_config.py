@@ -84,3 +84,20 @@ def test_pixel_preset_builds_its_model_on_the_kitchen_frames() -> None:
         assert z.shape == (1, cfg.model.latent_dim) and torch.isfinite(z).all()
     finally:
         env.close()
+
+
+def test_goal_labels_are_checked_and_gc_planet_keeps_its_goal_step() -> None:
+    from daf.training.config import LoopConfig
+
+    with pytest.raises(ConfigError, match="loop.goal_labels must be one of own, all, got 'x'"):
+        validate(RunConfig(loop=LoopConfig(goal_labels="x")))
+    gc = preset("tool-use-gcplanet")
+    assert gc.loop.goal_labels == "own"
+    with pytest.raises(ConfigError, match="use loop.goal_labels='own'"):
+        validate(replace(gc, loop=replace(gc.loop, goal_labels="all")))
+    # the first-measured presets reproduce the committed v1 runs
+    assert preset("tool-use-rnn").loop.goal_labels == "all"
+    v1 = preset("stack-rnn-v1").loop
+    assert (v1.goal_labels, v1.lead_prob, v1.chain_prob) == ("own", 0.0, 0.5)
+    assert preset("tool-use-rnn-v1") == replace(
+        preset("tool-use-rnn"), loop=replace(preset("tool-use-rnn").loop, goal_labels="own"))

@@ -62,12 +62,18 @@ EXPERIMENTS: dict[str, Experiment] = {
                   "gc-planet": "stack-gcplanet"}, episodes=1500,
         snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack (the paper's Fig. 3, right plot)"),
-    "stack-no-lead": Experiment(
-        "stack-no-lead", {"daf": "stack-rnn-no-lead", "daf-no-rnn": "stack-mlp-no-lead",
-                          "gc-planet": "stack-gcplanet-no-lead"}, episodes=1500,
+    "tool-use-v1": Experiment(
+        "tool-use-v1", {"daf": "tool-use-rnn-v1", "daf-no-rnn": "tool-use-mlp-v1",
+                        "gc-planet": "tool-use-gcplanet"},
+        episodes=1000,
+        description="the tool-use runs as first measured: goal step of the own task only "
+                    "(GC-PlaNet's preset is unchanged)"),
+    "stack-v1": Experiment(
+        "stack-v1", {"daf": "stack-rnn-v1", "daf-no-rnn": "stack-mlp-v1",
+                     "gc-planet": "stack-gcplanet-v1"}, episodes=1500,
         snapshot_episodes=(200, 400, 1000, 1500),
-        description="the stack runs without stepping stones in front of plannable tasks "
-                    "(loop.lead_prob = 0)"),
+        description="the stack runs as first measured: goal step of the own task only, "
+                    "no stepping stones in front of plannable tasks"),
     "kitchen-pixels": Experiment(
         "kitchen-pixels", {"daf": "kitchen-pixels-rnn", "gc-planet": "kitchen-pixels-gcplanet"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),

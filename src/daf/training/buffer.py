@@ -68,7 +68,7 @@ class Episode:
     success: bool
     """Whether the episode reached its goal."""
     env_steps: int
-    """Steps actually taken in the env (T minus the recorded goal step, if any)."""
+    """Steps actually taken in the env (T minus the recorded goal steps, if any)."""
 
     def __len__(self) -> int:
         return int(self.skills.shape[0])

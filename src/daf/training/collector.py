@@ -11,6 +11,16 @@ episode the collector therefore appends one extra step: the final observation, t
 goal skill with uniformly drawn parameters, and the label ``env.is_feasible(goal)`` (which
 is 1 in a goal state). The extra step does not count as an env step.
 
+Goal labels of every task (``goal_labels="all"``, beyond the paper). A goal skill is a
+no-op whose affordance is exactly "this goal holds", and the goal step above labels only
+the episode's own goal, only in its own goal states. Trained on a task mixture, f_A then
+never sees another task's goal skill *un*afforded in a goal state: with red on the target
+it predicts blue's ``on_target(cube2)`` afforded too (measured on the tool-use DAF models:
+the blue planner hooks red onto the target in most failed blue episodes, with predicted
+completion near 1). With ``"all"`` every episode ends with one labelled attempt of each
+goal skill of the library at the final observation (the own goal first after a success),
+each labelled by ``env.is_feasible``; in a failed episode these are all the goal steps.
+
 Rejected proposals. A policy may return, under ``"rejected"``, actions it checked with
 ``env.is_feasible`` and found infeasible (see :class:`~daf.planning.explore.FeasibleWalk`);
 they are recorded as infeasible attempts at the current observation, before the executed
@@ -28,6 +38,7 @@ from daf.envs.base import SkillEnv
 from daf.models.world_model import obs_array
 from daf.planning.policy import Policy, begin_episode
 from daf.training.buffer import Episode
+from daf.training.config import GOAL_LABELS
 
 
 class Collector(Protocol):
@@ -45,9 +56,14 @@ class Collector(Protocol):
 class SerialCollector:
     """Collects episodes one after another in a single env."""
 
-    def __init__(self, env: SkillEnv, record_goal_step: bool = True) -> None:
+    def __init__(self, env: SkillEnv, record_goal_step: bool = True,
+                 goal_labels: str = "own") -> None:
+        if goal_labels not in GOAL_LABELS:
+            raise ValueError(f"goal_labels must be one of {', '.join(GOAL_LABELS)}, "
+                             f"got {goal_labels!r}")
         self.env = env
         self.record_goal_step = record_goal_step
+        self.goal_labels = goal_labels
 
     def is_feasible(self, action: dict[str, object]) -> bool:
         """The feasibility checker of the env the current episode runs in."""
@@ -80,16 +96,15 @@ class SerialCollector:
             success = bool(info["success"])
             done = terminated or truncated
         env_steps = env.steps
-        if success and self.record_goal_step:
-            goal = lib.goal_skill(env.task)
+        if self.record_goal_step:
             rng = np.random.default_rng(seed)
-            theta = (rng.uniform(-1.0, 1.0, lib.max_params) * lib.param_mask()[goal]).astype(
-                np.float32
-            )
-            rows_obs.append(obs_array(obs))
-            skills.append(goal)
-            params.append(theta)
-            feasible.append(float(env.is_feasible({"skill": goal, "params": theta})))
+            for goal in self._goal_steps(success):
+                theta = (rng.uniform(-1.0, 1.0, lib.max_params)
+                         * lib.param_mask()[goal]).astype(np.float32)
+                rows_obs.append(obs_array(obs))
+                skills.append(goal)
+                params.append(theta)
+                feasible.append(float(env.is_feasible({"skill": goal, "params": theta})))
         return Episode(
             obs=_stack_obs(rows_obs),
             skills=np.asarray(skills, dtype=np.int64),
@@ -99,6 +114,17 @@ class SerialCollector:
             success=success,
             env_steps=env_steps,
         )
+
+
+    def _goal_steps(self, success: bool) -> list[int]:
+        """Goal skills attempted after the episode: the own one after a success, and with
+        ``goal_labels="all"`` every other goal skill of the library too."""
+        lib = self.env.library
+        own = [lib.goal_skill(self.env.task)] if success else []
+        if self.goal_labels == "own":
+            return own
+        others = sorted({lib.goal_skill(t) for t in lib.tasks} - set(own))
+        return own + others
 
 
 def _stack_obs(rows: list[np.ndarray]) -> np.ndarray:

@@ -16,6 +16,8 @@ from daf.models.config import ModelConfig
 from daf.models.errors import ModelConfigError
 from daf.planning.config import PlannerConfig, PlannerConfigError
 
+GOAL_LABELS = ("own", "all")
+
 
 class ConfigError(ValueError):
     """A configuration that cannot run; the message names the field and what is allowed."""
@@ -86,6 +88,11 @@ class LoopConfig:
     probability that a training episode whose own task the model can plan for first plans
     to the other reachable tasks' goals, so shared skills are also learned from the states
     those tasks leave behind (blue after red, on the way to stack). Needs a task mixture."""
+    goal_labels: str = "own"
+    """Goal skills labelled at the end of each training episode: "own" (the episode's goal
+    after a success, the goal step) or "all" (beyond the paper: every goal skill of the
+    library, after every episode, each labelled by the env's feasibility checker, so f_A
+    learns that one task's goal state is not another's; DAF only)."""
     eval_every: int = 100
     """E: evaluate every E collected episodes (0: only at the end)."""
     eval_episodes: int = 20
@@ -161,6 +168,9 @@ def validate(cfg: RunConfig) -> None:
             raise ConfigError(f"loop.{name} must be one of {', '.join(allowed)}, "
                               f"got {getattr(cfg.loop, name)!r}")
     _positive("loop", cfg.loop, ("walk_tries",))
+    if cfg.loop.goal_labels not in GOAL_LABELS:
+        raise ConfigError(f"loop.goal_labels must be one of {', '.join(GOAL_LABELS)}, "
+                          f"got {cfg.loop.goal_labels!r}")
     for name in ("chain_prob", "chain_below", "lead_prob"):
         value = getattr(cfg.loop, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
@@ -173,6 +183,9 @@ def validate(cfg: RunConfig) -> None:
         if not cfg.model.reward_head:
             raise ConfigError("method='gc-planet' plans with the reward head: "
                               "set model.reward_head=True")
+        if cfg.loop.goal_labels != "own":
+            raise ConfigError("method='gc-planet' reads its sparse reward off the goal step "
+                              "alone; use loop.goal_labels='own'")
         if cfg.loop.explorer == "affordance":
             raise ConfigError("method='gc-planet' does not train f_A, which "
                               "loop.explorer='affordance' uses; use loop.explorer='feasible-walk'")

@@ -114,7 +114,8 @@ class Trainer:
                                    cfg.loop.buffer_capacity)
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
-        self.collector = collector or SerialCollector(self.env)
+        self.collector = collector or SerialCollector(self.env,
+                                                      goal_labels=cfg.loop.goal_labels)
         self.planner = make_planner(cfg.method, self.model, self.library, cfg.planner)
         self.counters = _counters()
         self.chained = 0

@@ -24,6 +24,9 @@ _TOOL_USE_LOOP = LoopConfig(
     eval_every=100,
     eval_episodes=20,
     checkpoint_every=100,
+    # every goal skill labelled at the end of each episode: with the goal step alone
+    # (results/tool-use-v1/) the model took red on the target for blue's goal too
+    goal_labels="all",
 )
 _TOOL_USE = RunConfig(
     env=EnvConfig(domain="tool-use", task="tool-use"),
@@ -39,7 +42,7 @@ _TOOL_USE = RunConfig(
 # Stack episodes the model cannot plan for yet first plan to red's or blue's goal (whichever
 # it can reach) half of the time: feasible walks alone never reach the stack goal. Half of
 # the red and blue episodes, once plannable, start with the other's goal too: without them
-# (``lead_prob = 0``, results/stack-no-lead/) blue was never learned from the states red
+# (``lead_prob = 0``, results/stack-v1/) blue was never learned from the states red
 # leaves behind, and stack stayed at 0.
 _STACK = replace(
     _TOOL_USE,
@@ -49,15 +52,18 @@ _STACK = replace(
 
 
 # Kitchen on the hand-defined features (object poses and bead counts), the setting of the
-# paper's transfer experiment (Fig. 6). H = 9 covers the 9-step get-coffee skeleton.
+# paper's transfer experiment (Fig. 6). H = 9 covers the 9-step get-coffee skeleton. The
+# Kitchen runs were measured with the goal step alone (goal_labels="own"), kept here so
+# that the committed results are what these presets give.
+_KITCHEN_LOOP = replace(_TOOL_USE_LOOP, goal_labels="own")
 _KITCHEN_TEA = replace(
     _TOOL_USE,
     env=EnvConfig(domain="kitchen", task="get-tea"),
-    loop=replace(_TOOL_USE_LOOP, total_episodes=600),
+    loop=replace(_KITCHEN_LOOP, total_episodes=600),
 )
 _KITCHEN_COFFEE = replace(
     _KITCHEN_TEA, env=EnvConfig(domain="kitchen", task="get-coffee"),
-    loop=replace(_TOOL_USE_LOOP, total_episodes=900),
+    loop=replace(_KITCHEN_LOOP, total_episodes=900),
 )
 # Fine-tuning from a get-tea model: the model already knows the shared skills, so the
 # 300-episode budget starts with 20 feasible-walk episodes (enough for the first updates)
@@ -76,7 +82,7 @@ _KITCHEN_PIXELS = replace(
     _KITCHEN_TEA,
     env=EnvConfig(domain="kitchen", task="kitchen", kwargs={"obs": "image"}),
     model=replace(_TOOL_USE.model, encoder="resnet"),
-    loop=replace(_TOOL_USE_LOOP, total_episodes=1500, buffer_capacity=100_000),
+    loop=replace(_KITCHEN_LOOP, total_episodes=1500, buffer_capacity=100_000),
 )
 
 
@@ -85,13 +91,16 @@ def _mlp(cfg: RunConfig) -> RunConfig:
 
 
 def _gc_planet(cfg: RunConfig) -> RunConfig:
-    """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H."""
-    return replace(cfg, method="gc-planet", model=replace(cfg.model, reward_head=True))
+    """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H (and
+    its sparse reward from the goal step: it learns no affordances to label)."""
+    return replace(cfg, method="gc-planet", model=replace(cfg.model, reward_head=True),
+                   loop=replace(cfg.loop, goal_labels="own"))
 
 
-def _no_lead(cfg: RunConfig) -> RunConfig:
-    """The stack runs as first measured: stepping stones only for unplannable tasks."""
-    return replace(cfg, loop=replace(cfg.loop, lead_prob=0.0))
+def _v1(cfg: RunConfig) -> RunConfig:
+    """A run as first measured: the goal step alone, stepping stones only for tasks that
+    cannot be planned for yet (``results/tool-use-v1``, ``results/stack-v1``)."""
+    return replace(cfg, loop=replace(cfg.loop, lead_prob=0.0, goal_labels="own"))
 
 
 SYNTHETIC_FAST = RunConfig(
@@ -120,9 +129,11 @@ PRESETS: dict[str, RunConfig] = {
     "stack-mlp": _mlp(_STACK),
     "tool-use-gcplanet": _gc_planet(_TOOL_USE),
     "stack-gcplanet": _gc_planet(_STACK),
-    "stack-rnn-no-lead": _no_lead(_STACK),
-    "stack-mlp-no-lead": _no_lead(_mlp(_STACK)),
-    "stack-gcplanet-no-lead": _no_lead(_gc_planet(_STACK)),
+    "tool-use-rnn-v1": _v1(_TOOL_USE),
+    "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
+    "stack-rnn-v1": _v1(_STACK),
+    "stack-mlp-v1": _v1(_mlp(_STACK)),
+    "stack-gcplanet-v1": _v1(_gc_planet(_STACK)),
     "kitchen-tea-features": _KITCHEN_TEA,
     "kitchen-coffee-features": _KITCHEN_COFFEE,
     "kitchen-coffee-finetune": _KITCHEN_COFFEE_FINETUNE,
