@@ -1,11 +1,12 @@
 """One planning decision (Algorithm 2) at N = 1000, H = 9 with Tool-Use-sized dimensions.
 
-Reports, for the float32 planner and the bfloat16-autocast one (``planner.precision``,
-measured interleaved in the same run), the median latency over repeats and the achieved FLOP
-rate (FLOPs of every linear and GRU layer the decision runs, counted by forward hooks) as a
-fraction of the FLOP rate of a dense 1024^3 matmul of the same dtype measured in the same run
-(``fraction_of_matmul``), and of a matmul of the planner's own largest layer shape. Writes
-``results/bench/planner.json``.
+Reports, for the float32 planner and the bfloat16-autocast one (``planner.precision``), each
+eager and compiled (``planner.compile``; all four measured interleaved in the same run, after
+a first, compiling decision whose time is reported too), the median latency over repeats and
+the achieved FLOP rate (FLOPs of every linear and GRU layer the decision runs, counted by
+forward hooks) as a fraction of the FLOP rate of a dense 1024^3 matmul of the same dtype
+measured in the same run (``fraction_of_matmul``), and of a matmul of the planner's own
+largest layer shape. Writes ``results/bench/planner.json``.
 
     python benchmarks/bench_planner.py [--threads 2] [--repeats 30]
 """
@@ -100,6 +101,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--dynamics", default="recurrent", choices=["recurrent", "mlp"])
     ap.add_argument("--out", type=Path, default=Path("results/bench/planner.json"))
+    ap.add_argument("--no-compile", action="store_true",
+                    help="skip the torch.compile-d variants (planner.compile)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
@@ -110,25 +113,36 @@ def main() -> None:
     model = DAFModel(lib, (OBS_DIM,), replace(cfg, dynamics=args.dynamics)).eval()
     obs = torch.randn(OBS_DIM).numpy()
     goal = lib.goal_skill("stack")
-    planners = {p: ShootingPlanner(model, lib, PlannerConfig(num_samples=1000, horizon=9,
-                                                             precision=p))
-                for p in ("float32", "bfloat16")}
+    variants = {"float32": ("float32", False), "bfloat16": ("bfloat16", False)}
+    if not args.no_compile:
+        variants.update({"float32_compiled": ("float32", True),
+                         "bfloat16_compiled": ("bfloat16", True)})
+    planners = {v: ShootingPlanner(model, lib, PlannerConfig(num_samples=1000, horizon=9,
+                                                             precision=p, compile=c))
+                for v, (p, c) in variants.items()}
     gen = torch.Generator().manual_seed(0)
     flops = count_flops(model, lambda: planners["float32"].plan(obs, goal, gen))
-    # interleave the two precisions so that machine load affects both alike
-    times: dict[str, list[float]] = {p: [] for p in planners}
+    compile_s = {}
+    for v, planner in planners.items():  # the first decision compiles
+        t = time.perf_counter()
+        planner.plan(obs, goal, gen)
+        compile_s[v] = time.perf_counter() - t
+    # interleave the variants so that machine load affects all alike
+    times: dict[str, list[float]] = {v: [] for v in planners}
     for _ in range(3):
-        for p, planner in planners.items():
-            times[p] += decision_latency(planner, obs, goal, max(1, args.repeats // 3))
+        for v, planner in planners.items():
+            times[v] += decision_latency(planner, obs, goal, max(1, args.repeats // 3))
     dtypes = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+    peaks = {p: matmul_rate(1024, 1024, 1024, args.repeats, dtypes[p]) for p in dtypes}
+    # the planner's largest layer shape: f_A's hidden layer on the 2N sampled+goal rows
+    same_shapes = {p: matmul_rate(2000, cfg.hidden_dim, cfg.hidden_dim, args.repeats, dtypes[p])
+                   for p in dtypes}
     per_precision = {}
-    for p in planners:
-        latency = statistics.median(times[p])
+    for v, (p, _) in variants.items():
+        latency = statistics.median(times[v])
         achieved = flops / latency
-        peak = matmul_rate(1024, 1024, 1024, args.repeats, dtypes[p])
-        # the planner's largest layer shape: f_A's hidden layer on the 2N sampled+goal rows
-        same_shape = matmul_rate(2000, cfg.hidden_dim, cfg.hidden_dim, args.repeats, dtypes[p])
-        per_precision[p] = {
+        peak, same_shape = peaks[p], same_shapes[p]
+        per_precision[v] = {
             "median_latency_ms": latency * 1e3,
             "min_latency_ms": min(times[p]) * 1e3,
             "achieved_gflops": achieved / 1e9,
@@ -136,6 +150,7 @@ def main() -> None:
             "fraction_of_matmul": achieved / peak,
             "matmul_2000x256x256_gflops": same_shape / 1e9,
             "fraction_of_same_shape_matmul": achieved / same_shape,
+            "first_decision_s": compile_s[v],
         }
     f32, b16 = per_precision["float32"], per_precision["bfloat16"]
     result = {
@@ -150,9 +165,13 @@ def main() -> None:
         "threads": args.threads,
         "repeats": args.repeats,
         "flops_per_decision": flops,
-        "float32": f32,
-        "bfloat16": b16,
+        **per_precision,
         "bf16_speedup": f32["median_latency_ms"] / b16["median_latency_ms"],
+        **({"compiled_speedup_float32": f32["median_latency_ms"]
+            / per_precision["float32_compiled"]["median_latency_ms"],
+            "compiled_speedup_bfloat16": b16["median_latency_ms"]
+            / per_precision["bfloat16_compiled"]["median_latency_ms"]}
+           if "float32_compiled" in per_precision else {}),
         "bf16_fraction_of_float32_matmul": b16["achieved_gflops"] / f32["matmul_1024_gflops"],
         "torch": torch.__version__,
         "cpu": platform.processor() or platform.machine(),

@@ -168,6 +168,9 @@ class Eval:
     """Override the run's rounds of parameter refinement (DAF only; 0 = random shooting)."""
     precision: str | None = None
     """Override the planner's arithmetic: float32 or bfloat16."""
+    compile: bool = False
+    """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
+    first decision takes 10-40 s)."""
 
 
 def run_eval(cmd: Eval) -> int:
@@ -178,6 +181,8 @@ def run_eval(cmd: Eval) -> int:
     overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
                                    ("refine_iters", cmd.refine_iters),
                                    ("precision", cmd.precision)) if v is not None}
+    if cmd.compile:
+        overrides["compile"] = True
     result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,
                                  planner_overrides=overrides)
     out = {"checkpoint": str(cmd.checkpoint), **result.to_dict(), "planner_overrides": overrides}

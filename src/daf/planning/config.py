@@ -41,6 +41,13 @@ class PlannerConfig:
     times faster than float32) while scores are accumulated in float32. Measured by
     ``benchmarks/bench_planner.py`` and ``scripts/ablate_precision.sh``."""
 
+    compile: bool = False
+    """Compile the batched network call of each plan position of DAF's planner (f_A on
+    the sampled and goal skills, f_trans) with ``torch.compile`` (beyond the paper; needs a
+    C++ compiler, costs 10-40 s at the first decision and again for each new N). The weights
+    stay live: a model updated in place is planned with as updated. Measured by
+    ``benchmarks/bench_planner.py``."""
+
     def validate(self) -> None:
         """Raise :class:`PlannerConfigError` naming the first bad field."""
         for name in ("num_samples", "horizon"):
@@ -60,6 +67,9 @@ class PlannerConfig:
                 or self.refine_elites < 1):
             raise PlannerConfigError(f"planner.refine_elites must be a positive int, "
                                      f"got {self.refine_elites!r}")
+        if not isinstance(self.compile, bool):
+            raise PlannerConfigError(f"planner.compile must be true or false, "
+                                     f"got {self.compile!r}")
         if self.precision not in PRECISIONS:
             raise PlannerConfigError(f"planner.precision must be one of {', '.join(PRECISIONS)}, "
                                      f"got {self.precision!r}")

@@ -125,6 +125,13 @@ class SkillSampler:
 class ShootingPlanner(SkillSampler):
     """Random shooting MPC over skill plans scored by predicted affordances."""
 
+    def __init__(self, model: LatentModel, library: SkillLibrary, cfg: PlannerConfig) -> None:
+        super().__init__(model, library, cfg)
+        self._step = self._advance
+        """One plan position for all N plans (``torch.compile``-d if ``cfg.compile``)."""
+        if cfg.compile:
+            self._step = torch.compile(self._advance, dynamic=False)
+
     @torch.inference_mode()
     def sample(
         self,
@@ -166,7 +173,7 @@ class ShootingPlanner(SkillSampler):
                     theta = first_params * self.param_mask[pi]
                 else:
                     theta = self._uniform_params(pi, generator)
-            s, log_done, log_scores[i] = self._advance(
+            s, log_done, log_scores[i] = self._step(
                 s, z, pi, theta, goal_skill, goal_params[:, i], log_done)
             skills.append(pi)
             params.append(theta)
@@ -210,7 +217,7 @@ class ShootingPlanner(SkillSampler):
         log_scores = torch.empty(h, n)
         for i in range(h - 1):
             z = self.model.latent(s)
-            s, log_done, log_scores[i] = self._advance(
+            s, log_done, log_scores[i] = self._step(
                 s, z, skills[:, i], params[:, i], goal_skill, goal_params[:, i], log_done)
         with self._arithmetic():
             g = self.model.affordance_logits(self.model.latent(s), goal_skill,
