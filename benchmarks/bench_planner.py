@@ -144,7 +144,7 @@ def main() -> None:
         peak, same_shape = peaks[p], same_shapes[p]
         per_precision[v] = {
             "median_latency_ms": latency * 1e3,
-            "min_latency_ms": min(times[p]) * 1e3,
+            "min_latency_ms": min(times[v]) * 1e3,
             "achieved_gflops": achieved / 1e9,
             "matmul_1024_gflops": peak / 1e9,
             "fraction_of_matmul": achieved / peak,
