@@ -1,0 +1,50 @@
+"""How far the training episodes of a Kitchen run on the features got, from its replay buffer.
+
+Counts the episodes in which, at some step, the mug held beans, the coffee machine's hopper
+held at least 5 beans (enough to brew), the mug held coffee, and the mug held tea (the
+bead counts of the hand-defined features, ``obs="state"``: 16 pose and gripper numbers,
+then coffee, bean and tea counts for the mug, the coffee machine, the tea and the bean
+dispensers).
+
+    python scripts/kitchen_exploration_stats.py \
+        runs/kitchen-transfer/scratch-seed0/checkpoints/latest.pt
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from daf.envs.kitchen import COUNTED
+from daf.envs.kitchen_scene import BEAD_KINDS
+from daf.training.checkpoint import load_checkpoint
+
+POSES = 16
+COUNTS = {"beans_in_mug": ("mug", "bean", 1), "beans_in_machine": ("coffee_machine", "bean", 5),
+          "coffee_in_mug": ("mug", "coffee", 1), "tea_in_mug": ("mug", "tea", 1)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("checkpoint", type=Path)
+    args = ap.parse_args()
+    ckpt = load_checkpoint(args.checkpoint)
+    b = ckpt.buffer
+    if "obs" not in b or b["obs"].shape[-1] != POSES + 3 * len(COUNTED):
+        raise SystemExit(f"{args.checkpoint} is not a Kitchen run on the features (obs='state')")
+    obs, episode = b["obs"], b["episode"]
+    counts = dict.fromkeys(COUNTS, 0)
+    episodes = np.unique(episode)
+    for e in episodes:
+        rows = obs[episode == e]
+        for key, (obj, kind, least) in COUNTS.items():
+            column = POSES + 3 * COUNTED.index(obj) + BEAD_KINDS.index(kind)
+            counts[key] += bool((rows[:, column] >= least).any())
+    print(f"{args.checkpoint}: {len(episodes)} episodes in the buffer; "
+          + ", ".join(f"{k} {v}" for k, v in counts.items()))
+
+
+if __name__ == "__main__":
+    main()
