@@ -211,11 +211,11 @@ class Demo:
     task: str = "tool-use"
     """red, blue, or tool-use (red or blue drawn per episode)."""
     episodes: int = 2
-    seed: int = 3
-    """Episode j uses env seed seed + j. The shipped model solves red in 39 and blue in 32 of
-    40 held-out episodes (``daf eval --checkpoint src/daf/assets/tool_use_demo.pt
-    --episodes 40``), so some episodes fail; with the default the first episode (the one in
-    the video) is a solved blue one and the second a failed one (1/2)."""
+    seed: int = 0
+    """Episode j uses env seed seed + j. The shipped model (the tool-use experiment's DAF,
+    seed 0, at 1000 episodes) solves red in 40 and blue in 36 of 40 held-out episodes
+    (``daf eval --checkpoint src/daf/assets/tool_use_demo.pt --episodes 40``), so some
+    episodes fail; with the default both episodes (blue, in the video, then red) are solved."""
     video: Path | None = Path("daf-demo.mp4")
     """Video of the first episode (.mp4 or .gif); --video None to skip."""
 

@@ -66,7 +66,9 @@ def learning_curves(
             lo = [max(0.0, p["success"] - p["std"]) for p in pts]
             hi = [min(1.0, p["success"] + p["std"]) for p in pts]
             seeds = max(p["seeds"] for p in pts)
-            (line,) = ax.plot(n, mean, label=f"{PAPER_LABELS.get(method, method)} ({seeds} seeds)")
+            plural = "s" if seeds != 1 else ""
+            label = f"{PAPER_LABELS.get(method, method)} ({seeds} seed{plural})"
+            (line,) = ax.plot(n, mean, label=label)
             ax.fill_between(n, lo, hi, color=line.get_color(), alpha=0.2)
         for agent, (rate, episodes) in reference_success(agents_dir, task).items():
             label, style, colour = REFERENCE_AGENTS[agent]
