@@ -168,9 +168,6 @@ class Eval:
     """Override the run's rounds of parameter refinement (DAF only; 0 = random shooting)."""
     precision: str | None = None
     """Override the planner's arithmetic: float32 or bfloat16."""
-    retry_radius: float | None = None
-    """Override the planner's retry radius: an attempt that changed nothing is not repeated
-    within this parameter distance (0 = off)."""
     compile: bool = False
     """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
     first decision takes 10-40 s)."""
@@ -183,8 +180,7 @@ def run_eval(cmd: Eval) -> int:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
     overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
                                    ("refine_iters", cmd.refine_iters),
-                                   ("precision", cmd.precision),
-                                   ("retry_radius", cmd.retry_radius)) if v is not None}
+                                   ("precision", cmd.precision)) if v is not None}
     if cmd.compile:
         overrides["compile"] = True
     result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,

@@ -33,8 +33,7 @@ class FakePlanner:
         self.scores = scores
         self.asked: list[str] = []
 
-    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator,
-             avoid: Any = ()) -> Plan:
+    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
         task = LIB.skills[goal].obj
         self.asked.append(task)
         return Plan(skill=0, params=np.zeros(1, np.float32), skills=(0, goal),

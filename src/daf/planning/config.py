@@ -41,12 +41,6 @@ class PlannerConfig:
     times faster than float32) while scores are accumulated in float32. Measured by
     ``benchmarks/bench_planner.py`` and ``scripts/ablate_precision.sh``."""
 
-    retry_radius: float = 0.0
-    """Beyond the paper (0 = off): an attempt that left the observation unchanged (an
-    infeasible skill changes nothing) is not repeated while it stays unchanged: first steps
-    of the same skill with every parameter within this distance of the failed attempt's
-    (parameters live in [-1, 1]) are excluded from the next decisions. Without it MPC
-    repeats an attempt f_A wrongly likes until the step budget runs out."""
     compile: bool = False
     """Compile the batched network call of each plan position of DAF's planner (f_A on
     the sampled and goal skills, f_trans) with ``torch.compile`` (beyond the paper; needs a
@@ -73,10 +67,6 @@ class PlannerConfig:
                 or self.refine_elites < 1):
             raise PlannerConfigError(f"planner.refine_elites must be a positive int, "
                                      f"got {self.refine_elites!r}")
-        if (isinstance(self.retry_radius, bool) or not isinstance(self.retry_radius, (int, float))
-                or not 0.0 <= self.retry_radius <= 2.0):
-            raise PlannerConfigError(f"planner.retry_radius must be in [0, 2], "
-                                     f"got {self.retry_radius!r}")
         if not isinstance(self.compile, bool):
             raise PlannerConfigError(f"planner.compile must be true or false, "
                                      f"got {self.compile!r}")

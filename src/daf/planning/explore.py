@@ -18,7 +18,6 @@ import numpy as np
 import torch
 
 from daf.models.world_model import LatentModel, obs_array, obs_tensor
-from daf.planning.policy import FailedAttempts
 from daf.skills.library import SkillLibrary
 
 
@@ -151,7 +150,6 @@ class SteppingStones:
         self.below = below
         self.lead_prob = lead_prob
         self.chain: list[str] = []
-        self.failed = FailedAttempts()
         self.chained_episodes = 0
         """Episodes chained because their own task was not plannable yet."""
         self.led_episodes = 0
@@ -166,7 +164,6 @@ class SteppingStones:
         """Decide whether this episode is a chain (called by the collector after reset)."""
         own = self.library.tasks[int(obs["task"])]
         self.chain = [own]
-        self.failed.reset()
         others = [t for t in self.tasks if t != own]
         u = self.rng.random() if others else 1.0
         if u >= max(self.prob, self.lead_prob):
@@ -195,8 +192,5 @@ class SteppingStones:
         while len(self.chain) > 1 and self._goal_holds(self.chain[0]):
             self.chain.pop(0)
         goal = self.library.goal_skill(self.chain[0])
-        x = obs_array(dict(obs))
-        plan = self.planner.plan(x, goal, self.generator, avoid=self.failed.before(x))
-        action = {"skill": plan.skill, "params": plan.params}
-        self.failed.acted(action)
-        return action
+        plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
+        return {"skill": plan.skill, "params": plan.params}

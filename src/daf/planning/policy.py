@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from typing import Any, Protocol
 
 import numpy as np
 import torch
 
 from daf.models.world_model import obs_array
-from daf.planning.shooting import Attempt, Plan
+from daf.planning.shooting import Plan
 from daf.skills.library import SkillLibrary
 
 Policy = Callable[[Mapping[str, Any]], dict[str, Any]]
@@ -29,47 +29,13 @@ class Planner(Protocol):
     """What MPC needs of a planner (:class:`~daf.planning.shooting.ShootingPlanner` for
     DAF, :class:`~daf.planning.returns.ReturnPlanner` for GC-PlaNet)."""
 
-    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator,
-             avoid: Sequence[Attempt] = ()) -> Plan:
-        """The chosen plan from observation ``obs`` for the task of goal skill ``goal``,
-        whose first step repeats none of the failed attempts ``avoid``."""
+    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
+        """The chosen plan from observation ``obs`` for the task of goal skill ``goal``."""
         ...
 
 
-class FailedAttempts:
-    """The attempts that left the observation unchanged, for as long as it stays unchanged.
-
-    An infeasible skill changes nothing, so when a policy sees the very observation it acted
-    on again, its last attempt failed there (or was a no-op, equally useless to repeat).
-    The planner is then told to avoid those attempts (``planner.retry_radius``). An
-    episode's first observation always starts afresh (:meth:`reset`).
-    """
-
-    def __init__(self) -> None:
-        self._obs: np.ndarray | None = None
-        self._last: Attempt | None = None
-        self.attempts: list[Attempt] = []
-
-    def reset(self) -> None:
-        self._obs, self._last, self.attempts = None, None, []
-
-    def before(self, x: np.ndarray) -> list[Attempt]:
-        """The failed attempts at observation ``x``, to call before acting on it."""
-        if self._obs is not None and self._last is not None and np.array_equal(x, self._obs):
-            self.attempts.append(self._last)
-        else:
-            self.attempts = []
-        self._obs = x
-        return self.attempts
-
-    def acted(self, action: Mapping[str, Any]) -> None:
-        """Record the attempt made at the last observation."""
-        self._last = (int(action["skill"]), np.asarray(action["params"], dtype=np.float32))
-
-
 class PlannerPolicy:
-    """MPC: replan with a :class:`Planner` at every step, execute the first skill (never
-    repeating an attempt that just failed, where the planner's ``retry_radius`` says so)."""
+    """MPC: replan with a :class:`Planner` at every step, execute the first skill."""
 
     def __init__(
         self, planner: Planner, library: SkillLibrary, generator: torch.Generator
@@ -77,18 +43,11 @@ class PlannerPolicy:
         self.planner = planner
         self.library = library
         self.generator = generator
-        self.failed = FailedAttempts()
-
-    def begin_episode(self, obs: Mapping[str, Any]) -> None:
-        self.failed.reset()
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         goal = self.library.goal_skill(self.library.tasks[int(obs["task"])])
-        x = obs_array(dict(obs))
-        plan = self.planner.plan(x, goal, self.generator, avoid=self.failed.before(x))
-        action = {"skill": plan.skill, "params": plan.params}
-        self.failed.acted(action)
-        return action
+        plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
+        return {"skill": plan.skill, "params": plan.params}
 
 
 class RandomSkillPolicy:

@@ -15,7 +15,6 @@ ties go to the lowest index); MPC executes its first step.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,7 +22,7 @@ import torch
 
 from daf.models.world_model import RewardModel, obs_tensor
 from daf.planning.config import PlannerConfig
-from daf.planning.shooting import Attempt, Plan, SkillSampler
+from daf.planning.shooting import Plan, SkillSampler
 from daf.skills.library import SkillLibrary
 
 
@@ -98,16 +97,11 @@ class ReturnPlanner(SkillSampler):
             rewards=torch.stack(rewards, dim=1),
         )
 
-    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator,
-             avoid: Sequence[Attempt] = ()) -> Plan:
-        """The plan of highest predicted return for the task whose goal skill is ``goal``;
-        plans whose first step repeats an ``avoid`` attempt are never chosen."""
+    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
+        """The plan of highest predicted return for the task whose goal skill is ``goal``."""
         x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
         samples = self.sample_returns(x, self.task_of(goal), generator)
         returns = samples.returns  # (N,)
-        if avoid:
-            hit = self._avoided(samples.skills[:, 0], samples.params[:, 0], avoid)
-            returns = returns.masked_fill(hit, -np.inf)
         row = int(torch.argmax(returns))
         return Plan(
             skill=int(samples.skills[row, 0]),

@@ -26,7 +26,6 @@ step of every plan to a given skill and parameters; the rest is sampled as usual
 from __future__ import annotations
 
 import contextlib
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,9 +35,6 @@ from torch.nn import functional as F
 from daf.models.world_model import LatentModel, obs_tensor
 from daf.planning.config import PlannerConfig
 from daf.skills.library import SkillLibrary
-
-Attempt = tuple[int, np.ndarray]
-"""A skill attempt (pi, theta), theta ``(P,)`` in [-1, 1]."""
 
 
 @dataclass(frozen=True)
@@ -95,19 +91,6 @@ class SkillSampler:
         if self.cfg.precision == "bfloat16":
             return torch.autocast("cpu", dtype=torch.bfloat16)
         return contextlib.nullcontext()
-
-    def _avoided(
-        self, skills: torch.Tensor, params: torch.Tensor, avoid: Sequence[Attempt]
-    ) -> torch.Tensor:
-        """``(N,)`` whether each first step (skill, theta) repeats a failed attempt: the same
-        skill with every parameter within ``cfg.retry_radius`` (0 = nothing is avoided)."""
-        hit = torch.zeros(skills.shape[0], dtype=torch.bool)
-        if self.cfg.retry_radius <= 0.0:
-            return hit
-        for skill, theta in avoid:
-            near = (params - torch.as_tensor(theta)).abs().amax(dim=-1) <= self.cfg.retry_radius
-            hit |= (skills == int(skill)) & near
-        return hit
 
     def _uniform_params(
         self, skills: torch.Tensor, generator: torch.Generator
@@ -282,24 +265,14 @@ class ShootingPlanner(SkillSampler):
             )
         return samples
 
-    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator,
-             avoid: Sequence[Attempt] = ()) -> Plan:
-        """The best goal-directed plan from observation ``obs`` for goal skill ``goal``;
-        candidates whose first step repeats an ``avoid`` attempt are never chosen."""
+    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
+        """The best goal-directed plan from observation ``obs`` for goal skill ``goal``."""
         x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
         samples = self.sample(x, goal, generator)
         if self.cfg.refine_iters > 0 and self.cfg.horizon > 1:
             samples = self._refine(x, goal, samples, generator)
         n = samples.log_scores.shape[1]
-        log_scores = samples.log_scores
-        if avoid:
-            log_scores = log_scores.clone()
-            goal_first = torch.full((n,), goal, dtype=torch.long)
-            log_scores[0, self._avoided(goal_first, samples.goal_params[:, 0], avoid)] = -np.inf
-            if samples.skills.shape[1] > 0:
-                hit = self._avoided(samples.skills[:, 0], samples.params[:, 0], avoid)
-                log_scores[1:, hit] = -np.inf
-        ranked = self._ranked(log_scores)  # (H, N)
+        ranked = self._ranked(samples.log_scores)  # (H, N)
         best = int(torch.argmax(ranked.reshape(-1)))  # first max: shortest plan
         end, row = divmod(best, n)
         plan_skills = (*samples.skills[row, :end].tolist(), goal)
@@ -308,6 +281,6 @@ class ShootingPlanner(SkillSampler):
             skill=int(plan_skills[0]),
             params=steps[0].numpy().astype(np.float32),
             skills=tuple(int(k) for k in plan_skills),
-            score=float(log_scores[end, row].exp()),
+            score=float(samples.log_scores[end, row].exp()),
             all_params=steps.numpy().astype(np.float32),  # (end + 1, P)
         )
