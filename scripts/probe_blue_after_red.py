@@ -30,6 +30,7 @@ def main() -> None:
     ap.add_argument("model", type=Path)
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--oracle", action="store_true", help="the oracle plays blue's skeleton")
+    ap.add_argument("--show", action="store_true", help="print every step of the learned plans")
     args = ap.parse_args()
     torch.set_num_threads(1)
     policy, model = load_policy(args.model), load_model(args.model)
@@ -61,6 +62,10 @@ def main() -> None:
                 goal = stack if env.held == "cube2" else blue
                 plan = planner.plan(obs_array(obs), goal, gen)
                 action = {"skill": plan.skill, "params": plan.params}
+                if args.show:
+                    names = ",".join(env.library.skills[k].name for k in plan.skills)
+                    print(f"  episode {seed}: {env.library.skills[plan.skill].name} "
+                          f"p={plan.score:.2f} [{names}]")
             obs, _, terminated, _, info = env.step(action)
             was_poked |= env.poses()["cube2"][0][0] < 0.06
             was_held |= env.held == "cube2"
