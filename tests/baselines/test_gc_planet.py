@@ -147,7 +147,11 @@ def test_gc_planet_config_needs_reward_head_and_an_f_a_free_explorer() -> None:
     for name in ("tool-use-gcplanet", "stack-gcplanet"):
         p, daf_p = preset(name), preset(name.replace("gcplanet", "rnn"))
         assert p.method == "gc-planet" and p.model.reward_head
-        assert replace(p, method="daf", model=daf_p.model) == daf_p
+        # everything but the method, the model's head and the goal labels (GC-PlaNet reads
+        # its sparse reward off the goal step and has no affordances to label) is DAF's
+        assert p.loop.goal_labels == "own"
+        assert replace(p, method="daf", model=daf_p.model,
+                       loop=replace(p.loop, goal_labels=daf_p.loop.goal_labels)) == daf_p
 
 
 def test_tiny_gc_planet_run_trains_and_evaluates_through_the_loop(tmp_path: Path) -> None:
