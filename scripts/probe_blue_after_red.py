@@ -42,13 +42,9 @@ def main() -> None:
     start = time.perf_counter()
     for seed in range(args.episodes):
         obs, info = env.reset(seed=seed)
-        oracle = ToolUseOracle(seed=seed)
-        oracle.reset(env, obs, info, task="red")  # the red task inside the stack episode
-        for _ in range(7):
-            if env.goal_reached("red"):
-                break
-            obs, _, _, _, info = env.step(oracle.act(obs, info))
-        if not env.goal_reached("red"):
+        # the red task inside the stack episode
+        obs, info, red = ToolUseOracle(seed=seed).play(env, obs, info, "red", max_steps=7)
+        if not red:
             continue
         started += 1
         was_poked = was_held = False

@@ -49,4 +49,7 @@ def test_oracle_plays_another_tasks_skeleton_inside_an_episode() -> None:
         obs, _, terminated, _, info = env.step(oracle.act(obs, info))
         assert not terminated  # red on the target does not end a stack episode
     assert env.goal_reached("red") and not env.goal_reached("stack")
+    obs, info = env.reset(seed=0)  # the same, as one call
+    obs, info, reached = ToolUseOracle(seed=0).play(env, obs, info, "red", max_steps=7)
+    assert reached and not info["success"] and not env.goal_reached("stack")
     env.close()

@@ -45,6 +45,20 @@ class SkeletonSearchOracle(ABC):
         self._k = 0
         self._plan = []
 
+    def play(self, env: Any, obs: dict[str, Any], info: dict[str, Any], task: str,
+             max_steps: int) -> tuple[dict[str, Any], dict[str, Any], bool]:
+        """Play ``task``'s skeleton inside the current episode (e.g. red within stack) until
+        its goal holds, the episode ends or ``max_steps`` steps are taken; returns the last
+        observation, info and whether the goal holds."""
+        self.reset(env, obs, info, task=task)
+        for _ in range(max_steps):
+            if env.goal_reached(task):
+                break
+            obs, _, terminated, truncated, info = env.step(self.act(obs, info))
+            if terminated or truncated:
+                break
+        return obs, info, bool(env.goal_reached(task))
+
     @abstractmethod
     def propose(self, k: int) -> np.ndarray:
         """Native parameters for skeleton step ``k`` at the current state."""

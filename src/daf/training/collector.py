@@ -97,10 +97,9 @@ class SerialCollector:
             done = terminated or truncated
         env_steps = env.steps
         if self.record_goal_step:
-            rng = np.random.default_rng(seed)
+            rng, mask = np.random.default_rng(seed), lib.param_mask()
             for goal in self._goal_steps(success):
-                theta = (rng.uniform(-1.0, 1.0, lib.max_params)
-                         * lib.param_mask()[goal]).astype(np.float32)
+                theta = (rng.uniform(-1.0, 1.0, lib.max_params) * mask[goal]).astype(np.float32)
                 rows_obs.append(obs_array(obs))
                 skills.append(goal)
                 params.append(theta)
@@ -114,7 +113,6 @@ class SerialCollector:
             success=success,
             env_steps=env_steps,
         )
-
 
     def _goal_steps(self, success: bool) -> list[int]:
         """Goal skills attempted after the episode: the own one after a success, and with
