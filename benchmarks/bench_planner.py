@@ -3,12 +3,15 @@
 Reports, for the float32 planner and the bfloat16-autocast one (``planner.precision``), each
 eager and compiled (``planner.compile``; all four measured interleaved in the same run, after
 a first, compiling decision whose time is reported too), the median latency over repeats and
-the achieved FLOP rate (FLOPs of every linear and GRU layer the decision runs, counted by
-forward hooks) as a fraction of the FLOP rate of a dense 1024^3 matmul of the same dtype
-measured in the same run (``fraction_of_matmul``), and of a matmul of the planner's own
-largest layer shape. Writes ``results/bench/planner.json``.
+the achieved FLOP rate (FLOPs of every matrix product the decision runs, counted by
+``torch.utils.flop_counter``) as a fraction of the FLOP rate of a dense 1024^3 matmul of the
+same dtype measured in the same run (``fraction_of_matmul``), and of a matmul of the planner's own
+largest layer shape, with the process's page faults per decision. ``--allocator tuned``
+(the default) first calls :func:`daf.runtime.tune_malloc`, as the ``daf`` command does;
+``--allocator default`` leaves glibc's malloc as it is. Writes
+``results/bench/planner.json`` (tuned) or ``results/bench/planner_default_malloc.json``.
 
-    python benchmarks/bench_planner.py [--threads 2] [--repeats 30]
+    python benchmarks/bench_planner.py [--threads 2] [--repeats 30] [--allocator default]
 """
 
 from __future__ import annotations
@@ -16,15 +19,17 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import resource
 import statistics
 import time
 from pathlib import Path
 
 import torch
-from torch import nn
+from torch.utils.flop_counter import FlopCounterMode
 
 from daf.models import DAFModel
 from daf.planning import PlannerConfig, ShootingPlanner
+from daf.runtime import tune_malloc
 from daf.skills.library import SkillLibrary, SkillSpec
 from daf.training.presets import preset
 
@@ -46,25 +51,12 @@ def tool_use_sized_library() -> SkillLibrary:
     return SkillLibrary(skills=tuple(skills), tasks=("red", "blue", "stack"))
 
 
-def count_flops(model: nn.Module, run: object) -> int:
-    """Multiply-add FLOPs (2 per MAC) of every Linear and GRUCell call during ``run()``."""
-    total = 0
-
-    def linear(mod: nn.Module, inp: tuple[torch.Tensor, ...], out: torch.Tensor) -> None:
-        nonlocal total
-        total += 2 * inp[0].numel() * out.shape[-1]
-
-    def gru(mod: nn.Module, inp: tuple[torch.Tensor, ...], out: torch.Tensor) -> None:
-        nonlocal total
-        rows = inp[0].shape[0]
-        total += 2 * rows * 3 * out.shape[-1] * (inp[0].shape[-1] + out.shape[-1])
-
-    hooks = [m.register_forward_hook(linear) for m in model.modules() if isinstance(m, nn.Linear)]
-    hooks += [m.register_forward_hook(gru) for m in model.modules() if isinstance(m, nn.GRUCell)]
-    run()  # type: ignore[operator]
-    for h in hooks:
-        h.remove()
-    return total
+def count_flops(run: object) -> int:
+    """FLOPs (2 per multiply-add) of every matrix product ``run()`` executes, as counted by
+    :class:`torch.utils.flop_counter.FlopCounterMode` (GRU cells included)."""
+    with FlopCounterMode(display=False) as counter:
+        run()  # type: ignore[operator]
+    return int(counter.get_total_flops())
 
 
 def matmul_rate(m: int, k: int, n: int, repeats: int,
@@ -82,17 +74,19 @@ def matmul_rate(m: int, k: int, n: int, repeats: int,
 
 
 def decision_latency(planner: ShootingPlanner, obs: object, goal: int,
-                     repeats: int) -> list[float]:
-    """Seconds per planning decision, after 5 warm-up decisions."""
+                     repeats: int) -> tuple[list[float], int]:
+    """Seconds per planning decision after 5 warm-up decisions, and the minor page faults
+    of the process during the timed ones."""
     gen = torch.Generator().manual_seed(0)
     for _ in range(5):
         planner.plan(obs, goal, gen)  # type: ignore[arg-type]
     times = []
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     for _ in range(repeats):
         t = time.perf_counter()
         planner.plan(obs, goal, gen)  # type: ignore[arg-type]
         times.append(time.perf_counter() - t)
-    return times
+    return times, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults
 
 
 def main() -> None:
@@ -100,10 +94,18 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--dynamics", default="recurrent", choices=["recurrent", "mlp"])
-    ap.add_argument("--out", type=Path, default=Path("results/bench/planner.json"))
+    ap.add_argument("--out", type=Path, default=None,
+                    help="default: results/bench/planner.json, with --allocator default "
+                         "results/bench/planner_default_malloc.json")
     ap.add_argument("--no-compile", action="store_true",
                     help="skip the torch.compile-d variants (planner.compile)")
+    ap.add_argument("--allocator", default="tuned", choices=["tuned", "default"],
+                    help="tuned: daf.runtime.tune_malloc() first, as the daf command does")
     args = ap.parse_args()
+    tuned = args.allocator == "tuned" and tune_malloc()
+    if args.out is None:
+        args.out = Path("results/bench/planner.json" if args.allocator == "tuned"
+                        else "results/bench/planner_default_malloc.json")
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     lib = tool_use_sized_library()
@@ -121,7 +123,7 @@ def main() -> None:
                                                              precision=p, compile=c))
                 for v, (p, c) in variants.items()}
     gen = torch.Generator().manual_seed(0)
-    flops = count_flops(model, lambda: planners["float32"].plan(obs, goal, gen))
+    flops = count_flops(lambda: planners["float32"].plan(obs, goal, gen))
     compile_s = {}
     for v, planner in planners.items():  # the first decision compiles
         t = time.perf_counter()
@@ -129,9 +131,12 @@ def main() -> None:
         compile_s[v] = time.perf_counter() - t
     # interleave the variants so that machine load affects all alike
     times: dict[str, list[float]] = {v: [] for v in planners}
+    faults = dict.fromkeys(planners, 0)
     for _ in range(3):
         for v, planner in planners.items():
-            times[v] += decision_latency(planner, obs, goal, max(1, args.repeats // 3))
+            t, f = decision_latency(planner, obs, goal, max(1, args.repeats // 3))
+            times[v] += t
+            faults[v] += f
     dtypes = {"float32": torch.float32, "bfloat16": torch.bfloat16}
     peaks = {p: matmul_rate(1024, 1024, 1024, args.repeats, dtypes[p]) for p in dtypes}
     # the planner's largest layer shape: f_A's hidden layer on the 2N sampled+goal rows
@@ -151,6 +156,7 @@ def main() -> None:
             "matmul_2000x256x256_gflops": same_shape / 1e9,
             "fraction_of_same_shape_matmul": achieved / same_shape,
             "first_decision_s": compile_s[v],
+            "page_faults_per_decision": faults[v] / len(times[v]),
         }
     f32, b16 = per_precision["float32"], per_precision["bfloat16"]
     result = {
@@ -163,6 +169,7 @@ def main() -> None:
         "model": {"dynamics": args.dynamics, "latent_dim": cfg.latent_dim,
                   "hidden_dim": cfg.hidden_dim, "rnn_dim": cfg.rnn_dim},
         "threads": args.threads,
+        "allocator": "tuned" if tuned else "default",
         "repeats": args.repeats,
         "flops_per_decision": flops,
         **per_precision,

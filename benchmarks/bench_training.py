@@ -2,7 +2,8 @@
 
 Times full updates (window sampling from the replay buffer, f_enc + H-step f_trans
 rollout, f_A BCE and f_pi NLL, backward, Adam) with the model sizes of a preset and reports
-sequences (training windows) per second. Writes ``results/bench/training.json``.
+sequences (training windows) per second. ``--allocator`` as in ``bench_planner.py``. Writes
+``results/bench/training.json`` (``training_default_malloc.json`` with ``--allocator default``).
 
     python benchmarks/bench_training.py [--preset tool-use-rnn] [--threads 1] [--updates 50]
 """
@@ -20,6 +21,7 @@ import torch
 
 from bench_planner import OBS_DIM, tool_use_sized_library  # a sibling script
 from daf.models import DAFModel
+from daf.runtime import tune_malloc
 from daf.training.buffer import Episode, ReplayBuffer
 from daf.training.overshooting import TensorBatch, overshooting_loss
 from daf.training.presets import preset
@@ -46,8 +48,14 @@ def main() -> None:
     ap.add_argument("--preset", default="tool-use-rnn")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--updates", type=int, default=50)
-    ap.add_argument("--out", type=Path, default=Path("results/bench/training.json"))
+    ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--allocator", default="tuned", choices=["tuned", "default"],
+                    help="tuned: daf.runtime.tune_malloc() first, as the daf command does")
     args = ap.parse_args()
+    tuned = args.allocator == "tuned" and tune_malloc()
+    if args.out is None:
+        args.out = Path("results/bench/training.json" if args.allocator == "tuned"
+                        else "results/bench/training_default_malloc.json")
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     cfg = preset(args.preset)
@@ -84,6 +92,7 @@ def main() -> None:
         "batch_size": b,
         "overshoot": h,
         "threads": args.threads,
+        "allocator": "tuned" if tuned else "default",
         "updates": args.updates,
         "median_update_ms": per_update * 1e3,
         "sequences_per_s": b / per_update,

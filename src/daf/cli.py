@@ -16,6 +16,7 @@ from typing import Any, Literal
 import tyro
 
 from daf.errors import DafError, is_user_error
+from daf.runtime import tune_malloc_from_env
 from daf.training.config import RunConfig
 
 AgentName = Literal["oracle", "plan-skeleton", "random"]
@@ -168,6 +169,8 @@ class Eval:
     """Override the run's rounds of parameter refinement (DAF only; 0 = random shooting)."""
     precision: str | None = None
     """Override the planner's arithmetic: float32 or bfloat16."""
+    length_penalty: float | None = None
+    """Override the planner's per-step length penalty on log C (>= 0; DAF only)."""
     compile: bool = False
     """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
     first decision takes 10-40 s)."""
@@ -180,7 +183,8 @@ def run_eval(cmd: Eval) -> int:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
     overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
                                    ("refine_iters", cmd.refine_iters),
-                                   ("precision", cmd.precision)) if v is not None}
+                                   ("precision", cmd.precision),
+                                   ("length_penalty", cmd.length_penalty)) if v is not None}
     if cmd.compile:
         overrides["compile"] = True
     result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,
@@ -379,6 +383,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     name = args[0]
     cls, run = commands[name]
     try:
+        tune_malloc_from_env()
         cmd = _parse(name, cls, args[1:])
         return run(cmd)
     except KeyboardInterrupt:

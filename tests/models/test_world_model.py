@@ -29,6 +29,23 @@ def test_shapes_of_every_part(dynamics: str) -> None:
     assert model.proposal_logits(z).shape == (B, LIB.num_skills)
 
 
+@pytest.mark.parametrize("dynamics", ["recurrent", "mlp"])
+def test_a_shared_first_state_gives_the_rows_of_the_expanded_one(dynamics: str) -> None:
+    cfg = ModelConfig(latent_dim=8, hidden_dim=16, rnn_dim=12, dynamics=dynamics)  # type: ignore[arg-type]
+    model = DAFModel(LIB, OBS, cfg)
+    assert model.shares_first_state
+    with torch.no_grad():
+        s1 = model.transition(model.initial(model.encode(torch.randn(1, *OBS))),
+                              torch.tensor([0]), torch.zeros(1, LIB.max_params))  # h != 0
+        skill = torch.randint(LIB.num_skills, (B,))
+        params = torch.rand(B, LIB.max_params) * 2 - 1
+        torch.testing.assert_close(model.transition(s1, skill, params),
+                                   model.transition(s1.expand(B, -1), skill, params))
+        z1 = model.latent(s1)
+        torch.testing.assert_close(model.affordance_logits(z1, skill, params),
+                                   model.affordance_logits(z1.expand(B, -1), skill, params))
+
+
 def test_skill_vector_is_one_hot_plus_masked_params() -> None:
     model = DAFModel(LIB, OBS, ModelConfig(latent_dim=4, hidden_dim=8))
     goal = LIB.goal_skill("chain")  # no parameters

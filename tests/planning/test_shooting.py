@@ -117,6 +117,25 @@ def test_samples_are_batched_with_the_documented_shapes() -> None:
     assert torch.all(out.params.abs() <= 1)
 
 
+def test_planning_from_a_shared_first_state_scores_as_the_expanded_one() -> None:
+    from daf.models import DAFModel, ModelConfig
+
+    env = _env()
+    lib = env.library
+    torch.manual_seed(0)
+    model = DAFModel(lib, tuple(env.observation_space["state"].shape),
+                     ModelConfig(latent_dim=8, hidden_dim=32, rnn_dim=16)).eval()
+    obs, _ = env.reset(seed=0)
+    x = torch.as_tensor(obs["state"])[None]
+    goal = lib.goal_skill("chain")
+    planner = ShootingPlanner(model, lib, PlannerConfig(num_samples=256, horizon=5))
+    shared = planner.sample(x, goal, torch.Generator().manual_seed(3))
+    model.shares_first_state = False  # type: ignore[misc]  # the planner expands z_1 to N rows
+    expanded = planner.sample(x, goal, torch.Generator().manual_seed(3))
+    torch.testing.assert_close(shared.skills, expanded.skills)
+    torch.testing.assert_close(shared.log_scores, expanded.log_scores)
+
+
 def test_same_generator_seed_same_decision() -> None:
     env = _env()
     planner = ShootingPlanner(ChainOracleModel(env), env.library, PlannerConfig(num_samples=128))

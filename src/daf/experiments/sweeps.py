@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from daf.errors import DafError
+from daf.runtime import tune_malloc_from_env
 
 
 @dataclass(frozen=True)
@@ -156,7 +157,8 @@ def run_experiment(
     pending = [(m, s) for m in chosen for s in (seeds or exp.seeds)]
     done: set[tuple[str, int]] = set()
     wall: dict[str, float] = {}
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # workers tune malloc as the daf command does, whichever way they are started
+    with ProcessPoolExecutor(max_workers=workers, initializer=tune_malloc_from_env) as pool:
         running: dict[Future[dict[str, object]], tuple[str, int]] = {}
         while pending or running:
             for m, s in list(pending):

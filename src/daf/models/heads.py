@@ -17,7 +17,15 @@ class AffordanceHead(nn.Module):
         self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, 1, cfg.num_layers)
 
     def forward(self, z: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
-        return self.net(torch.cat([z, u], dim=-1)).squeeze(-1)  # (B,)
+        """Logits ``(B,)`` for z ``(B, D)``, or one shared z ``(1, D)``, and skills u ``(B, .)``."""
+        if z.shape[0] == u.shape[0]:
+            return self.net(torch.cat([z, u], dim=-1)).squeeze(-1)  # (B,)
+        # shared z: its part of the first layer is computed once
+        first, d = self.net[0], z.shape[-1]
+        assert isinstance(first, nn.Linear)
+        x = nn.functional.linear(u, first.weight[:, d:]) + nn.functional.linear(
+            z, first.weight[:, :d], first.bias)  # (B, hidden)
+        return self.net[1:](x).squeeze(-1)  # type: ignore[no-any-return]
 
 
 class SkillProposal(nn.Module):

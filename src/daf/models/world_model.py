@@ -72,6 +72,11 @@ class RewardModel(LatentModel, Protocol):
 class DAFModel(nn.Module):
     """The learned model of Deep Affordance Foresight for one skill library."""
 
+    shares_first_state = True
+    """``transition`` and ``affordance_logits`` accept one shared state or latent row
+    against B skills (what every plan of a decision starts from) and compute its share once;
+    the planner uses this where a model sets it (a :class:`LatentModel` need not)."""
+
     def __init__(
         self, library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig
     ) -> None:

@@ -157,9 +157,9 @@ class ShootingPlanner(SkillSampler):
         skills, params = [], []
         with self._arithmetic():
             z1 = self.model.encode(obs)  # (1, D)
-            s = self.model.initial(z1.expand(n, -1))  # (N, S_dyn)
+            s = self._initial(z1, n)  # (N or 1, S_dyn)
         for i in range(h):
-            z = self.model.latent(s)  # (N, D)
+            z = self.model.latent(s)  # (N, D); (1, D) at i = 0 from a shared state
             if i == h - 1:
                 with self._arithmetic():
                     g = self.model.affordance_logits(z, goal_skill, goal_params[:, i])
@@ -185,6 +185,14 @@ class ShootingPlanner(SkillSampler):
             log_scores=log_scores,
         )
 
+    def _initial(self, z1: torch.Tensor, n: int) -> torch.Tensor:
+        """The dynamics state every plan starts from: one shared row ``(1, S_dyn)`` if the
+        model evaluates a shared first state against N skills (``shares_first_state``; the
+        first position then costs less), else expanded to ``(N, S_dyn)``."""
+        if getattr(self.model, "shares_first_state", False):
+            return self.model.initial(z1)
+        return self.model.initial(z1.expand(n, -1))
+
     def _advance(
         self, s: torch.Tensor, z: torch.Tensor, pi: torch.Tensor, theta: torch.Tensor,
         goal_skill: torch.Tensor, goal_theta: torch.Tensor, log_done: torch.Tensor,
@@ -194,7 +202,7 @@ class ShootingPlanner(SkillSampler):
         with self._arithmetic():
             # f_A for the sampled skill and the forced goal skill in one batched call.
             logits = self.model.affordance_logits(
-                torch.cat([z, z]),
+                z if z.shape[0] != n else torch.cat([z, z]),  # a shared z_1 stays one row
                 torch.cat([pi, goal_skill]),
                 torch.cat([theta, goal_theta]),
             ).float()  # (2N,)
@@ -212,7 +220,8 @@ class ShootingPlanner(SkillSampler):
         ``(N, H - 1, P)``, goal params ``(N, H, P)`` from the latent z_1 ``(1, D)``."""
         n, h = skills.shape[0], self.cfg.horizon
         goal_skill = torch.full((n,), goal, dtype=torch.long)
-        s = self.model.initial(z1.expand(n, -1))
+        with self._arithmetic():
+            s = self._initial(z1, n)
         log_done = torch.zeros(n)
         log_scores = torch.empty(h, n)
         for i in range(h - 1):
