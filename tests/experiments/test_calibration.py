@@ -12,6 +12,7 @@ import daf
 from daf.envs.synthetic import LockChainEnv
 from daf.experiments.calibration import (
     CalibrationConfig,
+    bootstrap_ece,
     calibration_figure,
     plan_completes,
     reliability,
@@ -20,6 +21,21 @@ from daf.models import DAFModel
 from daf.planning.shooting import Plan
 from daf.training import preset
 from daf.training.checkpoint import PolicyFile, save_policy
+
+
+def test_bootstrap_interval_of_the_ece_shrinks_with_more_pairs() -> None:
+    rng = np.random.default_rng(0)
+
+    def interval(n: int) -> tuple[float, float]:
+        preds = rng.uniform(0, 1, n)
+        outs = (rng.uniform(0, 1, n) < preds).astype(float)  # calibrated by construction
+        return bootstrap_ece(preds, outs, bins=10, draws=300)
+
+    lo_small, hi_small = interval(50)
+    lo_big, hi_big = interval(5000)
+    assert 0 <= lo_small < hi_small and 0 <= lo_big < hi_big
+    assert hi_big - lo_big < 0.3 * (hi_small - lo_small)
+    assert hi_big < 0.05  # a calibrated predictor's ECE goes to 0 with the number of pairs
 
 
 def test_ece_of_a_hand_made_example() -> None:

@@ -149,23 +149,32 @@ def collect_pairs(path: Path, cfg: CalibrationConfig) -> tuple[np.ndarray, np.nd
     return np.asarray(preds), np.asarray(outs)
 
 
-def calibration_figure(
-    path: Path, out_png: Path, out_json: Path, cfg: CalibrationConfig | None = None
-) -> Reliability:
-    """Reliability diagram (PNG) and ECE with the bins (JSON) of DAF snapshot ``path``."""
+def bootstrap_ece(
+    predictions: np.ndarray, outcomes: np.ndarray, bins: int = 10, draws: int = 1000,
+    seed: int = 0, level: float = 0.95,
+) -> tuple[float, float]:
+    """A percentile bootstrap interval of the ECE: ``draws`` resamples of the pairs with
+    replacement (how much the ECE of this many pairs moves by chance alone)."""
+    rng = np.random.default_rng(seed)
+    n = len(predictions)
+    eces = [reliability(predictions[idx], outcomes[idx], bins).ece
+            for idx in (rng.integers(0, n, n) for _ in range(draws))]
+    lo, hi = np.quantile(eces, [(1 - level) / 2, (1 + level) / 2])
+    return float(lo), float(hi)
+
+
+def draw_reliability(rel: Reliability, title: str, out_png: Path) -> None:
+    """The reliability diagram of ``rel`` as a PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cfg = cfg or CalibrationConfig()
-    preds, outs = collect_pairs(path, cfg)
-    rel = reliability(preds, outs, cfg.bins)
-    episodes = load_policy(path).episodes
+    bins = len(rel.counts)
     fig, ax = plt.subplots(figsize=(4.0, 4.0))
     centres = 0.5 * (rel.edges[:-1] + rel.edges[1:])
     filled = rel.counts > 0
-    ax.bar(centres[filled], rel.completion_rate[filled], width=1.0 / cfg.bins, alpha=0.6,
+    ax.bar(centres[filled], rel.completion_rate[filled], width=1.0 / bins, alpha=0.6,
            edgecolor="k", label="observed completion rate")
     ax.plot(rel.mean_prediction[filled], rel.completion_rate[filled], "o", color="C3",
             label="(mean prediction, rate)")
@@ -177,13 +186,24 @@ def calibration_figure(
     ax.set_ylim(0, 1.05)
     ax.set_xlabel("predicted plan-completion probability")
     ax.set_ylabel("observed completion rate")
-    ax.set_title(f"DAF at {episodes} ep.: ECE {rel.ece:.3f} ({int(rel.counts.sum())} plans)",
-                 fontsize=9)
+    ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
     out_png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_png, dpi=120)
     plt.close(fig)
+
+
+def calibration_figure(
+    path: Path, out_png: Path, out_json: Path, cfg: CalibrationConfig | None = None
+) -> Reliability:
+    """Reliability diagram (PNG) and ECE with the bins (JSON) of DAF snapshot ``path``."""
+    cfg = cfg or CalibrationConfig()
+    preds, outs = collect_pairs(path, cfg)
+    rel = reliability(preds, outs, cfg.bins)
+    episodes = load_policy(path).episodes
+    draw_reliability(rel, f"DAF at {episodes} ep.: ECE {rel.ece:.3f} "
+                          f"({int(rel.counts.sum())} plans)", out_png)
     record = {"snapshot": path.name, "episodes": episodes, "config": {
         "episodes_per_task": cfg.episodes, "seed": cfg.seed, "bins": cfg.bins,
         "tasks": list(cfg.tasks)}, **rel.to_dict()}
