@@ -206,6 +206,9 @@ def _repeating_episode(ep_id: int, length: int, rng: np.random.Generator,
 def _assert_batches_equal(a: Batch, b: Batch) -> None:
     for f in fields(Batch):
         x, y = getattr(a, f.name), getattr(b, f.name)
+        if x is None or y is None:  # window_obs, only where asked for
+            assert x is None and y is None, f.name
+            continue
         assert x.dtype == y.dtype and x.shape == y.shape, f.name
         np.testing.assert_array_equal(x, y, err_msg=f.name)
 

@@ -67,3 +67,70 @@ def test_padding_steps_do_not_count() -> None:
     real = TensorBatch(obs=batch.obs, skills=batch.skills, params=batch.params,
                        feasible=1 - batch.feasible, mask=batch.mask)
     assert float(overshooting_loss(model, real).affordance) != float(terms.affordance)
+
+
+def _window_batch() -> tuple[DAFModel, TensorBatch, ReplayBuffer]:
+    env = daf.make("synthetic", num_locks=3)
+    episodes = SerialCollector(env).collect(
+        RandomSkillPolicy(env.library, np.random.default_rng(0)), list(range(20))
+    )
+    shape = tuple(env.observation_space["state"].shape)
+    buf = ReplayBuffer(shape, env.library.max_params, capacity=10_000)
+    buf.add(episodes)
+    b = buf.sample(64, 5, np.random.default_rng(0), window_obs=True)
+    assert b.window_obs is not None
+    torch.manual_seed(0)
+    model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32))
+    tensors = (b.obs, b.skills, b.params, b.feasible, b.mask, b.task)
+    return model, TensorBatch(*(torch.from_numpy(x) for x in tensors),
+                              window_obs=torch.from_numpy(b.window_obs)), buf
+
+
+def test_window_observations_are_the_rows_of_the_window() -> None:
+    _, batch, buf = _window_batch()
+    plain = buf.sample(64, 5, np.random.default_rng(0))  # the same draws without them
+    assert batch.window_obs is not None
+    np.testing.assert_array_equal(batch.window_obs[:, 0].numpy(), plain.obs)
+    np.testing.assert_array_equal(batch.skills.numpy(), plain.skills)
+    # o_2 of a window whose first step was infeasible is o_1 again (the world is unchanged)
+    same = (batch.feasible[:, 0] == 0) & (batch.mask[:, 1] == 1)
+    assert bool(same.any())
+    torch.testing.assert_close(batch.window_obs[same, 1], batch.window_obs[same, 0])
+
+
+def test_consistency_term_pulls_the_rollout_to_the_encodings() -> None:
+    model, batch, _ = _window_batch()
+    off = overshooting_loss(model, batch)
+    assert off.consistency is None
+    first = overshooting_loss(model, batch, consistency_weight=1.0)
+    assert first.consistency is not None and float(first.consistency) > 0
+    torch.testing.assert_close(first.total, off.total + first.consistency)
+    encoder_before = [p.detach().clone() for p in model.encoder.parameters()]
+    opt = torch.optim.SGD(model.dynamics.parameters(), lr=0.0)  # only to zero grads
+    terms = overshooting_loss(model, batch, consistency_weight=1.0)
+    opt.zero_grad()
+    assert terms.consistency is not None
+    terms.consistency.backward()
+    # the targets are held fixed: gradient reaches the encoder only through z_1's rollout
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in model.dynamics.parameters())
+    # the same training with and without the term, from the same weights
+    import copy
+
+    def train(weight: float) -> tuple[float, float, DAFModel]:
+        m = copy.deepcopy(model)
+        adam = torch.optim.Adam(m.parameters(), lr=3e-3)
+        for _ in range(60):
+            terms = overshooting_loss(m, batch, consistency_weight=weight)
+            adam.zero_grad()
+            terms.total.backward()
+            adam.step()
+        last = overshooting_loss(m, batch, consistency_weight=1.0)
+        assert last.consistency is not None
+        return float(last.consistency), float(last.affordance), m
+
+    without, _, _ = train(0.0)
+    with_term, affordance, trained = train(1.0)
+    assert with_term < 0.5 * without
+    assert affordance < 0.5 * float(first.affordance)  # f_A still learns
+    assert any(not torch.equal(a, b.detach())
+               for a, b in zip(encoder_before, trained.encoder.parameters(), strict=True))

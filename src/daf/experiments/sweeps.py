@@ -58,6 +58,9 @@ EXPERIMENTS: dict[str, Experiment] = {
         "tool-use", {"daf": "tool-use-rnn", "daf-no-rnn": "tool-use-mlp",
                      "gc-planet": "tool-use-gcplanet"}, episodes=1000,
         description="red and blue learned jointly (the paper's Fig. 3, left two plots)"),
+    "tool-use-consistency": Experiment(
+        "tool-use-consistency", {"daf": "tool-use-rnn-consistency"}, episodes=1000,
+        description="tool-use DAF with the latent consistency term (beyond the paper)"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

@@ -90,6 +90,9 @@ class Batch:
     """``(B, H)`` float32: 1 where the step lies inside the window's episode."""
     task: np.ndarray
     """``(B,)`` int64 task index of each window's episode (-1: unknown, an old buffer)."""
+    window_obs: np.ndarray | None = None
+    """``(B, H, *obs_shape)`` o_1..o_H of each window (rows past the episode's end repeat
+    its last one; see ``mask``), only if asked for."""
 
 
 _ROW_FIELDS = ("skills", "params", "feasible", "episode", "task")
@@ -336,8 +339,10 @@ class ReplayBuffer:
             self._frames.start = self._frames.end
 
     # ----------------------------------------------------------------- sample
-    def sample(self, batch_size: int, horizon: int, rng: np.random.Generator) -> Batch:
-        """B windows of H steps with uniformly drawn start rows."""
+    def sample(self, batch_size: int, horizon: int, rng: np.random.Generator,
+               window_obs: bool = False) -> Batch:
+        """B windows of H steps with uniformly drawn start rows (and, with ``window_obs``,
+        the observation of every step; the random draws are the same either way)."""
         n = len(self)
         if n == 0:
             raise ValueError("cannot sample from an empty replay buffer")
@@ -347,8 +352,12 @@ class ReplayBuffer:
         idx = np.minimum(idx, n - 1)
         episode = self.episode
         inside &= episode[idx] == episode[start][:, None]
-        frame = self._rows.view("frame")[start] - self._frame_base
+        frames = self._rows.view("frame")
+        frame = frames[start] - self._frame_base
+        every = (self._frames.arrays["frames"][frames[idx] - self._frame_base]
+                 if window_obs else None)
         return Batch(
+            window_obs=every,
             obs=self._frames.arrays["frames"][frame],
             skills=self.skills[idx],
             params=self.params[idx],

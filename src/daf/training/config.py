@@ -53,6 +53,9 @@ class OptimConfig:
     """Gradient norm clip."""
     proposal_weight: float = 1.0
     """Weight of the f_pi maximum-likelihood loss next to the affordance BCE."""
+    consistency_weight: float = 0.0
+    """Weight of the latent consistency term, rolled-out z_t against f_enc(o_t) (beyond the
+    paper; 0 = off; DAF only; see ``daf.training.overshooting``)."""
 
 
 @dataclass(frozen=True)
@@ -156,6 +159,12 @@ def validate(cfg: RunConfig) -> None:
             raise ConfigError(f"optim.{name} must be > 0, got {getattr(cfg.optim, name)!r}")
     if not cfg.optim.proposal_weight >= 0:
         raise ConfigError(f"optim.proposal_weight must be >= 0, got {cfg.optim.proposal_weight}")
+    if not cfg.optim.consistency_weight >= 0:
+        raise ConfigError(f"optim.consistency_weight must be >= 0, "
+                          f"got {cfg.optim.consistency_weight}")
+    if cfg.optim.consistency_weight > 0 and cfg.method != "daf":
+        raise ConfigError(f"optim.consistency_weight applies to DAF only; this run's method "
+                          f"is {cfg.method!r}")
     _positive("loop", cfg.loop, ("rollouts_per_iter", "total_episodes", "checkpoint_every",
                                  "buffer_capacity", "torch_threads"))
     _positive("loop", cfg.loop, ("seed_episodes", "eval_every", "eval_episodes"),

@@ -219,9 +219,13 @@ class Trainer:
         sums: dict[str, float] = {}
         self.model.train()
         for _ in range(o.updates_per_iter):
-            b = self.buffer.sample(o.batch_size, o.overshoot, self.rng)
-            batch = TensorBatch(*(torch.from_numpy(x) for x in
-                                  (b.obs, b.skills, b.params, b.feasible, b.mask, b.task)))
+            b = self.buffer.sample(o.batch_size, o.overshoot, self.rng,
+                                   window_obs=o.consistency_weight > 0)
+            tensor = torch.from_numpy
+            batch = TensorBatch(
+                obs=tensor(b.obs), skills=tensor(b.skills), params=tensor(b.params),
+                feasible=tensor(b.feasible), mask=tensor(b.mask), task=tensor(b.task),
+                window_obs=None if b.window_obs is None else tensor(b.window_obs))
             total, parts = self._loss(batch)
             self.optimizer.zero_grad(set_to_none=True)
             total.backward()  # type: ignore[no-untyped-call]
@@ -241,9 +245,12 @@ class Trainer:
             return r.total, {"loss": r.total, "loss_reward": r.reward,
                              "loss_proposal": r.proposal, "reward_at_goal": r.reward_at_goal,
                              "reward_elsewhere": r.reward_elsewhere}
-        t = overshooting_loss(self.model, batch, w)
-        return t.total, {"loss": t.total, "loss_affordance": t.affordance,
-                         "loss_proposal": t.proposal, "affordance_accuracy": t.accuracy}
+        t = overshooting_loss(self.model, batch, w, self.cfg.optim.consistency_weight)
+        logged = {"loss": t.total, "loss_affordance": t.affordance,
+                  "loss_proposal": t.proposal, "affordance_accuracy": t.accuracy}
+        if t.consistency is not None:  # a column only for runs that use it
+            logged["loss_consistency"] = t.consistency
+        return t.total, logged
 
     def evaluate(self) -> EvalResult:
         loop = self.cfg.loop

@@ -10,6 +10,14 @@ f_trans is thus only ever trained on executed skills, which is also what the pla
 a plan's score is the probability that *every* step is feasible, and conditioned on that
 each latent step is an executed transition.
 
+Latent consistency (beyond the paper; ``optim.consistency_weight``, 0 = the paper). DAF
+trains f_trans only through the affordance labels of later steps, and nothing ties the
+imagined z_{t+1} = f_trans(z_t, u_t) to the encoding of what was then observed; a trained
+tool-use model scored the rest of its plan 0.84 in imagination after grasping the hook and
+0.57 from the state it then saw (``scripts/probe_plan_consistency.py``). With a positive
+weight the loss adds the mean squared distance between z_2..z_H of the rollout and
+f_enc(o_2..o_H), the encodings held fixed as targets.
+
 Proposal targets. f_pi is fitted only to skills that were feasible where they were
 attempted (a_t = 1, including the recorded goal step), so it learns the distribution of
 afforded skill choices given z, as the paper's "feasible discrete skill choices".
@@ -58,6 +66,7 @@ class TensorBatch:
     feasible: torch.Tensor  # (B, H)
     mask: torch.Tensor  # (B, H)
     task: torch.Tensor | None = None  # (B,) long; needed by the GC-PlaNet reward loss only
+    window_obs: torch.Tensor | None = None  # (B, H, *obs); needed by the consistency term only
 
 
 @dataclass(frozen=True)
@@ -69,6 +78,8 @@ class LossTerms:
     proposal: torch.Tensor
     accuracy: torch.Tensor
     """Fraction of valid steps whose affordance is predicted on the right side of 0.5."""
+    consistency: torch.Tensor | None = None
+    """The latent consistency term (None where its weight is 0)."""
 
 
 def rollout_latents(model: LatentModel, batch: TensorBatch) -> torch.Tensor:
@@ -86,10 +97,26 @@ def rollout_latents(model: LatentModel, batch: TensorBatch) -> torch.Tensor:
     return torch.stack(latents, dim=1)  # (B, H, D)
 
 
+def consistency_loss(model: LatentModel, z: torch.Tensor, batch: TensorBatch) -> torch.Tensor:
+    """Mean squared distance between the rolled-out z_2..z_H and f_enc(o_2..o_H) (held
+    fixed: the encoding is the target, the rollout moves to it), over valid steps."""
+    if batch.window_obs is None:
+        raise ValueError("the consistency term needs every window observation (window_obs)")
+    b, h, d = z.shape
+    with torch.no_grad():
+        target = model.encode(batch.window_obs[:, 1:].reshape(b * (h - 1),
+                                                              *batch.window_obs.shape[2:]))
+    sq = ((z[:, 1:] - target.reshape(b, h - 1, d)) ** 2).mean(dim=-1)  # (B, H - 1)
+    mask = batch.mask[:, 1:]
+    return (sq * mask).sum() / mask.sum().clamp(min=1.0)
+
+
 def overshooting_loss(
-    model: LatentModel, batch: TensorBatch, proposal_weight: float = 1.0
+    model: LatentModel, batch: TensorBatch, proposal_weight: float = 1.0,
+    consistency_weight: float = 0.0,
 ) -> LossTerms:
-    """BCE on affordances at every step plus ``proposal_weight`` times the f_pi NLL."""
+    """BCE on affordances at every step plus ``proposal_weight`` times the f_pi NLL (plus
+    ``consistency_weight`` times :func:`consistency_loss`, beyond the paper)."""
     z = rollout_latents(model, batch)  # (B, H, D)
     b, h, d = z.shape
     flat_z = z.reshape(b * h, d)
@@ -106,11 +133,17 @@ def overshooting_loss(
         model.proposal_logits(flat_z), batch.skills.reshape(-1), reduction="none"
     ).reshape(b, h)
     proposal = (nll * target).sum() / target.sum().clamp(min=1.0)
+    total = affordance + proposal_weight * proposal
+    consistency = None
+    if consistency_weight > 0 and h > 1:
+        consistency = consistency_loss(model, z, batch)
+        total = total + consistency_weight * consistency
     return LossTerms(
-        total=affordance + proposal_weight * proposal,
+        total=total,
         affordance=affordance,
         proposal=proposal,
         accuracy=accuracy,
+        consistency=consistency,
     )
 
 

@@ -86,6 +86,12 @@ _KITCHEN_PIXELS = replace(
 )
 
 
+# Beyond the paper: the tool-use run with the latent consistency term (rolled-out z_t pulled
+# to f_enc(o_t)), aimed at the imagined-vs-observed gap after grasps of the hook
+# (scripts/probe_plan_consistency.py); everything else as `tool-use-rnn`.
+_TOOL_USE_CONSISTENCY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, consistency_weight=1.0))
+
+
 def _mlp(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, dynamics="mlp"))
 
@@ -128,6 +134,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-rnn": _STACK,
     "stack-mlp": _mlp(_STACK),
     "tool-use-gcplanet": _gc_planet(_TOOL_USE),
+    "tool-use-rnn-consistency": _TOOL_USE_CONSISTENCY,
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
