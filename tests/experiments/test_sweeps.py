@@ -23,10 +23,15 @@ def test_sweep_runs_resumes_and_summarises(tmp_path: Path, monkeypatch: pytest.M
     assert all(0.0 <= p["success"] <= 1.0 and p["std"] >= 0.0 for p in points)
     assert (results / "tiny" / "learning_curves.png").stat().st_size > 5000
     assert (results / "tiny" / "logs" / "daf-seed1" / "eval.csv").is_file()
+    # the wall clock of a run is its logged iteration time, whichever invocation ran it
+    wall = json.loads((results / "tiny" / "wall_clock.json").read_text())
+    iteration = sweeps.iteration_seconds(runs / "tiny" / "daf-seed0" / "train.csv")
+    assert iteration > 0 and wall["daf-seed0"] == pytest.approx(iteration, abs=0.06)
     # started again: finished runs are resumed at their budget, nothing retrained
     before = (runs / "tiny" / "daf-seed0" / "eval.csv").read_text()
     assert main(args) == 0
     assert (runs / "tiny" / "daf-seed0" / "eval.csv").read_text() == before
+    assert json.loads((results / "tiny" / "wall_clock.json").read_text()) == wall
     # the figure regenerates from the logs alone
     (results / "tiny" / "learning_curves.png").unlink()
     assert main(["plot", "tiny", "--results", str(results)]) == 0

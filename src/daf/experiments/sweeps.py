@@ -127,7 +127,17 @@ def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str,
                       init_from=init_from if init_from is not None else cfg.init_from)
         summary = train(cfg, folder)
     return {"run_dir": run_dir, "episodes": summary.episodes,
-            "wall_s": time.perf_counter() - start}
+            "wall_s": time.perf_counter() - start,
+            "iteration_s": iteration_seconds(folder / "train.csv")}
+
+
+def iteration_seconds(train_csv: Path) -> float:
+    """The sum of a run's logged iteration times (``wall_s`` of every ``train.csv`` row: the
+    whole run, across resumes; the seed episodes are not in it)."""
+    if not train_csv.exists():
+        return 0.0
+    with train_csv.open() as f:
+        return sum(float(row["wall_s"]) for row in csv.DictReader(f) if row.get("wall_s"))
 
 
 def run_experiment(
@@ -174,7 +184,7 @@ def run_experiment(
                 done.add(running.pop(fut))
                 res = fut.result()
                 name = Path(str(res["run_dir"])).name
-                wall[name] = float(res["wall_s"])  # type: ignore[arg-type]
+                wall[name] = float(res["iteration_s"])  # type: ignore[arg-type]
                 collect_logs(Path(str(res["run_dir"])), results_root / exp.name / "logs" / name)
                 method, seed = name.rsplit("-seed", 1)
                 if seed == "0":
@@ -183,7 +193,8 @@ def run_experiment(
                                       exp.snapshot_episodes)
                 _record_wall(results_root / exp.name, {name: wall[name]})
                 write_summary(results_root / exp.name)
-                print(f"{exp.name}/{name}: {res['episodes']} episodes, {wall[name]:.0f} s",
+                print(f"{exp.name}/{name}: {res['episodes']} episodes, {wall[name]:.0f} s "
+                      "of iterations",
                       flush=True)
     return write_summary(results_root / exp.name)
 
