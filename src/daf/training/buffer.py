@@ -91,8 +91,8 @@ class Batch:
     task: np.ndarray
     """``(B,)`` int64 task index of each window's episode (-1: unknown, an old buffer)."""
     window_obs: np.ndarray | None = None
-    """``(B, H, *obs_shape)`` o_1..o_H of each window (rows past the episode's end repeat
-    its last one; see ``mask``), only if asked for."""
+    """``(B, H, *obs_shape)`` o_1..o_H of each window, only if asked for (steps outside the
+    window's episode hold whatever row lies there; ``mask`` is 0 for them)."""
 
 
 _ROW_FIELDS = ("skills", "params", "feasible", "episode", "task")
