@@ -89,23 +89,34 @@ def decision_latency(planner: ShootingPlanner, obs: object, goal: int,
     return times, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults
 
 
+def add_allocator_args(ap: argparse.ArgumentParser, name: str) -> None:
+    """``--out`` and ``--allocator`` of a benchmark writing ``results/bench/<name>.json``."""
+    ap.add_argument("--out", type=Path, default=None,
+                    help=f"default: results/bench/{name}.json, with --allocator default "
+                         f"results/bench/{name}_default_malloc.json")
+    ap.add_argument("--allocator", default="tuned", choices=["tuned", "default"],
+                    help="tuned: daf.runtime.tune_malloc() first, as the daf command does")
+
+
+def apply_allocator(args: argparse.Namespace, name: str) -> bool:
+    """Tune malloc if ``--allocator tuned`` (True if it was) and fill in the default ``--out``."""
+    tuned = args.allocator == "tuned" and tune_malloc()
+    if args.out is None:
+        suffix = "" if args.allocator == "tuned" else "_default_malloc"
+        args.out = Path(f"results/bench/{name}{suffix}.json")
+    return tuned
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--dynamics", default="recurrent", choices=["recurrent", "mlp"])
-    ap.add_argument("--out", type=Path, default=None,
-                    help="default: results/bench/planner.json, with --allocator default "
-                         "results/bench/planner_default_malloc.json")
     ap.add_argument("--no-compile", action="store_true",
                     help="skip the torch.compile-d variants (planner.compile)")
-    ap.add_argument("--allocator", default="tuned", choices=["tuned", "default"],
-                    help="tuned: daf.runtime.tune_malloc() first, as the daf command does")
+    add_allocator_args(ap, "planner")
     args = ap.parse_args()
-    tuned = args.allocator == "tuned" and tune_malloc()
-    if args.out is None:
-        args.out = Path("results/bench/planner.json" if args.allocator == "tuned"
-                        else "results/bench/planner_default_malloc.json")
+    tuned = apply_allocator(args, "planner")
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     lib = tool_use_sized_library()

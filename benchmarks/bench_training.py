@@ -14,14 +14,17 @@ import argparse
 import json
 import statistics
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
 
-from bench_planner import OBS_DIM, tool_use_sized_library  # a sibling script
+from bench_planner import (  # a sibling script
+    OBS_DIM,
+    add_allocator_args,
+    apply_allocator,
+    tool_use_sized_library,
+)
 from daf.models import DAFModel
-from daf.runtime import tune_malloc
 from daf.training.buffer import Episode, ReplayBuffer
 from daf.training.overshooting import TensorBatch, overshooting_loss
 from daf.training.presets import preset
@@ -48,14 +51,9 @@ def main() -> None:
     ap.add_argument("--preset", default="tool-use-rnn")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--updates", type=int, default=50)
-    ap.add_argument("--out", type=Path, default=None)
-    ap.add_argument("--allocator", default="tuned", choices=["tuned", "default"],
-                    help="tuned: daf.runtime.tune_malloc() first, as the daf command does")
+    add_allocator_args(ap, "training")
     args = ap.parse_args()
-    tuned = args.allocator == "tuned" and tune_malloc()
-    if args.out is None:
-        args.out = Path("results/bench/training.json" if args.allocator == "tuned"
-                        else "results/bench/training_default_malloc.json")
+    tuned = apply_allocator(args, "training")
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     cfg = preset(args.preset)

@@ -28,7 +28,7 @@ from daf.training.checkpoint import load_policy
 from daf.training.evaluate import load_model
 
 sys.path.insert(0, str(Path(__file__).parent))
-from probe_plan_consistency import rest_probability  # noqa: E402  (a sibling script)
+from probe_plan_consistency import rest_of_plan  # noqa: E402  (a sibling script)
 
 
 class TabuPlanner(ShootingPlanner):
@@ -82,15 +82,14 @@ def main() -> None:
         while not done:
             x = obs_array(obs)
             plan = planner.plan(x, goal, gen)
-            assert plan.all_params is not None
-            first = rest_probability(model, x, plan.skills[:1], plan.all_params[:1])
             obs, _, terminated, truncated, info = env.step({"skill": plan.skill,
                                                             "params": plan.params})
             done = terminated or truncated
             if args.ratio > 0 and not done and len(plan.skills) > 1:
-                surprised = not info["feasible"] or rest_probability(
-                    model, obs_array(obs), plan.skills[1:], plan.all_params[1:]
-                ) < args.ratio * plan.score / max(first, 1e-9)
+                surprised = not info["feasible"]
+                if not surprised:
+                    imagined, observed = rest_of_plan(model, x, plan, obs_array(obs))
+                    surprised = observed < args.ratio * imagined
                 if surprised:
                     planner.tabu.append((plan.skill, plan.params.copy()))
                     entries += 1

@@ -8,7 +8,7 @@ p_t (same skills and parameters) is scored again from the *observed* next state:
 For a consistent model C_real is about C_t / a_1; a model that imagines states it never
 reaches (encoding o_{t+1} gives a different z than f_trans(z_t, s_1)) scores it lower, and
 MPC then prefers a fresh plan that starts with the same kind of step again. Prints the
-median of both per first skill, split by whether the object was already held.
+median of both per first skill.
 
     python scripts/probe_plan_consistency.py runs/tool-use/daf-seed1/checkpoints/model_001000.pt
 """
@@ -16,22 +16,25 @@ median of both per first skill, split by whether the object was already held.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 from collections import defaultdict
 from pathlib import Path
 
+import numpy as np
 import torch
 from torch.nn import functional as F
 
 from daf.envs.tool_use import ToolUseEnv
+from daf.models import DAFModel
 from daf.models.world_model import obs_array, obs_tensor
-from daf.planning.shooting import ShootingPlanner
+from daf.planning.shooting import Plan, ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.evaluate import load_model
 
 
 @torch.inference_mode()
-def rest_probability(model: torch.nn.Module, obs: object, skills: tuple[int, ...],
+def rest_probability(model: DAFModel, obs: object, skills: tuple[int, ...],
                      params: object) -> float:
     """prod_j sigmoid(f_A) of the given steps rolled out from the encoding of ``obs``."""
     s = model.initial(model.encode(obs_tensor(obs).unsqueeze(0)))
@@ -41,7 +44,18 @@ def rest_probability(model: torch.nn.Module, obs: object, skills: tuple[int, ...
         pi, th = torch.tensor([k]), theta[None]
         total += float(F.logsigmoid(model.affordance_logits(z, pi, th)))
         s = model.transition(s, pi, th)
-    return float(torch.tensor(total).exp())
+    return math.exp(total)
+
+
+def rest_of_plan(model: DAFModel, before: np.ndarray, plan: Plan,
+                 after: np.ndarray) -> tuple[float, float]:
+    """(imagined, observed) probability that the rest of ``plan`` completes once its first
+    step is done: C_t / a_1 with a_1 from the observation ``before`` the step, and the rest
+    rolled out again from the observation ``after`` it."""
+    assert plan.all_params is not None
+    first = rest_probability(model, before, plan.skills[:1], plan.all_params[:1])
+    observed = rest_probability(model, after, plan.skills[1:], plan.all_params[1:])
+    return plan.score / max(first, 1e-9), observed
 
 
 def main() -> None:
@@ -63,17 +77,12 @@ def main() -> None:
         while not done:
             x = obs_array(obs)
             plan = planner.plan(x, goal, gen)
-            assert plan.all_params is not None
-            a1 = rest_probability(model, x, plan.skills[:1], plan.all_params[:1])
-            spec = lib.skills[plan.skill]
-            kind = f"{spec.name}" + (" (already held)" if env.held == spec.obj else "")
             obs, _, terminated, truncated, info = env.step({"skill": plan.skill,
                                                             "params": plan.params})
             done = terminated or truncated
             if info["feasible"] and len(plan.skills) > 1 and not done:
-                real = rest_probability(model, obs_array(obs), plan.skills[1:],
-                                        plan.all_params[1:])
-                pairs[kind].append((plan.score / max(a1, 1e-9), real))
+                pairs[lib.skills[plan.skill].name].append(
+                    rest_of_plan(model, x, plan, obs_array(obs)))
     print(f"{args.model}: {args.episodes} blue episodes; rest of the plan after a feasible "
           "first step, imagined C_t / a_1 vs rescored from the observed state (medians)")
     for kind, ps in sorted(pairs.items(), key=lambda kv: -len(kv[1])):

@@ -11,7 +11,8 @@ from daf.training.collector import SerialCollector
 from daf.training.overshooting import TensorBatch, overshooting_loss, rollout_latents
 
 
-def _batch(batch_size: int = 64, horizon: int = 5) -> tuple[DAFModel, TensorBatch]:
+def _setup(batch_size: int = 64, horizon: int = 5,
+           window_obs: bool = False) -> tuple[DAFModel, TensorBatch, ReplayBuffer]:
     env = daf.make("synthetic", num_locks=3)
     episodes = SerialCollector(env).collect(
         RandomSkillPolicy(env.library, np.random.default_rng(0)), list(range(20))
@@ -19,11 +20,18 @@ def _batch(batch_size: int = 64, horizon: int = 5) -> tuple[DAFModel, TensorBatc
     shape = tuple(env.observation_space["state"].shape)
     buf = ReplayBuffer(shape, env.library.max_params, capacity=10_000)
     buf.add(episodes)
-    b = buf.sample(batch_size, horizon, np.random.default_rng(0))
+    b = buf.sample(batch_size, horizon, np.random.default_rng(0), window_obs=window_obs)
     torch.manual_seed(0)
     model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32))
     tensors = (b.obs, b.skills, b.params, b.feasible, b.mask)
-    return model, TensorBatch(*(torch.from_numpy(x) for x in tensors))
+    batch = TensorBatch(*(torch.from_numpy(x) for x in tensors), task=torch.from_numpy(b.task),
+                        window_obs=None if b.window_obs is None else torch.from_numpy(b.window_obs))
+    return model, batch, buf
+
+
+def _batch(batch_size: int = 64, horizon: int = 5) -> tuple[DAFModel, TensorBatch]:
+    model, batch, _ = _setup(batch_size, horizon)
+    return model, batch
 
 
 def test_loss_decreases_on_a_fixed_batch() -> None:
@@ -69,25 +77,8 @@ def test_padding_steps_do_not_count() -> None:
     assert float(overshooting_loss(model, real).affordance) != float(terms.affordance)
 
 
-def _window_batch() -> tuple[DAFModel, TensorBatch, ReplayBuffer]:
-    env = daf.make("synthetic", num_locks=3)
-    episodes = SerialCollector(env).collect(
-        RandomSkillPolicy(env.library, np.random.default_rng(0)), list(range(20))
-    )
-    shape = tuple(env.observation_space["state"].shape)
-    buf = ReplayBuffer(shape, env.library.max_params, capacity=10_000)
-    buf.add(episodes)
-    b = buf.sample(64, 5, np.random.default_rng(0), window_obs=True)
-    assert b.window_obs is not None
-    torch.manual_seed(0)
-    model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32))
-    tensors = (b.obs, b.skills, b.params, b.feasible, b.mask, b.task)
-    return model, TensorBatch(*(torch.from_numpy(x) for x in tensors),
-                              window_obs=torch.from_numpy(b.window_obs)), buf
-
-
 def test_window_observations_are_the_rows_of_the_window() -> None:
-    _, batch, buf = _window_batch()
+    _, batch, buf = _setup(window_obs=True)
     plain = buf.sample(64, 5, np.random.default_rng(0))  # the same draws without them
     assert batch.window_obs is not None
     np.testing.assert_array_equal(batch.window_obs[:, 0].numpy(), plain.obs)
@@ -99,7 +90,7 @@ def test_window_observations_are_the_rows_of_the_window() -> None:
 
 
 def test_consistency_term_pulls_the_rollout_to_the_encodings() -> None:
-    model, batch, _ = _window_batch()
+    model, batch, _ = _setup(window_obs=True)
     off = overshooting_loss(model, batch)
     assert off.consistency is None
     first = overshooting_loss(model, batch, consistency_weight=1.0)

@@ -20,7 +20,6 @@ import csv
 import json
 import os
 import shutil
-import time
 from collections.abc import Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field, replace
@@ -116,7 +115,6 @@ def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str,
     from daf.training.checkpoint import CHECKPOINT_DIR, CONFIG_FILE, LATEST
 
     folder = Path(run_dir)
-    start = time.perf_counter()
     if (folder / CONFIG_FILE).exists() and (folder / CHECKPOINT_DIR / LATEST).exists():
         summary = resume(folder)
     else:
@@ -127,7 +125,6 @@ def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str,
                       init_from=init_from if init_from is not None else cfg.init_from)
         summary = train(cfg, folder)
     return {"run_dir": run_dir, "episodes": summary.episodes,
-            "wall_s": time.perf_counter() - start,
             "iteration_s": iteration_seconds(folder / "train.csv")}
 
 
