@@ -60,6 +60,10 @@ EXPERIMENTS: dict[str, Experiment] = {
     "tool-use-consistency": Experiment(
         "tool-use-consistency", {"daf": "tool-use-rnn-consistency"}, episodes=1000,
         description="tool-use DAF with the latent consistency term (beyond the paper)"),
+    "tool-use-follow-ups": Experiment(
+        "tool-use-follow-ups", {"daf": "tool-use-rnn-follow-ups"}, episodes=1000,
+        description="tool-use DAF with follow-up probes of each plan's second step "
+                    "(beyond the paper)"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

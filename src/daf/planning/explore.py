@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 from daf.models.world_model import LatentModel, obs_array, obs_tensor
+from daf.planning.policy import plan_action
 from daf.skills.library import SkillLibrary
 
 
@@ -139,8 +140,11 @@ class SteppingStones:
         prob: float,
         below: float,
         lead_prob: float = 0.0,
+        follow_up: bool = False,
     ) -> None:
         self.planner = planner
+        self.follow_up = follow_up
+        """Attach each plan's second step under ``"then"`` (as :class:`PlannerPolicy`)."""
         self.library = library
         self.tasks = tasks
         self.is_feasible = is_feasible
@@ -193,4 +197,4 @@ class SteppingStones:
             self.chain.pop(0)
         goal = self.library.goal_skill(self.chain[0])
         plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
-        return {"skill": plan.skill, "params": plan.params}
+        return plan_action(plan, self.follow_up)

@@ -15,7 +15,21 @@ from daf.skills.library import SkillLibrary
 Policy = Callable[[Mapping[str, Any]], dict[str, Any]]
 """Maps an env observation to an action ``{"skill": int, "params": (P,) float32}``. A policy
 that keeps per-episode state may also have ``begin_episode(obs)``, which the collector calls
-with the first observation of every episode (see :func:`begin_episode`)."""
+with the first observation of every episode (see :func:`begin_episode`). For the training
+collector an action may carry two more entries, which it pops before stepping the env:
+``"rejected"`` (proposals found infeasible, see :class:`~daf.planning.explore.FeasibleWalk`)
+and ``"then"`` (the step its plan continues with, see :func:`plan_action`)."""
+
+
+def plan_action(plan: Plan, follow_up: bool = False) -> dict[str, Any]:
+    """The env action of a plan's first step; with ``follow_up`` and a plan of two or more
+    steps, also the second step under ``"then"``, for the collector to probe once the first
+    is done (:class:`~daf.training.collector.SerialCollector`, follow-up probes)."""
+    action: dict[str, Any] = {"skill": plan.skill, "params": plan.params}
+    if follow_up and len(plan.skills) > 1 and plan.all_params is not None:
+        action["then"] = {"skill": int(plan.skills[1]),
+                          "params": np.asarray(plan.all_params[1], dtype=np.float32)}
+    return action
 
 
 def begin_episode(policy: Policy, obs: Mapping[str, Any]) -> None:
@@ -35,19 +49,25 @@ class Planner(Protocol):
 
 
 class PlannerPolicy:
-    """MPC: replan with a :class:`Planner` at every step, execute the first skill."""
+    """MPC: replan with a :class:`Planner` at every step, execute the first skill.
+
+    ``follow_up`` adds the plan's second step under ``"then"`` (:func:`plan_action`); only
+    the training collector understands it, so it is off for actions that go to an env.
+    """
 
     def __init__(
-        self, planner: Planner, library: SkillLibrary, generator: torch.Generator
+        self, planner: Planner, library: SkillLibrary, generator: torch.Generator,
+        follow_up: bool = False,
     ) -> None:
         self.planner = planner
         self.library = library
         self.generator = generator
+        self.follow_up = follow_up
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         goal = self.library.goal_skill(self.library.tasks[int(obs["task"])])
         plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
-        return {"skill": plan.skill, "params": plan.params}
+        return plan_action(plan, self.follow_up)
 
 
 class RandomSkillPolicy:

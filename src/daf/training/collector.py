@@ -25,6 +25,20 @@ Rejected proposals. A policy may return, under ``"rejected"``, actions it checke
 ``env.is_feasible`` and found infeasible (see :class:`~daf.planning.explore.FeasibleWalk`);
 they are recorded as infeasible attempts at the current observation, before the executed
 step, and cost no env step.
+
+Follow-up probes (``probe_follow_ups``, beyond the paper). MPC executes the first step of
+its plan and replans, so the second step is only ever attempted if the new plan starts with
+it. When the first step did not do what the model imagined (a grasp of the hook that
+closes on nothing, which is feasible and changes nothing) the replanned step is the grasp
+again, and the data never says that the imagined next step (poke) is infeasible in the
+state the miss left: f_trans keeps imagining the tool held after such grasps
+(``scripts/probe_plan_consistency.py``). A policy may return the step its plan continues
+with under ``"then"`` (:func:`~daf.planning.policy.plan_action`); with probes on, the
+collector asks ``env.is_feasible`` of it once the first step is done and, if it is
+infeasible, records it as an infeasible attempt at the new observation (no env step; the
+world is unchanged by it, as by any infeasible step). Feasible follow-ups are not recorded:
+they were not executed, and a recorded feasible step would claim a change that never
+happened. Without probes ``"then"`` is dropped.
 """
 
 from __future__ import annotations
@@ -42,7 +56,14 @@ from daf.training.config import GOAL_LABELS
 
 
 class Collector(Protocol):
-    """Runs one episode per seed and returns them in seed order."""
+    """Runs one episode per seed and returns them in seed order.
+
+    A collector pops ``"rejected"`` and ``"then"`` from each action before stepping the env
+    (see the module docstring) and counts the follow-ups of its last :meth:`collect`.
+    """
+
+    follow_ups: int
+    refuted: int
 
     def collect(
         self, policy: Policy, seeds: Sequence[int], task: str | None = None
@@ -57,13 +78,18 @@ class SerialCollector:
     """Collects episodes one after another in a single env."""
 
     def __init__(self, env: SkillEnv, record_goal_step: bool = True,
-                 goal_labels: str = "own") -> None:
+                 goal_labels: str = "own", probe_follow_ups: bool = False) -> None:
         if goal_labels not in GOAL_LABELS:
             raise ValueError(f"goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                              f"got {goal_labels!r}")
         self.env = env
         self.record_goal_step = record_goal_step
         self.goal_labels = goal_labels
+        self.probe_follow_ups = probe_follow_ups
+        self.follow_ups = 0
+        """Follow-up steps probed during the last :meth:`collect`."""
+        self.refuted = 0
+        """Of those, the ones found infeasible (and recorded)."""
 
     def is_feasible(self, action: dict[str, object]) -> bool:
         """The feasibility checker of the env the current episode runs in."""
@@ -72,6 +98,7 @@ class SerialCollector:
     def collect(
         self, policy: Policy, seeds: Sequence[int], task: str | None = None
     ) -> list[Episode]:
+        self.follow_ups = self.refuted = 0
         return [self._episode(policy, int(seed), task) for seed in seeds]
 
     def _episode(self, policy: Policy, seed: int, task: str | None) -> Episode:
@@ -88,6 +115,7 @@ class SerialCollector:
                 skills.append(int(probe["skill"]))
                 params.append(np.asarray(probe["params"], dtype=np.float32))
                 feasible.append(0.0)
+            follow_up = action.pop("then", None)
             rows_obs.append(obs_array(obs))
             skills.append(int(action["skill"]))
             params.append(np.asarray(action["params"], dtype=np.float32))
@@ -95,6 +123,14 @@ class SerialCollector:
             feasible.append(float(info["feasible"]))
             success = bool(info["success"])
             done = terminated or truncated
+            if follow_up is not None and self.probe_follow_ups and not done:
+                self.follow_ups += 1
+                if not env.is_feasible(follow_up):
+                    self.refuted += 1
+                    rows_obs.append(obs_array(obs))
+                    skills.append(int(follow_up["skill"]))
+                    params.append(np.asarray(follow_up["params"], dtype=np.float32))
+                    feasible.append(0.0)
         env_steps = env.steps
         if self.record_goal_step:
             rng, mask = np.random.default_rng(seed), lib.param_mask()

@@ -91,6 +91,12 @@ class LoopConfig:
     probability that a training episode whose own task the model can plan for first plans
     to the other reachable tasks' goals, so shared skills are also learned from the states
     those tasks leave behind (blue after red, on the way to stack). Needs a task mixture."""
+    probe_follow_ups: bool = False
+    """Follow-up probes (beyond the paper; off = Algorithm 1's data): after each planned step
+    of a training episode the env's feasibility checker is asked about the plan's second
+    step, and an infeasible one is recorded as an infeasible attempt (no env step), so f_A
+    and f_trans learn where the plan the model imagined breaks (see
+    ``daf.training.collector``)."""
     goal_labels: str = "own"
     """Goal skills labelled at the end of each training episode: "own" (the episode's goal
     after a success, the goal step) or "all" (beyond the paper: every goal skill of the
@@ -184,6 +190,9 @@ def validate(cfg: RunConfig) -> None:
         value = getattr(cfg.loop, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
             raise ConfigError(f"loop.{name} must be in [0, 1], got {value!r}")
+    if not isinstance(cfg.loop.probe_follow_ups, bool):
+        raise ConfigError(f"loop.probe_follow_ups must be true or false, "
+                          f"got {cfg.loop.probe_follow_ups!r}")
     if not 0.0 <= cfg.loop.explore_epsilon <= 1.0:
         raise ConfigError(f"loop.explore_epsilon must be in [0, 1], got {cfg.loop.explore_epsilon}")
     if cfg.method not in METHODS:

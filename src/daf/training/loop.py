@@ -114,8 +114,9 @@ class Trainer:
                                    cfg.loop.buffer_capacity)
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
-        self.collector = collector or SerialCollector(self.env,
-                                                      goal_labels=cfg.loop.goal_labels)
+        self.collector = collector or SerialCollector(
+            self.env, goal_labels=cfg.loop.goal_labels,
+            probe_follow_ups=cfg.loop.probe_follow_ups)
         self.planner = make_planner(cfg.method, self.model, self.library, cfg.planner)
         self.counters = _counters()
         self.chained = 0
@@ -200,12 +201,13 @@ class Trainer:
             explore: Policy = (
                 self._walk() if loop.explorer == "feasible-walk"
                 else AffordanceExplorer(self.model, self.library, self.planner_gen))
-            act: Policy = PlannerPolicy(self.planner, self.library, self.planner_gen)
+            act: Policy = PlannerPolicy(self.planner, self.library, self.planner_gen,
+                                        follow_up=loop.probe_follow_ups)
             if (loop.chain_prob > 0 or loop.lead_prob > 0) and len(self.tasks) > 1:
                 act = stones = SteppingStones(
                     self.planner, self.library, self.tasks, self.collector.is_feasible,
                     self.planner_gen, self.rng, loop.chain_prob, loop.chain_below,
-                    loop.lead_prob)
+                    loop.lead_prob, follow_up=loop.probe_follow_ups)
             policy = EpsilonExplore(act, explore, loop.explore_epsilon, self.rng)
         episodes = self.collector.collect(policy, self._train_seeds(n), task=self.cfg.env.task)
         if stones is not None:
@@ -294,6 +296,9 @@ class Trainer:
                     stats["chained_episodes"] = self.chained
                 if self.cfg.loop.lead_prob > 0:
                     stats["led_episodes"] = self.led
+                if self.cfg.loop.probe_follow_ups:
+                    stats["follow_ups"] = self.collector.follow_ups
+                    stats["follow_ups_refuted"] = self.collector.refuted
                 stats["buffer_steps"] = len(self.buffer)
                 stats["wall_s"] = time.perf_counter() - start
                 logger.log("train", c["episodes"], stats)

@@ -90,6 +90,10 @@ _KITCHEN_PIXELS = replace(
 # to f_enc(o_t)), aimed at the imagined-vs-observed gap after grasps of the hook
 # (scripts/probe_plan_consistency.py); everything else as `tool-use-rnn`.
 _TOOL_USE_CONSISTENCY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, consistency_weight=1.0))
+# Beyond the paper: the tool-use run with follow-up probes (the plan's second step checked
+# after each planned step, recorded when infeasible), aimed at the same gap: after a grasp
+# that misses the hook, the data then says that poke is not afforded.
+_TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_follow_ups=True))
 
 
 def _mlp(cfg: RunConfig) -> RunConfig:
@@ -135,6 +139,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-mlp": _mlp(_STACK),
     "tool-use-gcplanet": _gc_planet(_TOOL_USE),
     "tool-use-rnn-consistency": _TOOL_USE_CONSISTENCY,
+    "tool-use-rnn-follow-ups": _TOOL_USE_FOLLOW_UPS,
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
