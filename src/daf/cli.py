@@ -287,7 +287,7 @@ class Experiment:
     results/<name>/summary.json and the runs' logs."""
 
     name: tyro.conf.Positional[str]
-    """tool-use, stack or synthetic."""
+    """Experiment name (tool-use, stack, kitchen-pixels, ...; an unknown name lists all)."""
     workers: int = 2
     """Runs trained at once (one process each)."""
     methods: tuple[str, ...] = ()

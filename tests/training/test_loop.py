@@ -156,3 +156,20 @@ def test_init_from_rejects_missing_and_mismatched_sources(tmp_path: Path) -> Non
         train(wider, tmp_path / "b")
     assert len(str(err.value).splitlines()) == 1
     assert not (tmp_path / "b").exists()
+
+
+def test_follow_up_probes_are_logged_and_add_refuted_steps(tmp_path: Path) -> None:
+    # enough seed data that the planner proposes multi-step plans (an untrained model's
+    # best plan is the goal skill alone, which has no follow-up)
+    cfg = preset("synthetic-fast")
+    cfg = replace(cfg, loop=replace(cfg.loop, total_episodes=140, eval_episodes=0))
+    probed = replace(cfg, loop=replace(cfg.loop, probe_follow_ups=True))
+    train(probed, tmp_path / "probed")
+    rows = read_csv(tmp_path / "probed" / "train.csv")
+    checked = [int(r["follow_ups"]) for r in rows]
+    refuted = [int(r["follow_ups_refuted"]) for r in rows]
+    assert all(0 <= r <= c for r, c in zip(refuted, checked, strict=True))
+    assert sum(checked) > 0 and sum(refuted) > 0
+    plain = tmp_path / "plain"
+    train(replace(cfg, loop=replace(cfg.loop, total_episodes=100 + 5)), plain)
+    assert "follow_ups" not in read_csv(plain / "train.csv")[0]

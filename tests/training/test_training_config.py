@@ -101,3 +101,13 @@ def test_goal_labels_are_checked_and_gc_planet_keeps_its_goal_step() -> None:
     assert (v1.goal_labels, v1.lead_prob, v1.chain_prob) == ("own", 0.0, 0.5)
     assert preset("tool-use-rnn-v1") == replace(
         preset("tool-use-rnn"), loop=replace(preset("tool-use-rnn").loop, goal_labels="own"))
+
+
+def test_follow_up_probes_are_a_switch() -> None:
+    from daf.training.config import LoopConfig
+
+    with pytest.raises(ConfigError, match="loop.probe_follow_ups must be true or false"):
+        validate(RunConfig(loop=LoopConfig(probe_follow_ups=1)))  # type: ignore[arg-type]
+    base, probed = preset("tool-use-rnn"), preset("tool-use-rnn-follow-ups")
+    assert not base.loop.probe_follow_ups
+    assert probed == replace(base, loop=replace(base.loop, probe_follow_ups=True))
