@@ -94,6 +94,9 @@ _TOOL_USE_CONSISTENCY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, consis
 # after each planned step, recorded when infeasible), aimed at the same gap: after a grasp
 # that misses the hook, the data then says that poke is not afforded.
 _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_follow_ups=True))
+# ... and on stack, where from red-on-target states the model plans to put red on the target
+# again for blue's goal: a probe of the goal skill after such a step is refuted.
+_STACK_FOLLOW_UPS = replace(_STACK, loop=replace(_STACK.loop, probe_follow_ups=True))
 
 
 def _mlp(cfg: RunConfig) -> RunConfig:
@@ -140,6 +143,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-gcplanet": _gc_planet(_TOOL_USE),
     "tool-use-rnn-consistency": _TOOL_USE_CONSISTENCY,
     "tool-use-rnn-follow-ups": _TOOL_USE_FOLLOW_UPS,
+    "stack-rnn-follow-ups": _STACK_FOLLOW_UPS,
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
