@@ -64,6 +64,10 @@ EXPERIMENTS: dict[str, Experiment] = {
         "tool-use-follow-ups", {"daf": "tool-use-rnn-follow-ups"}, episodes=1000,
         description="tool-use DAF with follow-up probes of each plan's second step "
                     "(beyond the paper)"),
+    "tool-use-fourier": Experiment(
+        "tool-use-fourier", {"daf": "tool-use-rnn-fourier"}, episodes=1000,
+        description="tool-use DAF with Fourier features of the skill parameters "
+                    "(beyond the paper)"),
     "stack-follow-ups": Experiment(
         "stack-follow-ups", {"daf": "stack-rnn-follow-ups"}, episodes=1500,
         snapshot_episodes=(200, 400, 1000, 1500),

@@ -38,6 +38,11 @@ class ModelConfig:
     """Size of the recurrent state h (recurrent dynamics only)."""
     reward_head: bool = False
     """Also build a task-conditioned reward head (for the GC-PlaNet baseline; unused by DAF)."""
+    param_octaves: int = 0
+    """Fourier features of the skill parameters (beyond the paper; 0 = theta as it is): L > 0
+    adds ``sin(2^k pi theta)`` and ``cos(2^k pi theta)`` for k < L to the skill vector, so
+    that f_trans and f_A can resolve parameter windows narrower than an MLP on raw theta
+    learns (Tool-Use: the hook is graspable in a band of 0.2 of grasp y's [-1, 1])."""
 
     # ------------------------------------------------ image encoder ("resnet")
     conv_channels: tuple[int, ...] = (16, 32, 32)
@@ -70,6 +75,9 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.dynamics={self.dynamics!r} is unknown; allowed: {', '.join(DYNAMICS)}"
             )
+        octaves = self.param_octaves
+        if isinstance(octaves, bool) or not isinstance(octaves, int) or not 0 <= octaves <= 8:
+            raise ModelConfigError(f"model.param_octaves must be an int in 0..8, got {octaves!r}")
         for name in ("latent_dim", "hidden_dim", "num_layers", "rnn_dim", "blocks_per_stage",
                      "stem_kernel", "stem_stride"):
             value = getattr(self, name)

@@ -2,7 +2,9 @@
 
 Skills enter every network as ``u = [one_hot(pi), theta * mask(pi)]`` of size S + P (S
 discrete skills, P = ``max_params``), with theta normalised to ``[-1, 1]`` and masked by the
-skill's parameter mask so unused entries never carry information.
+skill's parameter mask so unused entries never carry information. With
+``ModelConfig.param_octaves = L`` the masked Fourier features ``sin(2^k pi theta)``,
+``cos(2^k pi theta)`` (k < L) follow, S + P (1 + 2L) in all.
 
 :class:`LatentModel` is the interface the planner and the training loss rely on; the
 learned :class:`DAFModel` is one implementation, a hand-written oracle model in the tests
@@ -85,8 +87,10 @@ class DAFModel(nn.Module):
         self.cfg = cfg
         self.num_skills = library.num_skills
         self.max_params = library.max_params
-        skill_dim = self.num_skills + self.max_params
+        skill_dim = self.num_skills + self.max_params * (1 + 2 * cfg.param_octaves)
         self.register_buffer("param_mask", torch.from_numpy(library.param_mask()))  # (S, P)
+        # not registered: a constant of the config, and older state dicts still load
+        self.frequencies = torch.pi * 2.0 ** torch.arange(cfg.param_octaves)  # (L,)
         self.encoder = build_encoder(obs_shape, cfg)
         self.dynamics = build_dynamics(cfg, skill_dim)
         self.affordance = AffordanceHead(cfg, skill_dim)
@@ -96,10 +100,16 @@ class DAFModel(nn.Module):
         self.goal_skills = torch.tensor([library.goal_skill(t) for t in library.tasks])  # (G,)
 
     def skill_vector(self, skill: torch.Tensor, params: torch.Tensor) -> torch.Tensor:
-        """u = [one_hot(pi), theta * mask(pi)]: ``(B,), (B, P) -> (B, S + P)``."""
+        """u = [one_hot(pi), theta * mask(pi), Fourier features]: ``(B,), (B, P) ->
+        (B, S + P (1 + 2L))``."""
         one_hot = nn.functional.one_hot(skill, self.num_skills).to(params.dtype)  # (B, S)
         mask: torch.Tensor = self.param_mask[skill]  # type: ignore[index]  # (B, P)
-        return torch.cat([one_hot, params * mask], dim=-1)
+        if self.cfg.param_octaves == 0:
+            return torch.cat([one_hot, params * mask], dim=-1)
+        angles = params[..., None] * self.frequencies.to(params.dtype)  # (B, P, L)
+        m = mask[..., None]
+        fourier = torch.cat([torch.sin(angles) * m, torch.cos(angles) * m], dim=-1)
+        return torch.cat([one_hot, params * mask, fourier.flatten(-2)], dim=-1)
 
     # ------------------------------------------------------------ LatentModel
     def encode(self, obs: torch.Tensor) -> torch.Tensor:

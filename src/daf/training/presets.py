@@ -94,6 +94,10 @@ _TOOL_USE_CONSISTENCY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, consis
 # after each planned step, recorded when infeasible), aimed at the same gap: after a grasp
 # that misses the hook, the data then says that poke is not afforded.
 _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_follow_ups=True))
+# Beyond the paper: the tool-use run with Fourier features of the skill parameters (4
+# octaves): the 1000-episode models believe grasps of the hook hold it in a band about three
+# times wider than the graspable one.
+_TOOL_USE_FOURIER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, param_octaves=4))
 # ... and on stack, where from red-on-target states the model plans to put red on the target
 # again for blue's goal: a probe of the goal skill after such a step is refuted.
 _STACK_FOLLOW_UPS = replace(_STACK, loop=replace(_STACK.loop, probe_follow_ups=True))
@@ -144,6 +148,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-consistency": _TOOL_USE_CONSISTENCY,
     "tool-use-rnn-follow-ups": _TOOL_USE_FOLLOW_UPS,
     "stack-rnn-follow-ups": _STACK_FOLLOW_UPS,
+    "tool-use-rnn-fourier": _TOOL_USE_FOURIER,
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
