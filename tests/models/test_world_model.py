@@ -64,6 +64,62 @@ def test_skill_vector_is_one_hot_plus_masked_params() -> None:
     )
 
 
+def test_fourier_features_follow_the_masked_params() -> None:
+    model = DAFModel(LIB, OBS, ModelConfig(latent_dim=4, hidden_dim=8, param_octaves=3))
+    goal, knock = LIB.goal_skill("chain"), LIB.index("knock(door)")
+    params = torch.tensor([[0.5, -0.25], [0.5, -0.25]])
+    u = model.skill_vector(torch.tensor([goal, knock]), params)
+    s, p = LIB.num_skills, LIB.max_params
+    assert u.shape == (2, s + p * (1 + 2 * 3))
+    assert u[0].sum() == 1  # a skill without parameters: every feature masked, cos(0) too
+    torch.testing.assert_close(u[1, s : s + p], params[1])
+    angles = params[1, :, None] * torch.pi * torch.tensor([1.0, 2.0, 4.0])  # (P, L)
+    expected = torch.cat([torch.sin(angles), torch.cos(angles)], dim=-1).flatten()
+    # knock(door) uses both of the library's parameter slots
+    torch.testing.assert_close(u[1, s + p :], expected)
+
+
+def _band_accuracy(octaves: int, steps: int = 100) -> float:
+    """How well f_A, *through f_trans*, learns in ``steps`` updates that a skill afforded
+    after knock(door) iff its theta_0 was in [0.25, 0.45] (a window as narrow as the hook's
+    graspable band), as accuracy on fresh theta_0 in [-0.05, 0.75]."""
+    torch.manual_seed(0)
+    cfg = ModelConfig(latent_dim=32, hidden_dim=128, rnn_dim=128, param_octaves=octaves)
+    model = DAFModel(LIB, OBS, cfg)
+    knock, probe = LIB.index("knock(door)"), 0
+    opt = torch.optim.Adam(model.parameters(), lr=1e-3)
+
+    def logits(theta: torch.Tensor) -> torch.Tensor:
+        n = theta.shape[0]
+        s1 = model.initial(model.encode(torch.zeros(1, OBS[0])))
+        s2 = model.transition(s1.expand(n, -1), torch.full((n,), knock), theta)
+        return model.affordance_logits(model.latent(s2), torch.full((n,), probe),
+                                       torch.zeros(n, LIB.max_params))
+
+    def band(theta: torch.Tensor) -> torch.Tensor:
+        return (theta[:, 0] > 0.25) & (theta[:, 0] < 0.45)
+
+    for _ in range(steps):
+        theta = torch.rand(64, LIB.max_params) * 2 - 1
+        loss = torch.nn.functional.binary_cross_entropy_with_logits(logits(theta),
+                                                                    band(theta).float())
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    theta = torch.rand(2000, LIB.max_params) * 2 - 1
+    theta[:, 0] = theta[:, 0] * 0.4 + 0.35
+    with torch.no_grad():
+        return float(((logits(theta) > 0) == band(theta)).float().mean())
+
+
+def test_fourier_features_learn_a_narrow_parameter_window_sooner() -> None:
+    # measured: 0.72 raw, 0.96 with 4 octaves (with the Tool-Use sizes, D = 64 and 256
+    # units: 0.76 and 0.98 after 100 updates, 0.96 and 0.98 after 300). f_A on theta
+    # directly learns the window as well without the features (0.99 both).
+    raw, fourier = _band_accuracy(0), _band_accuracy(4)
+    assert fourier > 0.95 and fourier > raw + 0.1, (raw, fourier)
+
+
 def test_reward_head_is_task_conditioned() -> None:
     head = RewardHead(ModelConfig(latent_dim=4, hidden_dim=8), num_tasks=3)
     out = head(torch.randn(B, 4), torch.tensor([0, 1, 2, 0, 1]))
@@ -82,6 +138,7 @@ def test_optional_reward_head_is_built_on_request() -> None:
         (ModelConfig(hidden_dim=-3), "hidden_dim"),
         (ModelConfig(dynamics="lstm"), "dynamics"),  # type: ignore[arg-type]
         (ModelConfig(encoder="cnn"), "encoder"),  # type: ignore[arg-type]
+        (ModelConfig(param_octaves=-1), "param_octaves"),
     ],
 )
 def test_bad_model_config_names_the_field(cfg: ModelConfig, field: str) -> None:

@@ -40,9 +40,11 @@ class ModelConfig:
     """Also build a task-conditioned reward head (for the GC-PlaNet baseline; unused by DAF)."""
     param_octaves: int = 0
     """Fourier features of the skill parameters (beyond the paper; 0 = theta as it is): L > 0
-    adds ``sin(2^k pi theta)`` and ``cos(2^k pi theta)`` for k < L to the skill vector, so
-    that f_trans and f_A can resolve parameter windows narrower than an MLP on raw theta
-    learns (Tool-Use: the hook is graspable in a band of 0.2 of grasp y's [-1, 1])."""
+    adds ``sin(2^k pi theta)`` and ``cos(2^k pi theta)`` for k < L to the skill vector. Aimed
+    at narrow parameter windows whose effect f_A sees only through f_trans (Tool-Use: the
+    hook is graspable in a band 0.2 wide of grasp y's [-1, 1], and the trained models believe
+    it held in a band about three times wider); in isolation such a window is learned in
+    fewer updates with them (``tests/models/test_world_model.py``)."""
 
     # ------------------------------------------------ image encoder ("resnet")
     conv_channels: tuple[int, ...] = (16, 32, 32)
