@@ -96,7 +96,9 @@ class LoopConfig:
     of a training episode the env's feasibility checker is asked about the plan's second
     step, and an infeasible one is recorded as an infeasible attempt (no env step), so f_A
     and f_trans learn where the plan the model imagined breaks (see
-    ``daf.training.collector``)."""
+    ``daf.training.collector``). Measured on Tool-Use (``daf experiment tool-use-follow-ups``,
+    3 seeds): blue 0.72 +- 0.12 at 1000 episodes against 0.83 +- 0.02 without, so the
+    presets leave it off."""
     goal_labels: str = "own"
     """Goal skills labelled at the end of each training episode: "own" (the episode's goal
     after a success, the goal step) or "all" (beyond the paper: every goal skill of the
