@@ -68,10 +68,6 @@ EXPERIMENTS: dict[str, Experiment] = {
         "tool-use-fourier", {"daf": "tool-use-rnn-fourier"}, episodes=1000,
         description="tool-use DAF with Fourier features of the skill parameters "
                     "(beyond the paper)"),
-    "stack-follow-ups": Experiment(
-        "stack-follow-ups", {"daf": "stack-rnn-follow-ups"}, episodes=1500,
-        snapshot_episodes=(200, 400, 1000, 1500),
-        description="tool-use + stack DAF with follow-up probes (beyond the paper)"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

@@ -98,9 +98,6 @@ _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_fol
 # octaves): the 1000-episode models believe grasps of the hook hold it in a band about three
 # times wider than the graspable one.
 _TOOL_USE_FOURIER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, param_octaves=4))
-# ... and on stack, where from red-on-target states the model plans to put red on the target
-# again for blue's goal: a probe of the goal skill after such a step is refuted.
-_STACK_FOLLOW_UPS = replace(_STACK, loop=replace(_STACK.loop, probe_follow_ups=True))
 
 
 def _mlp(cfg: RunConfig) -> RunConfig:
@@ -147,7 +144,6 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-gcplanet": _gc_planet(_TOOL_USE),
     "tool-use-rnn-consistency": _TOOL_USE_CONSISTENCY,
     "tool-use-rnn-follow-ups": _TOOL_USE_FOLLOW_UPS,
-    "stack-rnn-follow-ups": _STACK_FOLLOW_UPS,
     "tool-use-rnn-fourier": _TOOL_USE_FOURIER,
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
