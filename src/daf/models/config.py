@@ -44,7 +44,9 @@ class ModelConfig:
     at narrow parameter windows whose effect f_A sees only through f_trans (Tool-Use: the
     hook is graspable in a band 0.2 wide of grasp y's [-1, 1], and the trained models believe
     it held in a band about three times wider); in isolation such a window is learned in
-    fewer updates with them (``tests/models/test_world_model.py``)."""
+    fewer updates with them (``tests/models/test_world_model.py``). Measured on Tool-Use
+    (``daf experiment tool-use-fourier``, L = 4, 3 seeds): blue 0.60 +- 0.04 at 1000
+    episodes against 0.83 +- 0.02 without, so the presets leave it at 0."""
 
     # ------------------------------------------------ image encoder ("resnet")
     conv_channels: tuple[int, ...] = (16, 32, 32)
