@@ -7,8 +7,8 @@ affordance of poke(cube2) (over 64 random poke parameters) in the latent state f
 predicts after that grasp: what MPC relies on when it plans grasp(tool), poke(cube2), ...
 Prints the mean belief on the grasps that hold the tool and on those that miss, how many
 grid points are believed above 0.9 and how many of those hold the tool (what a planner
-that takes the best-scored grasp can hope for) and, with ``--show``, both maps (rows: grasp y from +1 down
-to -1; ``#`` holds the tool; digits: belief x 10).
+that takes the best-scored grasp can hope for) and, with ``--show``, both maps (rows:
+grasp y from +1 down to -1; ``#`` holds the tool; digits: belief x 10).
 
     python scripts/probe_grasp_belief.py runs/tool-use/daf-seed{0,1,2}/checkpoints/model_001000.pt
 """
