@@ -89,8 +89,10 @@ class DAFModel(nn.Module):
         self.max_params = library.max_params
         skill_dim = self.num_skills + self.max_params * (1 + 2 * cfg.param_octaves)
         self.register_buffer("param_mask", torch.from_numpy(library.param_mask()))  # (S, P)
-        # not registered: a constant of the config, and older state dicts still load
-        self.frequencies = torch.pi * 2.0 ** torch.arange(cfg.param_octaves)  # (L,)
+        # not persistent: a constant of the config (state dicts without it still load), but
+        # a buffer, so it moves with the model to another device
+        self.register_buffer("frequencies", torch.pi * 2.0 ** torch.arange(cfg.param_octaves),
+                             persistent=False)  # (L,)
         self.encoder = build_encoder(obs_shape, cfg)
         self.dynamics = build_dynamics(cfg, skill_dim)
         self.affordance = AffordanceHead(cfg, skill_dim)
@@ -106,7 +108,8 @@ class DAFModel(nn.Module):
         mask: torch.Tensor = self.param_mask[skill]  # type: ignore[index]  # (B, P)
         if self.cfg.param_octaves == 0:
             return torch.cat([one_hot, params * mask], dim=-1)
-        angles = params[..., None] * self.frequencies.to(params.dtype)  # (B, P, L)
+        freq: torch.Tensor = self.frequencies  # type: ignore[assignment]
+        angles = params[..., None] * freq.to(params.dtype)  # (B, P, L)
         m = mask[..., None]
         fourier = torch.cat([torch.sin(angles) * m, torch.cos(angles) * m], dim=-1)
         return torch.cat([one_hot, params * mask, fourier.flatten(-2)], dim=-1)
