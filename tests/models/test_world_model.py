@@ -146,6 +146,18 @@ def test_bad_model_config_names_the_field(cfg: ModelConfig, field: str) -> None:
         DAFModel(LIB, OBS, cfg)
 
 
+def test_observation_decoder_is_built_on_request_for_state_vectors_only() -> None:
+    assert DAFModel(LIB, OBS, ModelConfig(hidden_dim=8)).decoder is None
+    with pytest.raises(RuntimeError, match="no observation decoder"):
+        DAFModel(LIB, OBS, ModelConfig(hidden_dim=8)).decode_obs(torch.zeros(2, 64))
+    model = DAFModel(LIB, OBS, ModelConfig(latent_dim=4, hidden_dim=8, obs_decoder=True))
+    assert model.decode_obs(torch.zeros(3, 4)).shape == (3, *OBS)
+    with pytest.raises(ModelConfigError, match="model.obs_decoder decodes state vectors only"):
+        DAFModel(LIB, (16, 16, 3), ModelConfig(encoder="resnet", obs_decoder=True))
+    with pytest.raises(ModelConfigError, match="model.obs_decoder must be true or false"):
+        DAFModel(LIB, OBS, ModelConfig(obs_decoder=1))  # type: ignore[arg-type]
+
+
 def test_mlp_encoder_rejects_images() -> None:
     with pytest.raises(ModelConfigError, match="state vector"):
         DAFModel(LIB, (16, 16, 3), ModelConfig())

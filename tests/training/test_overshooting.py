@@ -11,8 +11,8 @@ from daf.training.collector import SerialCollector
 from daf.training.overshooting import TensorBatch, overshooting_loss, rollout_latents
 
 
-def _setup(batch_size: int = 64, horizon: int = 5,
-           window_obs: bool = False) -> tuple[DAFModel, TensorBatch, ReplayBuffer]:
+def _setup(batch_size: int = 64, horizon: int = 5, window_obs: bool = False,
+           obs_decoder: bool = False) -> tuple[DAFModel, TensorBatch, ReplayBuffer]:
     env = daf.make("synthetic", num_locks=3)
     episodes = SerialCollector(env).collect(
         RandomSkillPolicy(env.library, np.random.default_rng(0)), list(range(20))
@@ -22,7 +22,8 @@ def _setup(batch_size: int = 64, horizon: int = 5,
     buf.add(episodes)
     b = buf.sample(batch_size, horizon, np.random.default_rng(0), window_obs=window_obs)
     torch.manual_seed(0)
-    model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32))
+    model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32,
+                                                     obs_decoder=obs_decoder))
     tensors = (b.obs, b.skills, b.params, b.feasible, b.mask)
     batch = TensorBatch(*(torch.from_numpy(x) for x in tensors), task=torch.from_numpy(b.task),
                         window_obs=None if b.window_obs is None else torch.from_numpy(b.window_obs))
@@ -125,3 +126,44 @@ def test_consistency_term_pulls_the_rollout_to_the_encodings() -> None:
     assert affordance < 0.5 * float(first.affordance)  # f_A still learns
     assert any(not torch.equal(a, b.detach())
                for a, b in zip(encoder_before, trained.encoder.parameters(), strict=True))
+
+
+def test_reconstruction_term_teaches_the_dynamics_the_observed_state() -> None:
+    import copy
+
+    model, batch, _ = _setup(window_obs=True, obs_decoder=True)
+    off = overshooting_loss(model, batch)
+    assert off.reconstruction is None
+    first = overshooting_loss(model, batch, reconstruction_weight=2.0)
+    assert first.reconstruction is not None and float(first.reconstruction) > 0
+    torch.testing.assert_close(first.total, off.total + 2.0 * first.reconstruction)
+    first.reconstruction.backward()
+    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in model.dynamics.parameters())
+
+    def imagined_error(m: DAFModel) -> float:
+        """Squared error of g(z_h) on the imagined steps h >= 2 alone."""
+        assert batch.window_obs is not None
+        with torch.no_grad():
+            z = rollout_latents(m, batch)[:, 1:]
+            b, h, d = z.shape
+            sq = ((m.decode_obs(z.reshape(b * h, d)).reshape(b, h, -1)
+                   - batch.window_obs[:, 1:].reshape(b, h, -1)) ** 2).sum(-1)
+            mask = batch.mask[:, 1:]
+            return float((sq * mask).sum() / mask.sum())
+
+    def train(weight: float) -> tuple[DAFModel, float]:
+        m = copy.deepcopy(model)
+        adam = torch.optim.Adam(m.parameters(), lr=3e-3)
+        for _ in range(100):
+            terms = overshooting_loss(m, batch, reconstruction_weight=weight)
+            adam.zero_grad()
+            terms.total.backward()
+            adam.step()
+        return m, float(overshooting_loss(m, batch).affordance)
+
+    start = imagined_error(model)
+    trained, affordance = train(1.0)
+    untrained, _ = train(0.0)  # the decoder is not fitted without the term
+    assert imagined_error(trained) < 0.2 * start
+    assert imagined_error(trained) < 0.2 * imagined_error(untrained)
+    assert affordance < 0.5 * float(first.affordance)  # f_A still learns

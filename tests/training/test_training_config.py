@@ -111,3 +111,23 @@ def test_follow_up_probes_are_a_switch() -> None:
     base, probed = preset("tool-use-rnn"), preset("tool-use-rnn-follow-ups")
     assert not base.loop.probe_follow_ups
     assert probed == replace(base, loop=replace(base.loop, probe_follow_ups=True))
+
+
+def test_reconstruction_weight_and_decoder_go_together() -> None:
+    from daf.models import ModelConfig
+    from daf.training.config import OptimConfig
+
+    with pytest.raises(ConfigError, match="optim.reconstruction_weight must be a number >= 0"):
+        validate(RunConfig(optim=OptimConfig(reconstruction_weight=-1.0)))
+    with pytest.raises(ConfigError, match="go together.*obs_decoder=False"):
+        validate(RunConfig(optim=OptimConfig(reconstruction_weight=1.0)))
+    with pytest.raises(ConfigError, match="go together.*reconstruction_weight=0.0"):
+        validate(RunConfig(model=ModelConfig(obs_decoder=True)))
+    gc = preset("tool-use-gcplanet")
+    with pytest.raises(ConfigError, match="reconstruction_weight applies to DAF only"):
+        validate(replace(gc, model=replace(gc.model, obs_decoder=True),
+                         optim=replace(gc.optim, reconstruction_weight=1.0)))
+    base, decoded = preset("tool-use-rnn"), preset("tool-use-rnn-decoder")
+    assert decoded == replace(base, model=replace(base.model, obs_decoder=True),
+                              optim=replace(base.optim, reconstruction_weight=1.0))
+    validate(decoded)

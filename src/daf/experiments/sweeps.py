@@ -57,17 +57,16 @@ EXPERIMENTS: dict[str, Experiment] = {
         "tool-use", {"daf": "tool-use-rnn", "daf-no-rnn": "tool-use-mlp",
                      "gc-planet": "tool-use-gcplanet"}, episodes=1000,
         description="red and blue learned jointly (the paper's Fig. 3, left two plots)"),
-    "tool-use-consistency": Experiment(
-        "tool-use-consistency", {"daf": "tool-use-rnn-consistency"}, episodes=1000,
-        description="tool-use DAF with the latent consistency term (beyond the paper)"),
-    "tool-use-follow-ups": Experiment(
-        "tool-use-follow-ups", {"daf": "tool-use-rnn-follow-ups"}, episodes=1000,
-        description="tool-use DAF with follow-up probes of each plan's second step "
-                    "(beyond the paper)"),
-    "tool-use-fourier": Experiment(
-        "tool-use-fourier", {"daf": "tool-use-rnn-fourier"}, episodes=1000,
-        description="tool-use DAF with Fourier features of the skill parameters "
-                    "(beyond the paper)"),
+    **{name: Experiment(name, {"daf": preset}, episodes=1000,
+                        description=f"tool-use DAF with {what} (beyond the paper)")
+       for name, preset, what in (
+           ("tool-use-consistency", "tool-use-rnn-consistency", "the latent consistency term"),
+           ("tool-use-follow-ups", "tool-use-rnn-follow-ups",
+            "follow-up probes of each plan's second step"),
+           ("tool-use-fourier", "tool-use-rnn-fourier",
+            "Fourier features of the skill parameters"),
+           ("tool-use-decoder", "tool-use-rnn-decoder", "an observation decoder"),
+       )},
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

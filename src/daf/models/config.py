@@ -47,6 +47,12 @@ class ModelConfig:
     fewer updates with them (``tests/models/test_world_model.py``). Measured on Tool-Use
     (``daf experiment tool-use-fourier``, L = 4, 3 seeds): blue 0.60 +- 0.04 at 1000
     episodes against 0.83 +- 0.02 without, so the presets leave it at 0."""
+    obs_decoder: bool = False
+    """Also build an observation decoder o_hat = g(z) for state-vector observations (beyond
+    the paper, which removed PlaNet's observation model; trained with
+    ``OptimConfig.reconstruction_weight``). It gives f_trans a dense target at every imagined
+    step, the observed state itself, where DAF alone has only the affordance labels of later
+    steps."""
 
     # ------------------------------------------------ image encoder ("resnet")
     conv_channels: tuple[int, ...] = (16, 32, 32)
@@ -79,6 +85,10 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.dynamics={self.dynamics!r} is unknown; allowed: {', '.join(DYNAMICS)}"
             )
+        for name in ("reward_head", "obs_decoder"):
+            if not isinstance(getattr(self, name), bool):
+                raise ModelConfigError(
+                    f"model.{name} must be true or false, got {getattr(self, name)!r}")
         octaves = self.param_octaves
         if isinstance(octaves, bool) or not isinstance(octaves, int) or not 0 <= octaves <= 8:
             raise ModelConfigError(f"model.param_octaves must be an int in 0..8, got {octaves!r}")
@@ -122,6 +132,10 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.encoder='mlp' needs a state vector observation, got shape {shape}; "
                 f"use model.encoder='resnet' for images")
+        if self.encoder == "resnet" and self.obs_decoder:
+            raise ModelConfigError(
+                "model.obs_decoder decodes state vectors only; image observations "
+                "(model.encoder='resnet') need model.obs_decoder=False")
         if self.encoder == "resnet":
             if len(shape) != 3 or shape[-1] != 3:
                 raise ModelConfigError(

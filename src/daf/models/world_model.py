@@ -23,6 +23,7 @@ from daf.models.config import ModelConfig
 from daf.models.dynamics import build_dynamics
 from daf.models.encoder import build_encoder
 from daf.models.heads import AffordanceHead, RewardHead, SkillProposal
+from daf.models.mlp import mlp
 from daf.skills.library import SkillLibrary
 
 
@@ -57,6 +58,14 @@ class LatentModel(Protocol):
 
     def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
         """f_pi logits ``(B, S)`` over the discrete skills."""
+        ...
+
+
+class ObservationModel(LatentModel, Protocol):
+    """A latent model with an observation decoder (what the reconstruction term trains)."""
+
+    def decode_obs(self, z: torch.Tensor) -> torch.Tensor:
+        """o_hat = g(z): ``(B, D) -> (B, *obs_shape)``."""
         ...
 
 
@@ -98,6 +107,9 @@ class DAFModel(nn.Module):
         self.affordance = AffordanceHead(cfg, skill_dim)
         self.proposal = SkillProposal(cfg, self.num_skills)
         self.reward = RewardHead(cfg, len(library.tasks)) if cfg.reward_head else None
+        self.decoder = (mlp(cfg.latent_dim, cfg.hidden_dim, int(np.prod(obs_shape)),
+                            cfg.num_layers) if cfg.obs_decoder else None)
+        self.obs_shape = tuple(obs_shape)
         # not a registered buffer: state dicts of models saved before it existed still load
         self.goal_skills = torch.tensor([library.goal_skill(t) for t in library.tasks])  # (G,)
 
@@ -136,6 +148,15 @@ class DAFModel(nn.Module):
 
     def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
         return self.proposal(z)  # type: ignore[no-any-return]
+
+    # ------------------------------------------------------- ObservationModel
+    def decode_obs(self, z: torch.Tensor) -> torch.Tensor:
+        """o_hat = g(z) ``(B, *obs_shape)``; only for models built with ``obs_decoder=True``."""
+        if self.decoder is None:
+            raise RuntimeError("this model has no observation decoder "
+                               "(ModelConfig.obs_decoder=False)")
+        out: torch.Tensor = self.decoder(z)
+        return out.reshape(z.shape[0], *self.obs_shape)
 
     # ------------------------------------------------------------ RewardModel
     def reward_logits(self, z: torch.Tensor, task: torch.Tensor) -> torch.Tensor:

@@ -56,6 +56,10 @@ class OptimConfig:
     consistency_weight: float = 0.0
     """Weight of the latent consistency term, rolled-out z_t against f_enc(o_t) (beyond the
     paper; 0 = off; DAF only; see ``daf.training.overshooting``)."""
+    reconstruction_weight: float = 0.0
+    """Weight of the observation reconstruction term, g(z_t) against the observed state o_t
+    at every step of the rollout (beyond the paper; 0 = off; DAF only, needs
+    ``model.obs_decoder``; see ``daf.training.overshooting``)."""
 
 
 @dataclass(frozen=True)
@@ -173,6 +177,17 @@ def validate(cfg: RunConfig) -> None:
     if cfg.optim.consistency_weight > 0 and cfg.method != "daf":
         raise ConfigError(f"optim.consistency_weight applies to DAF only; this run's method "
                           f"is {cfg.method!r}")
+    r = cfg.optim.reconstruction_weight
+    if isinstance(r, bool) or not isinstance(r, int | float) or not r >= 0:
+        raise ConfigError(f"optim.reconstruction_weight must be a number >= 0, got {r!r}")
+    if r > 0 and cfg.method != "daf":
+        raise ConfigError(f"optim.reconstruction_weight applies to DAF only; this run's method "
+                          f"is {cfg.method!r}")
+    if (r > 0) != cfg.model.obs_decoder:
+        raise ConfigError(
+            "optim.reconstruction_weight > 0 and model.obs_decoder=True go together (the "
+            f"decoder is trained by that term alone); got reconstruction_weight={r} and "
+            f"obs_decoder={cfg.model.obs_decoder}")
     _positive("loop", cfg.loop, ("rollouts_per_iter", "total_episodes", "checkpoint_every",
                                  "buffer_capacity", "torch_threads"))
     _positive("loop", cfg.loop, ("seed_episodes", "eval_every", "eval_episodes"),

@@ -222,7 +222,8 @@ class Trainer:
         self.model.train()
         for _ in range(o.updates_per_iter):
             b = self.buffer.sample(o.batch_size, o.overshoot, self.rng,
-                                   window_obs=o.consistency_weight > 0)
+                                   window_obs=o.consistency_weight > 0
+                                   or o.reconstruction_weight > 0)
             tensor = torch.from_numpy
             batch = TensorBatch(
                 obs=tensor(b.obs), skills=tensor(b.skills), params=tensor(b.params),
@@ -247,11 +248,15 @@ class Trainer:
             return r.total, {"loss": r.total, "loss_reward": r.reward,
                              "loss_proposal": r.proposal, "reward_at_goal": r.reward_at_goal,
                              "reward_elsewhere": r.reward_elsewhere}
-        t = overshooting_loss(self.model, batch, w, self.cfg.optim.consistency_weight)
+        o = self.cfg.optim
+        t = overshooting_loss(self.model, batch, w, o.consistency_weight,
+                              o.reconstruction_weight)
         logged = {"loss": t.total, "loss_affordance": t.affordance,
                   "loss_proposal": t.proposal, "affordance_accuracy": t.accuracy}
         if t.consistency is not None:  # a column only for runs that use it
             logged["loss_consistency"] = t.consistency
+        if t.reconstruction is not None:
+            logged["loss_reconstruction"] = t.reconstruction
         return t.total, logged
 
     def evaluate(self) -> EvalResult:

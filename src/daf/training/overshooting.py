@@ -18,6 +18,18 @@ tool-use model scored the rest of its plan 0.84 in imagination after grasping th
 weight the loss adds the mean squared distance between z_2..z_H of the rollout and
 f_enc(o_2..o_H), the encodings held fixed as targets.
 
+Observation reconstruction (beyond the paper; ``optim.reconstruction_weight``, 0 = the
+paper). The paper removed PlaNet's observation model from both DAF and GC-PlaNet and left
+adding it to future work. With a positive weight (and ``ModelConfig.obs_decoder``) a decoder
+g predicts the observed state vector from every latent of the rollout, z_1 = f_enc(o_1) and
+the imagined z_2..z_H, and the loss adds the squared error of g(z_h) against o_h, summed over
+the state's entries (a Gaussian log-likelihood up to constants, as PlaNet's) and averaged
+over valid steps. Unlike the consistency term, whose target f_enc(o) is itself only shaped by
+affordance labels, the target here is the state: after a grasp of the hook the one-hot of
+what is held, and the tool's height, differ between a grasp that holds and one that misses,
+so f_trans is told at once which it was. The error is taken on the raw state entries, so
+entries on large scales (bead counts of the Kitchen features) weigh more than positions.
+
 Proposal targets. f_pi is fitted only to skills that were feasible where they were
 attempted (a_t = 1, including the recorded goal step), so it learns the distribution of
 afforded skill choices given z, as the paper's "feasible discrete skill choices".
@@ -49,11 +61,12 @@ their task (task = -1) are left out of the reward loss.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import torch
 from torch.nn import functional as F
 
-from daf.models.world_model import LatentModel, RewardModel
+from daf.models.world_model import LatentModel, ObservationModel, RewardModel
 
 
 @dataclass(frozen=True)
@@ -66,7 +79,8 @@ class TensorBatch:
     feasible: torch.Tensor  # (B, H)
     mask: torch.Tensor  # (B, H)
     task: torch.Tensor | None = None  # (B,) long; needed by the GC-PlaNet reward loss only
-    window_obs: torch.Tensor | None = None  # (B, H, *obs); needed by the consistency term only
+    window_obs: torch.Tensor | None = None
+    """``(B, H, *obs)``; needed by the consistency and reconstruction terms only."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +94,8 @@ class LossTerms:
     """Fraction of valid steps whose affordance is predicted on the right side of 0.5."""
     consistency: torch.Tensor | None = None
     """The latent consistency term (None where its weight is 0)."""
+    reconstruction: torch.Tensor | None = None
+    """The observation reconstruction term (None where its weight is 0)."""
 
 
 def rollout_latents(model: LatentModel, batch: TensorBatch) -> torch.Tensor:
@@ -111,12 +127,27 @@ def consistency_loss(model: LatentModel, z: torch.Tensor, batch: TensorBatch) ->
     return (sq * mask).sum() / mask.sum().clamp(min=1.0)
 
 
+def reconstruction_loss(
+    model: ObservationModel, z: torch.Tensor, batch: TensorBatch
+) -> torch.Tensor:
+    """Squared error of the decoded g(z_1..z_H) against o_1..o_H, summed over the state's
+    entries and averaged over valid steps."""
+    if batch.window_obs is None:
+        raise ValueError("the reconstruction term needs every window observation (window_obs)")
+    b, h, d = z.shape
+    target = batch.window_obs.reshape(b * h, -1).to(z.dtype)
+    sq = (model.decode_obs(z.reshape(b * h, d)).reshape(b * h, -1) - target) ** 2
+    per_step = sq.sum(dim=-1).reshape(b, h)
+    return (per_step * batch.mask).sum() / batch.mask.sum().clamp(min=1.0)
+
+
 def overshooting_loss(
     model: LatentModel, batch: TensorBatch, proposal_weight: float = 1.0,
-    consistency_weight: float = 0.0,
+    consistency_weight: float = 0.0, reconstruction_weight: float = 0.0,
 ) -> LossTerms:
     """BCE on affordances at every step plus ``proposal_weight`` times the f_pi NLL (plus
-    ``consistency_weight`` times :func:`consistency_loss`, beyond the paper)."""
+    ``consistency_weight`` times :func:`consistency_loss` and ``reconstruction_weight`` times
+    :func:`reconstruction_loss`, both beyond the paper)."""
     z = rollout_latents(model, batch)  # (B, H, D)
     b, h, d = z.shape
     flat_z = z.reshape(b * h, d)
@@ -138,12 +169,17 @@ def overshooting_loss(
     if consistency_weight > 0 and h > 1:
         consistency = consistency_loss(model, z, batch)
         total = total + consistency_weight * consistency
+    reconstruction = None
+    if reconstruction_weight > 0:
+        reconstruction = reconstruction_loss(cast(ObservationModel, model), z, batch)
+        total = total + reconstruction_weight * reconstruction
     return LossTerms(
         total=total,
         affordance=affordance,
         proposal=proposal,
         accuracy=accuracy,
         consistency=consistency,
+        reconstruction=reconstruction,
     )
 
 

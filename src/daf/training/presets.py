@@ -98,6 +98,11 @@ _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_fol
 # octaves): the 1000-episode models believe grasps of the hook hold it in a band about three
 # times wider than the graspable one.
 _TOOL_USE_FOURIER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, param_octaves=4))
+# Beyond the paper: the tool-use run with an observation decoder (the state reconstructed
+# from every latent of the rollout), so that f_trans learns from the state itself whether a
+# grasp of the hook held it.
+_TOOL_USE_DECODER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, obs_decoder=True),
+                            optim=replace(_TOOL_USE.optim, reconstruction_weight=1.0))
 
 
 def _mlp(cfg: RunConfig) -> RunConfig:
@@ -145,6 +150,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-consistency": _TOOL_USE_CONSISTENCY,
     "tool-use-rnn-follow-ups": _TOOL_USE_FOLLOW_UPS,
     "tool-use-rnn-fourier": _TOOL_USE_FOURIER,
+    "tool-use-rnn-decoder": _TOOL_USE_DECODER,
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
