@@ -42,7 +42,7 @@ class ModelConfig:
     """Fourier features of the skill parameters (beyond the paper; 0 = theta as it is): L > 0
     adds ``sin(2^k pi theta)`` and ``cos(2^k pi theta)`` for k < L to the skill vector. Aimed
     at narrow parameter windows whose effect f_A sees only through f_trans (Tool-Use: the
-    hook is graspable in a band 0.2 wide of grasp y's [-1, 1], and the trained models believe
+    hook is graspable in a band about 0.3 wide of grasp y's [-1, 1], and the trained models believe
     it held in a band about three times wider); in isolation such a window is learned in
     fewer updates with them (``tests/models/test_world_model.py``). Measured on Tool-Use
     (``daf experiment tool-use-fourier``, L = 4, 3 seeds): blue 0.60 +- 0.04 at 1000
