@@ -43,8 +43,9 @@ happened. Without probes ``"then"`` is dropped.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Protocol
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -106,45 +107,35 @@ class SerialCollector:
         options = {"task": task} if task is not None else None
         obs, _ = env.reset(seed=seed, options=options)
         begin_episode(policy, obs)
-        rows_obs, skills, params, feasible = [], [], [], []
+        rows = _Rows()
         success, done = False, False
         while not done:
             action = dict(policy(obs))
             for probe in action.pop("rejected", ()):
-                rows_obs.append(obs_array(obs))
-                skills.append(int(probe["skill"]))
-                params.append(np.asarray(probe["params"], dtype=np.float32))
-                feasible.append(0.0)
+                rows.add(obs_array(obs), probe, 0.0)
             follow_up = action.pop("then", None)
-            rows_obs.append(obs_array(obs))
-            skills.append(int(action["skill"]))
-            params.append(np.asarray(action["params"], dtype=np.float32))
+            before = obs_array(obs)  # taken before the step: an env may reuse its arrays
             obs, _, terminated, truncated, info = env.step(action)
-            feasible.append(float(info["feasible"]))
+            rows.add(before, action, float(info["feasible"]))
             success = bool(info["success"])
             done = terminated or truncated
             if follow_up is not None and self.probe_follow_ups and not done:
                 self.follow_ups += 1
                 if not env.is_feasible(follow_up):
                     self.refuted += 1
-                    rows_obs.append(obs_array(obs))
-                    skills.append(int(follow_up["skill"]))
-                    params.append(np.asarray(follow_up["params"], dtype=np.float32))
-                    feasible.append(0.0)
+                    rows.add(obs_array(obs), follow_up, 0.0)
         env_steps = env.steps
         if self.record_goal_step:
             rng, mask = np.random.default_rng(seed), lib.param_mask()
             for goal in self._goal_steps(success):
                 theta = (rng.uniform(-1.0, 1.0, lib.max_params) * mask[goal]).astype(np.float32)
-                rows_obs.append(obs_array(obs))
-                skills.append(goal)
-                params.append(theta)
-                feasible.append(float(env.is_feasible({"skill": goal, "params": theta})))
+                step = {"skill": goal, "params": theta}
+                rows.add(obs_array(obs), step, float(env.is_feasible(step)))
         return Episode(
-            obs=_stack_obs(rows_obs),
-            skills=np.asarray(skills, dtype=np.int64),
-            params=np.stack(params).astype(np.float32),
-            feasible=np.asarray(feasible, dtype=np.float32),
+            obs=_stack_obs(rows.obs),
+            skills=np.asarray(rows.skills, dtype=np.int64),
+            params=np.stack(rows.params).astype(np.float32),
+            feasible=np.asarray(rows.feasible, dtype=np.float32),
             task=lib.task_index(env.task),
             success=success,
             env_steps=env_steps,
@@ -159,6 +150,23 @@ class SerialCollector:
             return own
         others = sorted({lib.goal_skill(t) for t in lib.tasks} - set(own))
         return own + others
+
+
+@dataclass
+class _Rows:
+    """The rows (o_t, pi_t, theta_t, a_t) of one episode, in the order they were attempted."""
+
+    obs: list[np.ndarray] = field(default_factory=list)
+    skills: list[int] = field(default_factory=list)
+    params: list[np.ndarray] = field(default_factory=list)
+    feasible: list[float] = field(default_factory=list)
+
+    def add(self, obs: np.ndarray, step: Mapping[str, Any], feasible: float) -> None:
+        """Record the attempt of ``step`` (skill and params) at ``obs`` with label a_t."""
+        self.obs.append(obs)
+        self.skills.append(int(step["skill"]))
+        self.params.append(np.asarray(step["params"], dtype=np.float32))
+        self.feasible.append(feasible)
 
 
 def _stack_obs(rows: list[np.ndarray]) -> np.ndarray:
