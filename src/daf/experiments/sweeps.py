@@ -72,6 +72,10 @@ EXPERIMENTS: dict[str, Experiment] = {
                   "gc-planet": "stack-gcplanet"}, episodes=1500,
         snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack (the paper's Fig. 3, right plot)"),
+    "stack-decoder": Experiment(
+        "stack-decoder", {"daf": "stack-rnn-decoder", "daf-no-rnn": "stack-mlp-decoder"},
+        episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
+        description="tool-use + stack with an observation decoder (beyond the paper)"),
     "tool-use-v1": Experiment(
         "tool-use-v1", {"daf": "tool-use-rnn-v1", "daf-no-rnn": "tool-use-mlp-v1",
                         "gc-planet": "tool-use-gcplanet"},

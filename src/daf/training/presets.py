@@ -98,15 +98,18 @@ _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_fol
 # octaves): the 1000-episode models believe grasps of the hook hold it in a band about three
 # times wider than the graspable one.
 _TOOL_USE_FOURIER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, param_octaves=4))
-# Beyond the paper: the tool-use run with an observation decoder (the state reconstructed
-# from every latent of the rollout), so that f_trans learns from the state itself whether a
-# grasp of the hook held it.
-_TOOL_USE_DECODER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, obs_decoder=True),
-                            optim=replace(_TOOL_USE.optim, reconstruction_weight=1.0))
 
 
 def _mlp(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, dynamics="mlp"))
+
+
+def _decoder(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: the run with an observation decoder (the state reconstructed from
+    every latent of the rollout), so that f_trans learns from the state itself what a skill
+    did (after a grasp of the hook: whether it holds it)."""
+    return replace(cfg, model=replace(cfg.model, obs_decoder=True),
+                   optim=replace(cfg.optim, reconstruction_weight=1.0))
 
 
 def _gc_planet(cfg: RunConfig) -> RunConfig:
@@ -150,7 +153,9 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-consistency": _TOOL_USE_CONSISTENCY,
     "tool-use-rnn-follow-ups": _TOOL_USE_FOLLOW_UPS,
     "tool-use-rnn-fourier": _TOOL_USE_FOURIER,
-    "tool-use-rnn-decoder": _TOOL_USE_DECODER,
+    "tool-use-rnn-decoder": _decoder(_TOOL_USE),
+    "stack-rnn-decoder": _decoder(_STACK),
+    "stack-mlp-decoder": _decoder(_mlp(_STACK)),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
