@@ -171,6 +171,8 @@ class Eval:
     """Override the planner's arithmetic: float32 or bfloat16."""
     length_penalty: float | None = None
     """Override the planner's per-step length penalty on log C (>= 0; DAF only)."""
+    first_step_gain: float | None = None
+    """Override the planner's necessary-first-step filter (in [0, 1], 0 = off; DAF only)."""
     compile: bool = False
     """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
     first decision takes 10-40 s)."""
@@ -184,7 +186,8 @@ def run_eval(cmd: Eval) -> int:
     overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
                                    ("refine_iters", cmd.refine_iters),
                                    ("precision", cmd.precision),
-                                   ("length_penalty", cmd.length_penalty)) if v is not None}
+                                   ("length_penalty", cmd.length_penalty),
+                                   ("first_step_gain", cmd.first_step_gain)) if v is not None}
     if cmd.compile:
         overrides["compile"] = True
     result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,

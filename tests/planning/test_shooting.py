@@ -206,6 +206,7 @@ def test_mpc_with_perfect_model_solves_the_env(seed: int) -> None:
         (PlannerConfig(refine_iters=-1), "refine_iters"),
         (PlannerConfig(refine_elites=0), "refine_elites"),
         (PlannerConfig(refine_std=0.0), "refine_std"),
+        (PlannerConfig(first_step_gain=1.5), "first_step_gain"),
     ],
 )
 def test_bad_planner_config_names_the_field(cfg: PlannerConfig, field: str) -> None:
@@ -251,3 +252,71 @@ def test_refinement_never_loses_the_best_plan_and_finds_narrow_parameters() -> N
         assert b.skills == (0, 1)
         gains.append(abs(a.params[0] - WindowModel.PEAK) - abs(b.params[0] - WindowModel.PEAK))
     assert np.mean(gains) > 0.01  # refined parameters sit closer to the narrow peak
+
+
+class GrabModel(CounterModel):
+    """z = [held]. grab(a) holds the object where a > 0, and there it is predicted feasible
+    with probability 0.5 + 0.49 a; where a <= 0 it closes on nothing, a sure no-op (as a
+    grasp of the hook that misses it). wiggle is a sure no-op; the goal needs the hold."""
+
+    def transition(
+        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        hit = (skill == 0) & (params[:, 0] > 0)
+        return torch.where(hit[:, None], torch.ones_like(s), s)
+
+    def affordance_logits(
+        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        held = z[:, 0] > 0.5
+        p = (0.5 + 0.49 * params[:, 0]).clamp(1e-3, 1 - 1e-3)
+        grab = torch.where(params[:, 0] > 0, torch.log(p / (1 - p)), torch.full_like(p, BIG))
+        grab = torch.where(held, torch.full_like(p, -BIG), grab)
+        goal = torch.where(held, BIG, -BIG)
+        return torch.where(skill == 0, grab, torch.where(skill == 2, goal, BIG))
+
+
+def test_necessary_first_steps_are_the_ones_executed() -> None:
+    from daf.skills.library import SkillSpec
+
+    lib = SkillLibrary(skills=(SkillSpec("grab", "box", (-1.0,), (1.0,), ("a",)),
+                               SkillSpec("wiggle", "box"),
+                               SkillSpec("done", "box", goal_for=("t",))), tasks=("t",))
+    model = GrabModel(lib, goal=2)
+    obs = np.zeros(1, dtype=np.float32)
+    base = PlannerConfig(num_samples=64, horizon=4, uniform_mix=0.0, length_penalty=0.0)
+    plain = ShootingPlanner(model, lib, base)
+    necessary = ShootingPlanner(model, lib, PlannerConfig(
+        num_samples=64, horizon=4, uniform_mix=0.0, length_penalty=0.0, first_step_gain=0.05))
+    padded = 0
+    for seed in range(40):
+        a = plain.plan(obs, 2, torch.Generator().manual_seed(seed))
+        b = necessary.plan(obs, 2, torch.Generator().manual_seed(seed))
+        padded += not (a.skill == 0 and a.params[0] > 0)
+        # with the filter the first step is always the grab that holds, and the plan is the
+        # direct one: grab, done
+        assert b.skill == 0 and b.params[0] > 0 and b.skills == (0, 2)
+        assert b.score <= a.score + 1e-6  # the filter only removes candidates
+    assert padded >= 10  # without it MPC often opens with a no-op (a miss or a wiggle)
+    # the tail of each candidate is its own plan without the first step, scored from z_1:
+    # recomputed here step by step from GrabModel's rules
+    x = torch.zeros(1, 1)
+    samples = necessary.sample(x, 2, torch.Generator().manual_seed(0))
+    tails = necessary.tail_scores(x, 2, samples)
+    torch.testing.assert_close(tails[0], samples.log_scores[0])
+
+    def completion(steps: list[tuple[int, float]]) -> float:
+        held, prob = False, 1.0
+        for k, t in [*steps, (2, 0.0)]:  # the goal ends every candidate
+            if k == 0:
+                prob *= 0.0 if held else (0.5 + 0.49 * t if t > 0 else 1.0)
+                held = held or t > 0
+            elif k == 2:
+                prob *= 1.0 if held else 0.0
+        return prob
+
+    for row in range(64):
+        for end in range(1, 4):
+            tail = list(zip(samples.skills[row, 1:end].tolist(),
+                            samples.params[row, 1:end, 0].tolist(), strict=True))
+            assert abs(float(tails[end, row].exp()) - completion(tail)) < 1e-3

@@ -24,6 +24,15 @@ class PlannerConfig:
     length_penalty: float = 0.02
     """Subtracted from log C per plan step, so that of two plans about equally likely to
     complete the shorter wins (0 = the paper's pure completion probability)."""
+    first_step_gain: float = 0.0
+    """Necessary first steps (beyond the paper; 0 = off): a candidate plan is only chosen if
+    its first step raises the predicted completion probability by at least this much over
+    the rest of the same plan scored from the current state, C(pi_1..pi_i, g) -
+    C(pi_2..pi_i, g) >= gain. Without it MPC executes steps it expects to do nothing (in
+    Tool-Use a grasp of the hook aimed to miss, padding plans whose next grasp holds), which
+    cost a step each and, where the expectation is wrong, pick the tool up. Costs a second
+    rollout of the N plans per decision. If no candidate passes, the unfiltered best is
+    taken."""
     refine_iters: int = 0
     """Rounds of elite perturbation of the sampled parameters after random shooting
     (beyond the paper; 0 = the paper's random shooting). Each round re-scores N plans.
@@ -75,6 +84,9 @@ class PlannerConfig:
                                      f"got {self.precision!r}")
         if not self.refine_std > 0.0:
             raise PlannerConfigError(f"planner.refine_std must be > 0, got {self.refine_std!r}")
+        gain = self.first_step_gain
+        if isinstance(gain, bool) or not isinstance(gain, int | float) or not 0.0 <= gain <= 1.0:
+            raise PlannerConfigError(f"planner.first_step_gain must be in [0, 1], got {gain!r}")
         if not self.length_penalty >= 0.0:
             raise PlannerConfigError(
                 f"planner.length_penalty must be >= 0, got {self.length_penalty!r}"

@@ -274,6 +274,39 @@ class ShootingPlanner(SkillSampler):
             )
         return samples
 
+    def tail_scores(self, obs: torch.Tensor, goal: int, samples: PlanSamples) -> torch.Tensor:
+        """log C of every candidate with its first step removed ``(H, N)``: row ``i`` (i >= 1)
+        scores ``(pi_2..pi_i, g)`` of plan n from the current state, with the goal
+        parameters of candidate (n, i); row 0 (the goal skill alone, no first step to
+        remove) is the candidate's own score."""
+        n, h = samples.log_scores.shape[1], self.cfg.horizon
+        with torch.inference_mode(), self._arithmetic():
+            z1 = self.model.encode(obs)
+        # every plan shifted one position left: row j of its scores is (pi_2..pi_{j+1}, g)
+        # with the goal parameters of end j + 1, i.e. the tail of candidate j + 1; the
+        # padding at the end is read only by the last row, which no candidate uses
+        skills = torch.cat([samples.skills[:, 1:], samples.skills[:, -1:]], dim=1)
+        params = torch.cat([samples.params[:, 1:], samples.params[:, -1:]], dim=1)
+        goal_params = torch.cat([samples.goal_params[:, 1:], samples.goal_params[:, -1:]], dim=1)
+        shifted = self.score(z1, skills, params, goal, goal_params)  # (H, N): row j = end j
+        out = torch.empty(h, n)
+        out[0] = samples.log_scores[0]
+        out[1:] = shifted[:-1]
+        return out
+
+    def _necessary_first_steps(
+        self, obs: torch.Tensor, goal: int, samples: PlanSamples, ranked: torch.Tensor
+    ) -> torch.Tensor:
+        """``ranked`` with the candidates whose first step gains less than
+        ``cfg.first_step_gain`` of predicted completion set to -inf (unless no candidate
+        with a first step passes: then ``ranked`` as it is)."""
+        gain = samples.log_scores.exp() - self.tail_scores(obs, goal, samples).exp()  # (H, N)
+        keep = gain >= self.cfg.first_step_gain
+        if not bool(keep[1:].any()):
+            return ranked
+        keep[0] = True  # the goal skill alone has no first step to question
+        return ranked.masked_fill(~keep, float("-inf"))
+
     def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
         """The best goal-directed plan from observation ``obs`` for goal skill ``goal``."""
         x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
@@ -282,6 +315,8 @@ class ShootingPlanner(SkillSampler):
             samples = self._refine(x, goal, samples, generator)
         n = samples.log_scores.shape[1]
         ranked = self._ranked(samples.log_scores)  # (H, N)
+        if self.cfg.first_step_gain > 0 and self.cfg.horizon > 1:
+            ranked = self._necessary_first_steps(x, goal, samples, ranked)
         best = int(torch.argmax(ranked.reshape(-1)))  # first max: shortest plan
         end, row = divmod(best, n)
         plan_skills = (*samples.skills[row, :end].tolist(), goal)
