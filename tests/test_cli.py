@@ -75,15 +75,19 @@ def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
         assert set(result["success"]) == {"chain"}
     # a planner ablation on the same model: overrides are applied and recorded
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--episodes", "2", "--json",
-                 "--refine-iters", "1", "--num-samples", "64", "--length-penalty", "0.2"]) == 0
+                 "--refine-iters", "1", "--num-samples", "64", "--length-penalty", "0.2",
+                 "--first-step-gain", "0.1"]) == 0
     assert json.loads(capsys.readouterr().out)["planner_overrides"] == {
-        "num_samples": 64, "refine_iters": 1, "length_penalty": 0.2}
+        "num_samples": 64, "refine_iters": 1, "length_penalty": 0.2, "first_step_gain": 0.1}
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--refine-iters", "-2"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "planner.refine_iters must be a non-negative int" in err[0]
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--length-penalty", "-1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "planner.length_penalty must be >= 0" in err[0]
+    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--first-step-gain", "2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "planner.first_step_gain must be in [0, 1]" in err[0]
     assert main(["train", "--resume", str(run)]) == 0  # already at its episode budget
     assert json.loads(capsys.readouterr().out)["episodes"] == 130
 
