@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import torch
@@ -31,11 +32,20 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--oracle", action="store_true", help="the oracle plays blue's skeleton")
     ap.add_argument("--show", action="store_true", help="print every step of the learned plans")
+    ap.add_argument("--no-goal-skills-inside", action="store_true",
+                    help="planner.goal_skills_inside = False (no goal skill before a plan's end)")
+    ap.add_argument("--first-step-gain", type=float, default=None,
+                    help="override planner.first_step_gain")
     args = ap.parse_args()
     torch.set_num_threads(1)
     policy, model = load_policy(args.model), load_model(args.model)
     env = ToolUseEnv(task="stack", render_mode=None)
-    planner = ShootingPlanner(model, env.library, policy.config.planner)
+    cfg = policy.config.planner
+    if args.no_goal_skills_inside:
+        cfg = replace(cfg, goal_skills_inside=False)
+    if args.first_step_gain is not None:
+        cfg = replace(cfg, first_step_gain=args.first_step_gain)
+    planner = ShootingPlanner(model, env.library, cfg)
     gen = torch.Generator().manual_seed(0)
     blue, stack = env.library.goal_skill("blue"), env.library.goal_skill("stack")
     started = poked = held = stacked = 0

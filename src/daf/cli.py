@@ -173,6 +173,8 @@ class Eval:
     """Override the planner's per-step length penalty on log C (>= 0; DAF only)."""
     first_step_gain: float | None = None
     """Override the planner's necessary-first-step filter (in [0, 1], 0 = off; DAF only)."""
+    goal_skills_inside: bool | None = None
+    """Override whether goal skills may be sampled before a plan's end (the paper: yes)."""
     compile: bool = False
     """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
     first decision takes 10-40 s)."""
@@ -187,7 +189,9 @@ def run_eval(cmd: Eval) -> int:
                                    ("refine_iters", cmd.refine_iters),
                                    ("precision", cmd.precision),
                                    ("length_penalty", cmd.length_penalty),
-                                   ("first_step_gain", cmd.first_step_gain)) if v is not None}
+                                   ("first_step_gain", cmd.first_step_gain),
+                                   ("goal_skills_inside", cmd.goal_skills_inside))
+                 if v is not None}
     if cmd.compile:
         overrides["compile"] = True
     result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,

@@ -320,3 +320,25 @@ def test_necessary_first_steps_are_the_ones_executed() -> None:
             tail = list(zip(samples.skills[row, 1:end].tolist(),
                             samples.params[row, 1:end, 0].tolist(), strict=True))
             assert abs(float(tails[end, row].exp()) - completion(tail)) < 1e-3
+
+
+def test_goal_skills_can_be_kept_out_of_the_inside_of_plans() -> None:
+    env = _env()
+    lib = env.library
+    goals = [k for k, s in enumerate(lib.skills) if s.is_goal]
+    model = CounterModel(lib, goal=lib.goal_skill("chain"))
+    x = torch.zeros(1, 1)
+    drawn = {}
+    for inside in (True, False):
+        planner = ShootingPlanner(model, lib, PlannerConfig(num_samples=256, horizon=5,
+                                                            goal_skills_inside=inside))
+        samples = planner.sample(x, lib.goal_skill("chain"), torch.Generator().manual_seed(0))
+        drawn[inside] = set(samples.skills.flatten().tolist())
+        plan = planner.plan(np.zeros(1, dtype=np.float32), lib.goal_skill("chain"),
+                            torch.Generator().manual_seed(0))
+        assert plan.skills[-1] == lib.goal_skill("chain")
+    assert set(goals) <= drawn[True]  # the paper's sampler proposes them (f_pi is uniform)
+    assert not set(goals) & drawn[False]
+    assert drawn[False] == set(range(lib.num_skills)) - set(goals)
+    with pytest.raises(PlannerConfigError, match="planner.goal_skills_inside must be true"):
+        ShootingPlanner(model, lib, PlannerConfig(goal_skills_inside=1))  # type: ignore[arg-type]

@@ -24,6 +24,13 @@ class PlannerConfig:
     length_penalty: float = 0.02
     """Subtracted from log C per plan step, so that of two plans about equally likely to
     complete the shorter wins (0 = the paper's pure completion probability)."""
+    goal_skills_inside: bool = True
+    """Whether goal skills may be sampled at the positions before a plan's end (True = the
+    paper's sampler, pi ~ f_pi over every skill). A goal skill changes nothing, so inside a
+    plan it is a no-op step; with False (beyond the paper) the sampler draws only the
+    library's other skills there, and the task's goal skill still ends every plan. In the
+    stack setting, with red on the target, MPC opened plans with red's own goal skill
+    (``scripts/probe_blue_after_red.py``)."""
     first_step_gain: float = 0.0
     """Necessary first steps (beyond the paper; 0 = off): a candidate plan is only chosen if
     its first step raises the predicted completion probability by at least this much over
@@ -84,6 +91,9 @@ class PlannerConfig:
                                      f"got {self.precision!r}")
         if not self.refine_std > 0.0:
             raise PlannerConfigError(f"planner.refine_std must be > 0, got {self.refine_std!r}")
+        if not isinstance(self.goal_skills_inside, bool):
+            raise PlannerConfigError(f"planner.goal_skills_inside must be true or false, "
+                                     f"got {self.goal_skills_inside!r}")
         gain = self.first_step_gain
         if isinstance(gain, bool) or not isinstance(gain, int | float) or not 0.0 <= gain <= 1.0:
             raise PlannerConfigError(f"planner.first_step_gain must be in [0, 1], got {gain!r}")

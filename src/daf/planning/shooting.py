@@ -33,7 +33,7 @@ import torch
 from torch.nn import functional as F
 
 from daf.models.world_model import LatentModel, obs_tensor
-from daf.planning.config import PlannerConfig
+from daf.planning.config import PlannerConfig, PlannerConfigError
 from daf.skills.library import SkillLibrary
 
 
@@ -85,6 +85,15 @@ class SkillSampler:
         self.num_skills = library.num_skills
         self.max_params = library.max_params
         self.param_mask = torch.from_numpy(library.param_mask())  # (S, P)
+        inside = torch.ones(self.num_skills)
+        if not cfg.goal_skills_inside:
+            for k, spec in enumerate(library.skills):
+                if spec.is_goal:
+                    inside[k] = 0.0
+            if not bool(inside.any()):
+                raise PlannerConfigError("planner.goal_skills_inside=False leaves no skill to "
+                                         "sample: the library holds goal skills only")
+        self.inside = inside  # (S,): 1 where a skill may be sampled inside a plan
 
     def _arithmetic(self) -> contextlib.AbstractContextManager[object]:
         """The networks' arithmetic during a rollout (``cfg.precision``)."""
@@ -114,6 +123,8 @@ class SkillSampler:
         probs = F.softmax(logits.float(), dim=-1)  # (N or 1, S)
         eps = self.cfg.uniform_mix
         probs = (1.0 - eps) * probs + eps / self.num_skills
+        if not self.cfg.goal_skills_inside:  # renormalising is left to the inverse CDF
+            probs = probs * self.inside
         cdf = probs.cumsum(dim=-1)  # (N or 1, S)
         u = torch.rand(n, 1, generator=generator) * cdf[:, -1:]  # (N, 1), in [0, total)
         # the first skill whose cumulative probability exceeds u: skills of probability 0
