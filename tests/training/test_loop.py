@@ -63,6 +63,11 @@ def test_resumed_run_matches_an_uninterrupted_one(tmp_path: Path) -> None:
     train(tiny(), full)
     train(tiny(), cut, stop_after=16)  # interrupted after the iteration that reaches 18
     assert load_checkpoint(cut / "checkpoints" / "latest.pt").counters["episodes"] == 18
+    # asked to stop where it already is, a resumed run returns without another iteration
+    rows = _rows(cut / "train.csv")
+    assert resume(cut, stop_after=10).episodes == 18
+    assert _rows(cut / "train.csv") == rows
+    assert load_checkpoint(cut / "checkpoints" / "latest.pt").counters["episodes"] == 18
     # a crash after the checkpoint may leave rows the resumed run will write again
     with (cut / "train.csv").open("a") as f:
         f.write("22,9,9,9,9,9,9,9\n")

@@ -127,7 +127,9 @@ def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str,
 
     folder = Path(run_dir)
     if (folder / CONFIG_FILE).exists() and (folder / CHECKPOINT_DIR / LATEST).exists():
-        summary = resume(folder)
+        # a resumed run stops at this sweep's budget (``--episodes``) where that is below
+        # the budget it was started with
+        summary = resume(folder, stop_after=episodes)
     else:
         if folder.exists():  # a run that died before its first checkpoint: start over
             shutil.rmtree(folder)

@@ -269,8 +269,8 @@ class Trainer:
 
     # ------------------------------------------------------------------- loop
     def run(self, stop_after: int | None = None) -> TrainSummary:
-        """Train until ``loop.total_episodes`` (or, for tests, until ``stop_after`` episodes,
-        then checkpoint and return as if interrupted)."""
+        """Train until ``loop.total_episodes`` (or until ``stop_after`` episodes, then
+        checkpoint and return as if interrupted; a run already there returns at once)."""
         loop, c = self.cfg.loop, self.counters
         torch.set_num_threads(loop.torch_threads)
         fresh = c["episodes"] == 0
@@ -285,7 +285,8 @@ class Trainer:
                 logger.log("seed", c["episodes"], {
                     "train_success": float(np.mean([e.success for e in seeded])),
                     "buffer_steps": len(self.buffer)})
-            while c["episodes"] < loop.total_episodes:
+            while c["episodes"] < loop.total_episodes and (
+                    stop_after is None or c["episodes"] < stop_after):
                 start = time.perf_counter()
                 stats = self._update()
                 n = min(loop.rollouts_per_iter, loop.total_episodes - c["episodes"])
