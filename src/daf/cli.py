@@ -302,7 +302,8 @@ class Experiment:
     seeds: tuple[int, ...] = ()
     """Subset of seeds (default: the experiment's)."""
     episodes: int | None = None
-    """Override the episode budget of every run."""
+    """Override the episode budget of every run (a resumed run stops there too, if it was
+    started with a larger one)."""
     runs: Path = Path("runs")
     """Where run folders (checkpoints) go."""
     results: Path = Path("results")
