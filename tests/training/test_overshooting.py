@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import torch
 
@@ -28,6 +30,19 @@ def _setup(batch_size: int = 64, horizon: int = 5, window_obs: bool = False,
     batch = TensorBatch(*(torch.from_numpy(x) for x in tensors), task=torch.from_numpy(b.task),
                         window_obs=None if b.window_obs is None else torch.from_numpy(b.window_obs))
     return model, batch, buf
+
+
+def _fit(model: DAFModel, batch: TensorBatch, steps: int, **weights: float) -> DAFModel:
+    """A copy of ``model`` after ``steps`` Adam updates on ``batch`` (``weights``: the extra
+    terms of :func:`overshooting_loss`)."""
+    m = copy.deepcopy(model)
+    adam = torch.optim.Adam(m.parameters(), lr=3e-3)
+    for _ in range(steps):
+        terms = overshooting_loss(m, batch, **weights)
+        adam.zero_grad()
+        terms.total.backward()
+        adam.step()
+    return m
 
 
 def _batch(batch_size: int = 64, horizon: int = 5) -> tuple[DAFModel, TensorBatch]:
@@ -106,16 +121,8 @@ def test_consistency_term_pulls_the_rollout_to_the_encodings() -> None:
     # the targets are held fixed: gradient reaches the encoder only through z_1's rollout
     assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in model.dynamics.parameters())
     # the same training with and without the term, from the same weights
-    import copy
-
     def train(weight: float) -> tuple[float, float, DAFModel]:
-        m = copy.deepcopy(model)
-        adam = torch.optim.Adam(m.parameters(), lr=3e-3)
-        for _ in range(60):
-            terms = overshooting_loss(m, batch, consistency_weight=weight)
-            adam.zero_grad()
-            terms.total.backward()
-            adam.step()
+        m = _fit(model, batch, 60, consistency_weight=weight)
         last = overshooting_loss(m, batch, consistency_weight=1.0)
         assert last.consistency is not None
         return float(last.consistency), float(last.affordance), m
@@ -129,8 +136,6 @@ def test_consistency_term_pulls_the_rollout_to_the_encodings() -> None:
 
 
 def test_reconstruction_term_teaches_the_dynamics_the_observed_state() -> None:
-    import copy
-
     model, batch, _ = _setup(window_obs=True, obs_decoder=True)
     off = overshooting_loss(model, batch)
     assert off.reconstruction is None
@@ -152,13 +157,7 @@ def test_reconstruction_term_teaches_the_dynamics_the_observed_state() -> None:
             return float((sq * mask).sum() / mask.sum())
 
     def train(weight: float) -> tuple[DAFModel, float]:
-        m = copy.deepcopy(model)
-        adam = torch.optim.Adam(m.parameters(), lr=3e-3)
-        for _ in range(100):
-            terms = overshooting_loss(m, batch, reconstruction_weight=weight)
-            adam.zero_grad()
-            terms.total.backward()
-            adam.step()
+        m = _fit(model, batch, 100, reconstruction_weight=weight)
         return m, float(overshooting_loss(m, batch).affordance)
 
     start = imagined_error(model)

@@ -85,15 +85,12 @@ class SkillSampler:
         self.num_skills = library.num_skills
         self.max_params = library.max_params
         self.param_mask = torch.from_numpy(library.param_mask())  # (S, P)
-        inside = torch.ones(self.num_skills)
-        if not cfg.goal_skills_inside:
-            for k, spec in enumerate(library.skills):
-                if spec.is_goal:
-                    inside[k] = 0.0
-            if not bool(inside.any()):
-                raise PlannerConfigError("planner.goal_skills_inside=False leaves no skill to "
-                                         "sample: the library holds goal skills only")
-        self.inside = inside  # (S,): 1 where a skill may be sampled inside a plan
+        # (S,): 1 where a skill may be sampled inside a plan
+        self.inside = torch.tensor([0.0 if s.is_goal and not cfg.goal_skills_inside else 1.0
+                                    for s in library.skills])
+        if not bool(self.inside.any()):
+            raise PlannerConfigError("planner.goal_skills_inside=False leaves no skill to "
+                                     "sample: the library holds goal skills only")
 
     def _arithmetic(self) -> contextlib.AbstractContextManager[object]:
         """The networks' arithmetic during a rollout (``cfg.precision``)."""
