@@ -89,12 +89,19 @@ def test_pixel_preset_builds_its_model_on_the_kitchen_frames() -> None:
 def test_goal_labels_are_checked_and_gc_planet_keeps_its_goal_step() -> None:
     from daf.training.config import LoopConfig
 
-    with pytest.raises(ConfigError, match="loop.goal_labels must be one of own, all, got 'x'"):
+    with pytest.raises(ConfigError,
+                       match="loop.goal_labels must be one of own, all, every-step, got 'x'"):
         validate(RunConfig(loop=LoopConfig(goal_labels="x")))
     gc = preset("tool-use-gcplanet")
     assert gc.loop.goal_labels == "own"
     with pytest.raises(ConfigError, match="use loop.goal_labels='own'"):
         validate(replace(gc, loop=replace(gc.loop, goal_labels="all")))
+    with pytest.raises(ConfigError, match="use loop.goal_labels='own'"):
+        validate(replace(gc, loop=replace(gc.loop, goal_labels="every-step")))
+    # the goal-label presets differ from the decoder presets in that field alone
+    for dyn in ("rnn", "mlp"):
+        goals, base = preset(f"stack-{dyn}-decoder-goals"), preset(f"stack-{dyn}-decoder")
+        assert goals == replace(base, loop=replace(base.loop, goal_labels="every-step"))
     # the first-measured presets reproduce the committed v1 runs
     assert preset("tool-use-rnn").loop.goal_labels == "all"
     v1 = preset("stack-rnn-v1").loop

@@ -9,6 +9,11 @@ Each row also records the task index of its episode (``task``), which the task-c
 reward model of GC-PlaNet needs; buffers saved before this field existed load with task -1
 ("unknown"), which the reward loss masks out.
 
+Goal labels of every step (``goals``, beyond the paper; ``loop.goal_labels="every-step"``):
+a buffer built with ``num_tasks = G > 0`` holds, per row, G labels: whether the goal skill of
+each library task was afforded at the row's observation (1, 0, or -1 where unknown: an
+episode collected without them, or a buffer saved before the field existed).
+
 Layout. Observations are stored once per distinct frame: ``frames`` holds the unique
 observations in the order they arrived and each row holds ``frame_index``, the index of
 its observation in ``frames``. Infeasible attempts and the rejected probes a feasible walk
@@ -69,6 +74,9 @@ class Episode:
     """Whether the episode reached its goal."""
     env_steps: int
     """Steps actually taken in the env (T minus the recorded goal steps, if any)."""
+    goals: np.ndarray | None = None
+    """``(T, G)`` float32: whether the goal skill of each library task was afforded at o_t
+    (the goal labels of every step, beyond the paper); None where not recorded."""
 
     def __len__(self) -> int:
         return int(self.skills.shape[0])
@@ -90,12 +98,15 @@ class Batch:
     """``(B, H)`` float32: 1 where the step lies inside the window's episode."""
     task: np.ndarray
     """``(B,)`` int64 task index of each window's episode (-1: unknown, an old buffer)."""
+    goals: np.ndarray | None = None
+    """``(B, H, G)`` float32 goal labels of every task at every step (-1: unknown); None
+    for a buffer without them (``num_tasks = 0``)."""
     window_obs: np.ndarray | None = None
     """``(B, H, *obs_shape)`` o_1..o_H of each window, only if asked for (steps outside the
     window's episode hold whatever row lies there; ``mask`` is 0 for them)."""
 
 
-_ROW_FIELDS = ("skills", "params", "feasible", "episode", "task")
+_ROW_FIELDS = ("skills", "params", "feasible", "episode", "task", "goals")
 OBS_DTYPES = (np.dtype(np.uint8), np.dtype(np.float32))
 _MIN_ROOM = 16
 """Smallest allocation (rows or frames) of a non-empty store."""
@@ -182,14 +193,16 @@ class ReplayBuffer:
     episodes beyond ``capacity`` rows.
 
     ``obs_dtype`` (uint8 or float32) fixes how observations are stored; None (the default)
-    takes it from the first episodes added or the arrays loaded.
+    takes it from the first episodes added or the arrays loaded. ``num_tasks`` is the
+    number G of goal labels per row (0: none kept).
     """
 
     def __init__(self, obs_shape: tuple[int, ...], max_params: int, capacity: int,
-                 obs_dtype: DTypeLike | None = None) -> None:
+                 obs_dtype: DTypeLike | None = None, num_tasks: int = 0) -> None:
         self.obs_shape = obs_shape
         self.max_params = max_params
         self.capacity = capacity
+        self.num_tasks = num_tasks
         self._fixed_dtype = obs_dtype is not None
         dtype = np.dtype(np.float32 if obs_dtype is None else obs_dtype)
         if dtype not in OBS_DTYPES:
@@ -202,6 +215,7 @@ class ReplayBuffer:
             "feasible": ((), np.dtype(np.float32)),
             "episode": ((), np.dtype(np.int64)),
             "task": ((), np.dtype(np.int64)),
+            "goals": ((num_tasks,), np.dtype(np.float32)),
         })
         # A row's "frame" is the frame's serial number (frames ever stored, from 0); the
         # frame sits at position frame - self._frame_base of the frame array.
@@ -253,6 +267,11 @@ class ReplayBuffer:
         return self._rows.view("task")
 
     @property
+    def goals(self) -> np.ndarray:
+        """``(rows, G)`` float32 goal labels of every task (-1: unknown)."""
+        return self._rows.view("goals")
+
+    @property
     def obs_dtype(self) -> np.dtype:
         """The dtype observations are stored (and sampled) in."""
         return self._frames.arrays["frames"].dtype
@@ -282,9 +301,12 @@ class ReplayBuffer:
 
     def _check_episode(self, e: Episode, obs: np.ndarray) -> None:
         t = len(e)
-        for name, array, shape in (("obs", obs, (t, *self.obs_shape)),
-                                   ("params", np.asarray(e.params), (t, self.max_params)),
-                                   ("feasible", np.asarray(e.feasible), (t,))):
+        checks = [("obs", obs, (t, *self.obs_shape)),
+                  ("params", np.asarray(e.params), (t, self.max_params)),
+                  ("feasible", np.asarray(e.feasible), (t,))]
+        if e.goals is not None:
+            checks.append(("goals", np.asarray(e.goals), (t, self.num_tasks)))
+        for name, array, shape in checks:
             if tuple(array.shape) != shape:
                 raise ValueError(f"episode {name} has shape {array.shape}, expected {shape}")
 
@@ -316,6 +338,7 @@ class ReplayBuffer:
             rows.arrays["feasible"][r] = e.feasible
             rows.arrays["episode"][r] = self.num_episodes + i
             rows.arrays["task"][r] = e.task
+            rows.arrays["goals"][r] = -1.0 if e.goals is None else e.goals
             rows.end += t
         self.num_episodes += len(episodes)
         self._evict()
@@ -364,6 +387,7 @@ class ReplayBuffer:
             feasible=self.feasible[idx],
             mask=inside.astype(np.float32),
             task=self.task[start],
+            goals=self.goals[idx] if self.num_tasks else None,
         )
 
     # --------------------------------------------------------------- checkpoint
@@ -381,7 +405,8 @@ class ReplayBuffer:
         Also reads the flat layout of older checkpoints (``obs``, one row per attempt, in
         place of ``frames`` and ``frame_index``): repeated observations of consecutive rows
         of an episode are merged into one frame, as :meth:`add` does. Arrays saved before
-        ``task`` existed load with task -1 (unknown) on every row. The obs keep their saved
+        ``task`` existed load with task -1 (unknown) on every row, and without ``goals`` with
+        every goal label -1 (unknown). The obs keep their saved
         dtype if it is uint8 (else become float32; buffers saved before uint8 storage hold
         float32), unless ``obs_dtype`` was given, in which case they are converted to it
         (float32 to uint8 only if the values are whole 0..255).
@@ -389,6 +414,8 @@ class ReplayBuffer:
         n = len(arrays["skills"])
         if "task" not in arrays:
             arrays = {**arrays, "task": np.full(n, -1, dtype=np.int64)}
+        if "goals" not in arrays:
+            arrays = {**arrays, "goals": np.full((n, self.num_tasks), -1.0, dtype=np.float32)}
         flat = "frames" not in arrays
         obs_name = "obs" if flat else "frames"
         obs = np.asarray(arrays[obs_name])
@@ -398,6 +425,7 @@ class ReplayBuffer:
             "feasible": (n,),
             "episode": (n,),
             "task": (n,),
+            "goals": (n, self.num_tasks),
         }
         if flat:
             expected["obs"] = (n, *self.obs_shape)

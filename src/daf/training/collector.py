@@ -21,6 +21,16 @@ completion near 1). With ``"all"`` every episode ends with one labelled attempt 
 goal skill of the library at the final observation (the own goal first after a success),
 each labelled by ``env.is_feasible``; in a failed episode these are all the goal steps.
 
+Goal labels of every step (``goal_labels="every-step"``, beyond the paper). "all" labels
+goal skills only in final states, but the planner evaluates f_A of goal skills at every
+imagined position of a plan, in states no label ever described: a tool-use stack model
+scored ``[grasp(tool), on_target(cube2)]`` up to 0.99 with blue still in its pipe
+(``scripts/probe_blue_after_red.py``). With "every-step" each row also records, as side
+labels, whether the goal skill of every library task is afforded at the row's observation
+(``env.goal_reached``: a goal skill is a no-op, so asking costs no env step and changes
+nothing), and the goal steps of "all" are recorded as well. These labels ride on the rows
+that are there anyway: no row is added, no window lengthened.
+
 Rejected proposals. A policy may return, under ``"rejected"``, actions it checked with
 ``env.is_feasible`` and found infeasible (see :class:`~daf.planning.explore.FeasibleWalk`);
 they are recorded as infeasible attempts at the current observation, before the executed
@@ -111,26 +121,28 @@ class SerialCollector:
         success, done = False, False
         while not done:
             action = dict(policy(obs))
+            goals = self._goal_labels_now()  # of the state before the step, as the obs
             for probe in action.pop("rejected", ()):
-                rows.add(obs_array(obs), probe, 0.0)
+                rows.add(obs_array(obs), probe, 0.0, goals)
             follow_up = action.pop("then", None)
             before = obs_array(obs)  # taken before the step: an env may reuse its arrays
             obs, _, terminated, truncated, info = env.step(action)
-            rows.add(before, action, float(info["feasible"]))
+            rows.add(before, action, float(info["feasible"]), goals)
             success = bool(info["success"])
             done = terminated or truncated
             if follow_up is not None and self.probe_follow_ups and not done:
                 self.follow_ups += 1
                 if not env.is_feasible(follow_up):
                     self.refuted += 1
-                    rows.add(obs_array(obs), follow_up, 0.0)
+                    rows.add(obs_array(obs), follow_up, 0.0, self._goal_labels_now())
         env_steps = env.steps
         if self.record_goal_step:
             rng, mask = np.random.default_rng(seed), lib.param_mask()
+            goals = self._goal_labels_now()
             for goal in self._goal_steps(success):
                 theta = (rng.uniform(-1.0, 1.0, lib.max_params) * mask[goal]).astype(np.float32)
                 step = {"skill": goal, "params": theta}
-                rows.add(obs_array(obs), step, float(env.is_feasible(step)))
+                rows.add(obs_array(obs), step, float(env.is_feasible(step)), goals)
         return Episode(
             obs=_stack_obs(rows.obs),
             skills=np.asarray(rows.skills, dtype=np.int64),
@@ -139,14 +151,28 @@ class SerialCollector:
             task=lib.task_index(env.task),
             success=success,
             env_steps=env_steps,
+            goals=np.asarray(rows.goals, dtype=np.float32) if self.every_step else None,
         )
+
+    @property
+    def every_step(self) -> bool:
+        """Whether rows carry the goal labels of every task (``goal_labels="every-step"``)."""
+        return self.goal_labels == "every-step"
+
+    def _goal_labels_now(self) -> np.ndarray | None:
+        """``(G,)`` whether each library task's goal holds in the current state (None
+        unless ``goal_labels="every-step"``)."""
+        if not self.every_step:
+            return None
+        env = self.env
+        return np.array([env.goal_reached(t) for t in env.library.tasks], dtype=np.float32)
 
     def _goal_steps(self, success: bool) -> list[int]:
         """Goal skills attempted after the episode: the own one after a success, and with
         ``goal_labels="all"`` every other goal skill of the library too."""
         lib = self.env.library
         own = [lib.goal_skill(self.env.task)] if success else []
-        if self.goal_labels == "own":
+        if self.goal_labels == "own":  # "every-step" records the goal steps of "all"
             return own
         others = sorted({lib.goal_skill(t) for t in lib.tasks} - set(own))
         return own + others
@@ -160,13 +186,17 @@ class _Rows:
     skills: list[int] = field(default_factory=list)
     params: list[np.ndarray] = field(default_factory=list)
     feasible: list[float] = field(default_factory=list)
+    goals: list[np.ndarray | None] = field(default_factory=list)
 
-    def add(self, obs: np.ndarray, step: Mapping[str, Any], feasible: float) -> None:
-        """Record the attempt of ``step`` (skill and params) at ``obs`` with label a_t."""
+    def add(self, obs: np.ndarray, step: Mapping[str, Any], feasible: float,
+            goals: np.ndarray | None = None) -> None:
+        """Record the attempt of ``step`` (skill and params) at ``obs`` with label a_t (and
+        the goal labels of every task at ``obs``, if kept)."""
         self.obs.append(obs)
         self.skills.append(int(step["skill"]))
         self.params.append(np.asarray(step["params"], dtype=np.float32))
         self.feasible.append(feasible)
+        self.goals.append(goals)
 
 
 def _stack_obs(rows: list[np.ndarray]) -> np.ndarray:

@@ -16,7 +16,7 @@ from daf.models.config import ModelConfig
 from daf.models.errors import ModelConfigError
 from daf.planning.config import PlannerConfig, PlannerConfigError
 
-GOAL_LABELS = ("own", "all")
+GOAL_LABELS = ("own", "all", "every-step")
 
 
 class ConfigError(ValueError):
@@ -107,7 +107,10 @@ class LoopConfig:
     """Goal skills labelled at the end of each training episode: "own" (the episode's goal
     after a success, the goal step) or "all" (beyond the paper: every goal skill of the
     library, after every episode, each labelled by the env's feasibility checker, so f_A
-    learns that one task's goal state is not another's; DAF only)."""
+    learns that one task's goal state is not another's; DAF only) or "every-step" (beyond
+    the paper: "all", and every row also carries whether each task's goal skill is afforded
+    at its observation, so f_A is trained on goal skills at every rollout position; DAF
+    only, see ``daf.training.collector``)."""
     eval_every: int = 100
     """E: evaluate every E collected episodes (0: only at the end)."""
     eval_episodes: int = 20

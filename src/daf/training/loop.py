@@ -110,8 +110,9 @@ class Trainer:
             torch.manual_seed(cfg.seed)
             self.model = DAFModel(self.library, self.obs_shape, cfg.model)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.optim.lr)
-        self.buffer = ReplayBuffer(self.obs_shape, self.library.max_params,
-                                   cfg.loop.buffer_capacity)
+        self.buffer = ReplayBuffer(
+            self.obs_shape, self.library.max_params, cfg.loop.buffer_capacity,
+            num_tasks=len(self.library.tasks) if cfg.loop.goal_labels == "every-step" else 0)
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
         self.collector = collector or SerialCollector(
@@ -228,7 +229,8 @@ class Trainer:
             batch = TensorBatch(
                 obs=tensor(b.obs), skills=tensor(b.skills), params=tensor(b.params),
                 feasible=tensor(b.feasible), mask=tensor(b.mask), task=tensor(b.task),
-                window_obs=None if b.window_obs is None else tensor(b.window_obs))
+                window_obs=None if b.window_obs is None else tensor(b.window_obs),
+                goals=None if b.goals is None else tensor(b.goals))
             total, parts = self._loss(batch)
             self.optimizer.zero_grad(set_to_none=True)
             total.backward()  # type: ignore[no-untyped-call]
@@ -250,13 +252,15 @@ class Trainer:
                              "reward_elsewhere": r.reward_elsewhere}
         o = self.cfg.optim
         t = overshooting_loss(self.model, batch, w, o.consistency_weight,
-                              o.reconstruction_weight)
+                              o.reconstruction_weight, goal_skills=self.model.goal_skills)
         logged = {"loss": t.total, "loss_affordance": t.affordance,
                   "loss_proposal": t.proposal, "affordance_accuracy": t.accuracy}
         if t.consistency is not None:  # a column only for runs that use it
             logged["loss_consistency"] = t.consistency
         if t.reconstruction is not None:
             logged["loss_reconstruction"] = t.reconstruction
+        if t.goal_labels is not None:
+            logged["loss_goal_labels"] = t.goal_labels
         return t.total, logged
 
     def evaluate(self) -> EvalResult:

@@ -30,6 +30,14 @@ what is held, and the tool's height, differ between a grasp that holds and one t
 so f_trans is told at once which it was. The error is taken on the raw state entries, so
 entries on large scales (bead counts of the Kitchen features) weigh more than positions.
 
+Goal labels of every step (beyond the paper; ``loop.goal_labels="every-step"``). Where the
+windows carry, per step, whether each task's goal skill was afforded at that step's
+observation (``batch.goals``, -1 where unknown), f_A of every task's goal skill is also
+trained with BCE at every latent of the rollout, z_1 and the imagined z_2..z_H, against those
+labels, averaged over the valid, known entries and added with weight 1. The planner asks
+f_A about goal skills at every imagined position of a plan; without these labels it is only
+told about them in the final states of episodes.
+
 Proposal targets. f_pi is fitted only to skills that were feasible where they were
 attempted (a_t = 1, including the recorded goal step), so it learns the distribution of
 afforded skill choices given z, as the paper's "feasible discrete skill choices".
@@ -81,6 +89,9 @@ class TensorBatch:
     task: torch.Tensor | None = None  # (B,) long; needed by the GC-PlaNet reward loss only
     window_obs: torch.Tensor | None = None
     """``(B, H, *obs)``; needed by the consistency and reconstruction terms only."""
+    goals: torch.Tensor | None = None
+    """``(B, H, G)`` goal labels of every task at every step (-1: unknown); the goal-label
+    term only."""
 
 
 @dataclass(frozen=True)
@@ -96,6 +107,8 @@ class LossTerms:
     """The latent consistency term (None where its weight is 0)."""
     reconstruction: torch.Tensor | None = None
     """The observation reconstruction term (None where its weight is 0)."""
+    goal_labels: torch.Tensor | None = None
+    """The goal-label term (None where the batch carries no goal labels)."""
 
 
 def rollout_latents(model: LatentModel, batch: TensorBatch) -> torch.Tensor:
@@ -141,13 +154,35 @@ def reconstruction_loss(
     return (per_step * batch.mask).sum() / batch.mask.sum().clamp(min=1.0)
 
 
+def goal_label_loss(
+    model: LatentModel, z: torch.Tensor, batch: TensorBatch, goal_skills: torch.Tensor
+) -> torch.Tensor:
+    """BCE of f_A of each task's goal skill ``goal_skills`` ``(G,)`` at every latent z_h
+    against ``batch.goals`` ``(B, H, G)``, over valid steps and known (>= 0) labels. Goal
+    skills take no parameters that matter: they are given the box centre (theta = 0)."""
+    if batch.goals is None:
+        raise ValueError("the goal-label term needs the goal labels of every step (goals)")
+    b, h, d = z.shape
+    g = int(goal_skills.shape[0])
+    flat_z = z.reshape(b * h, 1, d).expand(b * h, g, d).reshape(b * h * g, d)
+    skills = goal_skills.to(batch.skills.device).repeat(b * h)  # (B * H * G,)
+    params = torch.zeros(b * h * g, batch.params.shape[-1], dtype=z.dtype, device=z.device)
+    logits = model.affordance_logits(flat_z, skills, params).reshape(b, h, g)
+    labels = batch.goals.to(z.dtype)
+    valid = batch.mask[..., None] * (labels >= 0).to(z.dtype)  # (B, H, G)
+    bce = F.binary_cross_entropy_with_logits(logits, labels.clamp(min=0.0), reduction="none")
+    return (bce * valid).sum() / valid.sum().clamp(min=1.0)
+
+
 def overshooting_loss(
     model: LatentModel, batch: TensorBatch, proposal_weight: float = 1.0,
     consistency_weight: float = 0.0, reconstruction_weight: float = 0.0,
+    goal_skills: torch.Tensor | None = None,
 ) -> LossTerms:
     """BCE on affordances at every step plus ``proposal_weight`` times the f_pi NLL (plus
-    ``consistency_weight`` times :func:`consistency_loss` and ``reconstruction_weight`` times
-    :func:`reconstruction_loss`, both beyond the paper)."""
+    ``consistency_weight`` times :func:`consistency_loss`, ``reconstruction_weight`` times
+    :func:`reconstruction_loss` and, where the batch has goal labels and ``goal_skills``
+    names each task's goal skill, :func:`goal_label_loss`, all beyond the paper)."""
     z = rollout_latents(model, batch)  # (B, H, D)
     b, h, d = z.shape
     flat_z = z.reshape(b * h, d)
@@ -173,6 +208,10 @@ def overshooting_loss(
     if reconstruction_weight > 0:
         reconstruction = reconstruction_loss(cast(ObservationModel, model), z, batch)
         total = total + reconstruction_weight * reconstruction
+    goal_term = None
+    if batch.goals is not None and goal_skills is not None:
+        goal_term = goal_label_loss(model, z, batch, goal_skills)
+        total = total + goal_term
     return LossTerms(
         total=total,
         affordance=affordance,
@@ -180,6 +219,7 @@ def overshooting_loss(
         accuracy=accuracy,
         consistency=consistency,
         reconstruction=reconstruction,
+        goal_labels=goal_term,
     )
 
 

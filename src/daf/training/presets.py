@@ -112,6 +112,13 @@ def _decoder(cfg: RunConfig) -> RunConfig:
                    optim=replace(cfg.optim, reconstruction_weight=1.0))
 
 
+def _step_goals(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: the run with the goal labels of every step (whether each task's goal
+    holds, recorded on every row), so f_A learns goal skills at every rollout position, where
+    the planner asks about them, not only in final states."""
+    return replace(cfg, loop=replace(cfg.loop, goal_labels="every-step"))
+
+
 def _gc_planet(cfg: RunConfig) -> RunConfig:
     """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H (and
     its sparse reward from the goal step: it learns no affordances to label)."""
@@ -156,6 +163,8 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-decoder": _decoder(_TOOL_USE),
     "stack-rnn-decoder": _decoder(_STACK),
     "stack-mlp-decoder": _decoder(_mlp(_STACK)),
+    "stack-rnn-decoder-goals": _step_goals(_decoder(_STACK)),
+    "stack-mlp-decoder-goals": _step_goals(_decoder(_mlp(_STACK))),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
