@@ -333,3 +333,39 @@ def test_load_rejects_a_frame_index_that_skips_frames() -> None:
         other.load_arrays({**arrays, "frame_index": np.array([0, 2, 2, 3])})
     with pytest.raises(ValueError, match="'frames' has shape"):
         other.load_arrays({**arrays, "frames": np.zeros((4, 2), np.float32)})
+
+
+def _with_goals(ep: Episode, g: int = 2) -> Episode:
+    t = np.arange(len(ep))
+    goals = np.stack([(t + 100 * int(ep.skills[0] // 100) + k) % 2 for k in range(g)], axis=1)
+    return replace(ep, goals=goals.astype(np.float32))
+
+
+def test_goal_labels_are_sampled_with_their_rows() -> None:
+    buf = ReplayBuffer((3,), 2, capacity=1000, num_tasks=2)
+    buf.add([_with_goals(_episode(0, 5)), _episode(1, 3), _with_goals(_episode(2, 4))])
+    assert buf.goals.shape == (12, 2)
+    np.testing.assert_array_equal(buf.goals[5:8], -1.0)  # recorded without: unknown
+    batch = buf.sample(64, 3, np.random.default_rng(0))
+    assert batch.goals is not None and batch.goals.shape == (64, 3, 2)
+    for b in range(64):
+        for h in range(3):
+            if batch.mask[b, h]:
+                ep, t = divmod(int(batch.skills[b, h]), 100)
+                expected = [-1, -1] if ep == 1 else [(t + 100 * ep + k) % 2 for k in range(2)]
+                np.testing.assert_array_equal(batch.goals[b, h], expected)
+    # round trip, and arrays saved before goal labels existed load as unknown
+    other = ReplayBuffer((3,), 2, capacity=1000, num_tasks=2)
+    other.load_arrays(buf.state_arrays())
+    np.testing.assert_array_equal(other.goals, buf.goals)
+    old = {k: v for k, v in buf.state_arrays().items() if k != "goals"}
+    other.load_arrays(old)
+    np.testing.assert_array_equal(other.goals, -1.0)
+    # a buffer without goal labels samples none; a label array of the wrong width is refused
+    plain = ReplayBuffer((3,), 2, capacity=100)
+    plain.add([_episode(0, 3)])
+    assert plain.sample(4, 2, np.random.default_rng(0)).goals is None
+    with pytest.raises(ValueError, match=r"episode goals has shape \(3, 2\), expected \(3, 0\)"):
+        plain.add([_with_goals(_episode(1, 3))])
+    with pytest.raises(ValueError, match="buffer array 'goals' has shape"):
+        plain.load_arrays(buf.state_arrays())

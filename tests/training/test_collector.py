@@ -141,3 +141,42 @@ def test_without_probes_a_follow_up_is_dropped() -> None:
     (ep,) = collector.collect(FollowUpOracle(env), [5])
     np.testing.assert_array_equal(ep.skills, [0, 1, 2, env.library.goal_skill("chain")])
     assert (collector.follow_ups, collector.refuted) == (0, 0)
+
+
+def test_every_step_goal_labels_say_which_goals_hold_at_each_rows_observation() -> None:
+    env = daf.make("synthetic", num_locks=3)
+    assert isinstance(env, LockChainEnv)
+    collector = SerialCollector(env, goal_labels="every-step", probe_follow_ups=True)
+    (ep,) = collector.collect(FollowUpOracle(env), [5])
+    assert ep.goals is not None and ep.goals.shape == (len(ep), 1)
+    # one label per row, taken at the row's observation: the chain is open only in the
+    # final state (the goal step's row), not at the refuted follow-up's row
+    np.testing.assert_array_equal(ep.goals[:, 0], ep.obs[:, :3].min(axis=1))
+    np.testing.assert_array_equal(ep.goals[:, 0], [0, 0, 0, 0, 1])
+    walk = RandomSkillPolicy(env.library, np.random.default_rng(0))
+    for failed in collector.collect(walk, [1, 2]):
+        assert failed.goals is not None
+        np.testing.assert_array_equal(failed.goals[:, 0], failed.obs[:, :3].min(axis=1))
+    # other settings keep no goal labels
+    assert SerialCollector(env, goal_labels="all").collect(walk, [1])[0].goals is None
+
+
+def test_every_step_goal_labels_of_a_task_mixture() -> None:
+    env = daf.make("tool-use", task="red")
+    lib = env.library
+    collector = SerialCollector(env, goal_labels="every-step")
+    (ep,) = collector.collect(OraclePolicy(env, "red"), [3], task="red")
+    (plain,) = SerialCollector(env, goal_labels="all").collect(OraclePolicy(env, "red"), [3],
+                                                               task="red")
+    # the rows are those of "all"; each now says which of red, blue and stack holds
+    np.testing.assert_array_equal(ep.skills, plain.skills)
+    assert ep.goals is not None and ep.goals.shape == (len(ep), len(lib.tasks))
+    red, blue, stack = (lib.tasks.index(t) for t in ("red", "blue", "stack"))
+    np.testing.assert_array_equal(ep.goals[:, red], [0] * ep.env_steps + [1, 1, 1])
+    assert not ep.goals[:, [blue, stack]].any()
+    # where a goal skill was attempted, its label and the goal label of its task agree
+    for t in range(ep.env_steps, len(ep)):
+        task = next(k for k, name in enumerate(lib.tasks)
+                    if lib.goal_skill(name) == ep.skills[t])
+        assert ep.goals[t, task] == ep.feasible[t]
+    env.close()

@@ -178,3 +178,20 @@ def test_follow_up_probes_are_logged_and_add_refuted_steps(tmp_path: Path) -> No
     plain = tmp_path / "plain"
     train(replace(cfg, loop=replace(cfg.loop, total_episodes=100 + 5)), plain)
     assert "follow_ups" not in read_csv(plain / "train.csv")[0]
+
+
+def test_every_step_goal_labels_reach_the_buffer_and_the_loss(tmp_path: Path) -> None:
+    cfg = tiny()
+    labelled = replace(cfg, loop=replace(cfg.loop, goal_labels="every-step"))
+    train(labelled, tmp_path / "goals", stop_after=14)
+    ckpt = load_checkpoint(tmp_path / "goals" / "checkpoints" / "latest.pt")
+    goals = ckpt.buffer["goals"]
+    assert goals.shape == (len(ckpt.buffer["skills"]), 1) and set(goals.ravel()) <= {0.0, 1.0}
+    resume(tmp_path / "goals")  # the labels survive the checkpoint and the run goes on
+    rows = read_csv(tmp_path / "goals" / "train.csv")
+    assert [int(r["episodes"]) for r in rows] == [14, 18, 22, 26, 30]
+    assert all(float(r["loss_goal_labels"]) > 0 for r in rows)
+    train(cfg, tmp_path / "plain")
+    assert "loss_goal_labels" not in read_csv(tmp_path / "plain" / "train.csv")[0]
+    plain = load_checkpoint(tmp_path / "plain" / "checkpoints" / "latest.pt")
+    assert plain.buffer["goals"].shape == (len(plain.buffer["skills"]), 0)

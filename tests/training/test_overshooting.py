@@ -1,16 +1,26 @@
 from __future__ import annotations
 
 import copy
+from collections.abc import Mapping
+from dataclasses import replace
+from typing import Any
 
 import numpy as np
+import pytest
 import torch
 
 import daf
+from daf.envs.synthetic import LockChainEnv
 from daf.models import DAFModel, ModelConfig
 from daf.planning import RandomSkillPolicy
 from daf.training.buffer import ReplayBuffer
 from daf.training.collector import SerialCollector
-from daf.training.overshooting import TensorBatch, overshooting_loss, rollout_latents
+from daf.training.overshooting import (
+    TensorBatch,
+    goal_label_loss,
+    overshooting_loss,
+    rollout_latents,
+)
 
 
 def _setup(batch_size: int = 64, horizon: int = 5, window_obs: bool = False,
@@ -32,7 +42,7 @@ def _setup(batch_size: int = 64, horizon: int = 5, window_obs: bool = False,
     return model, batch, buf
 
 
-def _fit(model: DAFModel, batch: TensorBatch, steps: int, **weights: float) -> DAFModel:
+def _fit(model: DAFModel, batch: TensorBatch, steps: int, **weights: Any) -> DAFModel:
     """A copy of ``model`` after ``steps`` Adam updates on ``batch`` (``weights``: the extra
     terms of :func:`overshooting_loss`)."""
     m = copy.deepcopy(model)
@@ -166,3 +176,73 @@ def test_reconstruction_term_teaches_the_dynamics_the_observed_state() -> None:
     assert imagined_error(trained) < 0.2 * start
     assert imagined_error(trained) < 0.2 * imagined_error(untrained)
     assert affordance < 0.5 * float(first.affordance)  # f_A still learns
+
+
+class _ChainOracle:
+    """Opens the next lock at its window centre (reads env internals; tests only)."""
+
+    def __init__(self, env: LockChainEnv) -> None:
+        self.env = env
+
+    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        k = int(np.sum(obs["state"][: self.env.num_locks]))
+        return self.env.library.action(f"open(lock_{k})", [self.env.window_centres()[k]])
+
+
+def _goal_batch() -> tuple[DAFModel, TensorBatch, torch.Tensor]:
+    """Windows with the goal labels of every step: oracle and random lock-chain episodes."""
+    env = daf.make("synthetic", num_locks=2)
+    assert isinstance(env, LockChainEnv)
+    collector = SerialCollector(env, goal_labels="every-step")
+    episodes = collector.collect(_ChainOracle(env), list(range(15)))
+    episodes += collector.collect(RandomSkillPolicy(env.library, np.random.default_rng(0)),
+                                  list(range(15, 30)))
+    shape = tuple(env.observation_space["state"].shape)
+    buf = ReplayBuffer(shape, env.library.max_params, capacity=10_000, num_tasks=1)
+    buf.add(episodes)
+    b = buf.sample(128, 4, np.random.default_rng(0))
+    assert b.goals is not None
+    torch.manual_seed(0)
+    model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32))
+    t = torch.from_numpy
+    batch = TensorBatch(obs=t(b.obs), skills=t(b.skills), params=t(b.params),
+                        feasible=t(b.feasible), mask=t(b.mask), task=t(b.task),
+                        goals=t(b.goals))
+    return model, batch, model.goal_skills
+
+
+def test_goal_label_term_trains_goal_skills_at_every_rollout_position() -> None:
+    model, batch, goals = _goal_batch()
+    assert batch.goals is not None
+    off = overshooting_loss(model, batch)
+    assert off.goal_labels is None  # no goal skills named: no term
+    first = overshooting_loss(model, batch, goal_skills=goals)
+    assert first.goal_labels is not None and float(first.goal_labels) > 0
+    torch.testing.assert_close(first.total, off.total + first.goal_labels)
+    # unknown labels and steps outside the window's episode do not count ...
+    hidden = torch.where(batch.mask[..., None] > 0, batch.goals, 1 - batch.goals)
+    unknown = batch.goals.clone()
+    unknown[0, 0, 0] = -1.0
+    for goals_array, same in ((hidden, True), (unknown, False), (1 - batch.goals, False)):
+        other = replace(batch, goals=goals_array)
+        value = float(goal_label_loss(model, rollout_latents(model, other), other, goals))
+        assert (value == pytest.approx(float(first.goal_labels))) == same
+    # ... and every label unknown gives a zero term
+    none = replace(batch, goals=torch.full_like(batch.goals, -1.0))
+    assert float(goal_label_loss(model, rollout_latents(model, none), none, goals)) == 0.0
+    positive = (batch.goals[:, 1:, 0] == 1) & (batch.mask[:, 1:] == 1)
+    assert int(positive.sum()) >= 5  # the chain is open at some imagined positions
+
+    def imagined_error(m: DAFModel) -> float:
+        """The goal-label BCE on the imagined steps h >= 2 alone."""
+        assert batch.goals is not None
+        with torch.no_grad():
+            later = replace(batch, goals=torch.cat(
+                [torch.full_like(batch.goals[:, :1], -1.0), batch.goals[:, 1:]], dim=1))
+            return float(goal_label_loss(m, rollout_latents(m, later), later, goals))
+
+    trained = _fit(model, batch, 80, goal_skills=goals)
+    untrained = _fit(model, batch, 80)
+    assert imagined_error(trained) < 0.5 * imagined_error(untrained)
+    assert imagined_error(trained) < 0.2
+    assert float(overshooting_loss(trained, batch).affordance) < 0.5 * float(off.affordance)
