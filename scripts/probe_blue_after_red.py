@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections import Counter
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from daf.agents.oracle import ToolUseOracle
@@ -49,6 +51,8 @@ def main() -> None:
     gen = torch.Generator().manual_seed(0)
     blue, stack = env.library.goal_skill("blue"), env.library.goal_skill("stack")
     started = poked = held = stacked = 0
+    first_steps: Counter[str] = Counter()
+    scores: list[float] = []
     start = time.perf_counter()
     for seed in range(args.episodes):
         obs, info = env.reset(seed=seed)
@@ -68,6 +72,8 @@ def main() -> None:
                 goal = stack if env.held == "cube2" else blue
                 plan = planner.plan(obs_array(obs), goal, gen)
                 action = {"skill": plan.skill, "params": plan.params}
+                first_steps[env.library.skills[plan.skill].name] += 1
+                scores.append(plan.score)
                 if args.show:
                     names = ",".join(env.library.skills[k].name for k in plan.skills)
                     print(f"  episode {seed}: {env.library.skills[plan.skill].name} "
@@ -82,6 +88,10 @@ def main() -> None:
         stacked += bool(info["success"])
     print(f"{args.model}: {started} episodes from red on target: cube2 poked out {poked}, "
           f"held {held}, stacked {stacked} ({time.perf_counter() - start:.0f} s)")
+    if scores:
+        steps = ", ".join(f"{name} {n}" for name, n in first_steps.most_common())
+        print(f"  steps taken ({len(scores)}): {steps}; predicted completion of the chosen "
+              f"plans: median {np.median(scores):.2f}, max {max(scores):.2f}")
     env.close()
 
 
