@@ -44,6 +44,13 @@ def test_a_shared_first_state_gives_the_rows_of_the_expanded_one(dynamics: str) 
         z1 = model.latent(s1)
         torch.testing.assert_close(model.affordance_logits(z1, skill, params),
                                    model.affordance_logits(z1.expand(B, -1), skill, params))
+        # M latents against k M skills read as the latents repeated k times
+        z, two = torch.randn(B, 8), torch.cat([skill, skill.flip(0)])
+        both = torch.cat([params, -params])  # (2B, P)
+        torch.testing.assert_close(model.affordance_logits(z, two, both),
+                                   model.affordance_logits(torch.cat([z, z]), two, both))
+        with pytest.raises(ValueError, match="must be a multiple"):
+            model.affordance_logits(z[:3], skill, params)
 
 
 def test_skill_vector_is_one_hot_plus_masked_params() -> None:

@@ -17,14 +17,20 @@ class AffordanceHead(nn.Module):
         self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, 1, cfg.num_layers)
 
     def forward(self, z: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
-        """Logits ``(B,)`` for z ``(B, D)``, or one shared z ``(1, D)``, and skills u ``(B, .)``."""
-        if z.shape[0] == u.shape[0]:
+        """Logits ``(B,)`` for skills u ``(B, .)`` and z ``(B, D)``, or z ``(M, D)`` with
+        B = k M, read as z repeated k times (``torch.cat([z] * k)``): one shared z (M = 1)
+        against every plan, or each plan's z against its sampled skill and the goal skill
+        (k = 2). z's part of the first layer is then computed once per row of z."""
+        m, b = z.shape[0], u.shape[0]
+        if m == b:
             return self.net(torch.cat([z, u], dim=-1)).squeeze(-1)  # (B,)
-        # shared z: its part of the first layer is computed once
+        if b % m:
+            raise ValueError(f"f_A got {m} rows of z for {b} skills; B must be a multiple of M")
         first, d = self.net[0], z.shape[-1]
         assert isinstance(first, nn.Linear)
-        x = nn.functional.linear(u, first.weight[:, d:]) + nn.functional.linear(
-            z, first.weight[:, :d], first.bias)  # (B, hidden)
+        zpart = nn.functional.linear(z, first.weight[:, :d], first.bias)  # (M, hidden)
+        upart = nn.functional.linear(u, first.weight[:, d:])  # (B, hidden)
+        x = (upart.view(b // m, m, -1) + zpart).view(b, -1)
         return self.net[1:](x).squeeze(-1)  # type: ignore[no-any-return]
 
 

@@ -85,8 +85,10 @@ class DAFModel(nn.Module):
 
     shares_first_state = True
     """``transition`` and ``affordance_logits`` accept one shared state or latent row
-    against B skills (what every plan of a decision starts from) and compute its share once;
-    the planner uses this where a model sets it (a :class:`LatentModel` need not)."""
+    against B skills (what every plan of a decision starts from) and compute its share once,
+    and ``affordance_logits`` also takes M latents against k M skills (z repeated k times:
+    the planner scores each plan's sampled skill and the goal skill at one z); the planner
+    uses this where a model sets it (a :class:`LatentModel` need not)."""
 
     def __init__(
         self, library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig

@@ -208,9 +208,12 @@ class ShootingPlanner(SkillSampler):
         """One plan position for all N plans: (next state, log prod a_{<=i}, log C(., i))."""
         n = pi.shape[0]
         with self._arithmetic():
-            # f_A for the sampled skill and the forced goal skill in one batched call.
+            # f_A for the sampled skill and the forced goal skill in one batched call; a
+            # model that shares first states reads z once for both (and a shared z_1 as
+            # one row), others get z twice
+            shared = z.shape[0] != n or getattr(self.model, "shares_first_state", False)
             logits = self.model.affordance_logits(
-                z if z.shape[0] != n else torch.cat([z, z]),  # a shared z_1 stays one row
+                z if shared else torch.cat([z, z]),
                 torch.cat([pi, goal_skill]),
                 torch.cat([theta, goal_theta]),
             ).float()  # (2N,)
