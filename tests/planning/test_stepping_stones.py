@@ -71,9 +71,10 @@ def test_unplannable_task_plans_to_reachable_goals_first_then_its_own() -> None:
     stones(_obs("stack"))
     stones(_obs("stack"))
     assert planner.asked == ["red", "red"]  # red's goal does not hold yet
+    assert stones.last_confidence == 0.9  # of the plan it chose: red's (for unsure steps)
     world.holds.add("red")
     stones(_obs("stack"))
-    assert planner.asked[-1] == "stack"
+    assert planner.asked[-1] == "stack" and stones.last_confidence == 0.01
     world.holds.discard("red")  # a reached stone is not revisited
     stones(_obs("stack"))
     assert planner.asked[-1] == "stack"
@@ -167,10 +168,45 @@ def test_the_collector_starts_every_episode_of_a_wrapped_policy() -> None:
 
 
 @pytest.mark.parametrize("field, value", [("chain_prob", 1.5), ("chain_below", -0.1),
-                                          ("chain_prob", True), ("lead_prob", 2.0)])
+                                          ("chain_prob", True), ("lead_prob", 2.0),
+                                          ("unsure_below", -0.5), ("unsure_epsilon", 1.1)])
 def test_chain_fields_outside_the_unit_interval_are_rejected(field: str, value: Any) -> None:
     from dataclasses import replace
 
     cfg = RunConfig(loop=replace(LoopConfig(), **{field: value}))
     with pytest.raises(ConfigError, match=f"loop.{field} must be in"):
         validate(cfg)
+
+
+class Unsure:
+    """A policy whose every plan is predicted to complete with ``confidence``."""
+
+    def __init__(self, confidence: float, skill: int) -> None:
+        self.last_confidence, self.skill = confidence, skill
+
+    def __call__(self, obs: dict[str, Any]) -> dict[str, Any]:
+        return {"skill": self.skill, "params": np.zeros(1, np.float32)}
+
+
+@pytest.mark.parametrize("confidence, explored", [(0.05, True), (0.5, False)])
+def test_unsure_steps_go_to_the_explorer(confidence: float, explored: bool) -> None:
+    policy = EpsilonExplore(Unsure(confidence, 0), Unsure(1.0, 1), 0.0,
+                            np.random.default_rng(0), unsure_below=0.1, unsure_epsilon=1.0)
+    skills = [policy({"task": 0})["skill"] for _ in range(20)]
+    assert skills == [1 if explored else 0] * 20
+    assert policy.unsure_steps == (20 if explored else 0)
+    # with probability unsure_epsilon: about half of the unsure steps at 0.5
+    half = EpsilonExplore(Unsure(0.05, 0), Unsure(1.0, 1), 0.0, np.random.default_rng(0),
+                          unsure_below=0.1, unsure_epsilon=0.5)
+    n = sum(half({"task": 0})["skill"] for _ in range(400))
+    assert 150 < n < 250 and half.unsure_steps == n
+
+
+def test_without_unsure_exploration_the_draws_are_plain_epsilon() -> None:
+    def skills(**unsure: float) -> list[int]:
+        policy = EpsilonExplore(Unsure(0.0, 0), Unsure(1.0, 1), 0.3,
+                                np.random.default_rng(5), **unsure)
+        return [policy({"task": 0})["skill"] for _ in range(50)]
+
+    assert skills() == skills(unsure_below=0.0, unsure_epsilon=0.9)
+    assert skills() != skills(unsure_below=0.1, unsure_epsilon=0.9)

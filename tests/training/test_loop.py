@@ -195,3 +195,14 @@ def test_every_step_goal_labels_reach_the_buffer_and_the_loss(tmp_path: Path) ->
     assert "loss_goal_labels" not in read_csv(tmp_path / "plain" / "train.csv")[0]
     plain = load_checkpoint(tmp_path / "plain" / "checkpoints" / "latest.pt")
     assert plain.buffer["goals"].shape == (len(plain.buffer["skills"]), 0)
+
+
+def test_unsure_steps_are_explored_and_logged(tmp_path: Path) -> None:
+    cfg = tiny()
+    # every plan of an untrained model is unsure: about half the planned steps explore
+    unsure = replace(cfg, loop=replace(cfg.loop, unsure_below=1.0, unsure_epsilon=0.5))
+    train(unsure, tmp_path / "unsure")
+    steps = [int(r["unsure_steps"]) for r in read_csv(tmp_path / "unsure" / "train.csv")]
+    assert sum(steps) > 0
+    train(cfg, tmp_path / "plain")
+    assert "unsure_steps" not in read_csv(tmp_path / "plain" / "train.csv")[0]

@@ -102,6 +102,9 @@ def test_goal_labels_are_checked_and_gc_planet_keeps_its_goal_step() -> None:
     for dyn in ("rnn", "mlp"):
         goals, base = preset(f"stack-{dyn}-decoder-goals"), preset(f"stack-{dyn}-decoder")
         assert goals == replace(base, loop=replace(base.loop, goal_labels="every-step"))
+    goals = preset("stack-rnn-decoder-goals")
+    assert preset("stack-rnn-decoder-goals-unsure") == replace(
+        goals, loop=replace(goals.loop, unsure_below=0.1, unsure_epsilon=0.5))
     # the first-measured presets reproduce the committed v1 runs
     assert preset("tool-use-rnn").loop.goal_labels == "all"
     v1 = preset("stack-rnn-v1").loop

@@ -77,10 +77,11 @@ EXPERIMENTS: dict[str, Experiment] = {
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder (beyond the paper)"),
     "stack-goals": Experiment(
-        "stack-goals", {"daf": "stack-rnn-decoder-goals", "daf-no-rnn": "stack-mlp-decoder-goals"},
+        "stack-goals", {"daf": "stack-rnn-decoder-goals", "daf-no-rnn": "stack-mlp-decoder-goals",
+                        "daf-unsure": "stack-rnn-decoder-goals-unsure"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
-                    "every step (beyond the paper)"),
+                    "every step (beyond the paper; daf-unsure adds unsure exploration)"),
     "tool-use-v1": Experiment(
         "tool-use-v1", {"daf": "tool-use-rnn-v1", "daf-no-rnn": "tool-use-mlp-v1",
                         "gc-planet": "tool-use-gcplanet"},

@@ -158,6 +158,8 @@ class SteppingStones:
         """Episodes chained because their own task was not plannable yet."""
         self.led_episodes = 0
         """Episodes chained although their own task was plannable (``lead_prob``)."""
+        self.last_confidence = 1.0
+        """Predicted completion of the last plan chosen (for unsure exploration)."""
 
     def _goal_holds(self, task: str) -> bool:
         goal = self.library.goal_skill(task)
@@ -197,4 +199,5 @@ class SteppingStones:
             self.chain.pop(0)
         goal = self.library.goal_skill(self.chain[0])
         plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
+        self.last_confidence = plan.confidence
         return plan_action(plan, self.follow_up)

@@ -63,10 +63,13 @@ class PlannerPolicy:
         self.library = library
         self.generator = generator
         self.follow_up = follow_up
+        self.last_confidence = 1.0
+        """Predicted completion of the last plan chosen (:attr:`Plan.confidence`)."""
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         goal = self.library.goal_skill(self.library.tasks[int(obs["task"])])
         plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
+        self.last_confidence = plan.confidence
         return plan_action(plan, self.follow_up)
 
 
@@ -85,7 +88,15 @@ class RandomSkillPolicy:
 
 
 class EpsilonExplore:
-    """With probability epsilon per step ask ``explore`` instead of ``policy``."""
+    """With probability epsilon per step ask ``explore`` instead of ``policy``.
+
+    Unsure exploration (``unsure_below`` > 0, beyond the paper): otherwise, if the plan the
+    policy chose is predicted to reach the goal with probability below ``unsure_below``
+    (its ``last_confidence``, which :class:`PlannerPolicy` and
+    :class:`~daf.planning.explore.SteppingStones` keep), ``explore`` takes the step instead
+    with probability ``unsure_epsilon``. With ``unsure_below = 0`` the random draws are
+    exactly those of plain epsilon exploration.
+    """
 
     def __init__(
         self,
@@ -93,11 +104,17 @@ class EpsilonExplore:
         explore: Policy,
         epsilon: float,
         rng: np.random.Generator,
+        unsure_below: float = 0.0,
+        unsure_epsilon: float = 0.0,
     ) -> None:
         self.policy = policy
         self.explore = explore
         self.epsilon = epsilon
         self.rng = rng
+        self.unsure_below = unsure_below
+        self.unsure_epsilon = unsure_epsilon
+        self.unsure_steps = 0
+        """Steps handed to ``explore`` because the policy was unsure."""
 
     def begin_episode(self, obs: Mapping[str, Any]) -> None:
         begin_episode(self.policy, obs)
@@ -106,4 +123,10 @@ class EpsilonExplore:
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         if self.epsilon > 0.0 and self.rng.random() < self.epsilon:
             return self.explore(obs)
-        return self.policy(obs)
+        action = self.policy(obs)
+        if (self.unsure_below > 0.0
+                and getattr(self.policy, "last_confidence", 1.0) < self.unsure_below
+                and self.rng.random() < self.unsure_epsilon):
+            self.unsure_steps += 1
+            return self.explore(obs)
+        return action

@@ -74,6 +74,13 @@ class LoopConfig:
     """Stop after this many env episodes (seed episodes included)."""
     explore_epsilon: float = 0.1
     """Per-step probability of an exploratory step instead of the planner's choice."""
+    unsure_below: float = 0.0
+    """Unsure exploration (beyond the paper; 0 = off): a step whose chosen plan is predicted
+    to reach the goal with probability below this is, with probability ``unsure_epsilon``,
+    taken by the explorer instead, so states the model sees no way out of (blue still in its
+    pipe with red on the target) are explored where the planner's choice is arbitrary."""
+    unsure_epsilon: float = 0.5
+    """Probability of exploring at an unsure step (``unsure_below``)."""
     explorer: str = "affordance"
     """Exploratory step: "affordance" (a random skill, the parameters f_A likes best) or
     "feasible-walk" (random skills checked with the env's feasibility checker, the first
@@ -206,7 +213,7 @@ def validate(cfg: RunConfig) -> None:
     if cfg.loop.goal_labels not in GOAL_LABELS:
         raise ConfigError(f"loop.goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                           f"got {cfg.loop.goal_labels!r}")
-    for name in ("chain_prob", "chain_below", "lead_prob"):
+    for name in ("chain_prob", "chain_below", "lead_prob", "unsure_below", "unsure_epsilon"):
         value = getattr(cfg.loop, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
             raise ConfigError(f"loop.{name} must be in [0, 1], got {value!r}")

@@ -7,7 +7,10 @@ choice: a random skill with the parameters f_A likes best
 (:class:`~daf.planning.explore.AffordanceExplorer`) or a random feasible skill
 (:class:`~daf.planning.explore.FeasibleWalk`, ``loop.explorer``); seed episodes are uniformly
 random skills or feasible walks (``loop.seed_policy``). The planner itself also mixes
-``uniform_mix`` uniform mass into f_pi when sampling skills.
+``uniform_mix`` uniform mass into f_pi when sampling skills. With ``loop.unsure_below`` > 0
+(beyond the paper) a step whose chosen plan is predicted to complete with probability below
+it goes to the explorer with probability ``loop.unsure_epsilon``
+(:class:`~daf.planning.policy.EpsilonExplore`).
 Every E episodes the greedy planner is evaluated on fixed held-out seeds, per task.
 
 Method switch (``RunConfig.method``): "daf" fits the overshooting affordance objective and
@@ -124,6 +127,8 @@ class Trainer:
         """Episodes of the last collection that ran as stepping-stone chains."""
         self.led = 0
         """Episodes of the last collection chained behind other goals although plannable."""
+        self.unsure_steps = 0
+        """Steps of the last collection explored because the plan was unsure."""
         self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
 
@@ -193,8 +198,9 @@ class Trainer:
     def _collect(self, n: int, random_only: bool) -> list[Episode]:
         loop = self.cfg.loop
         policy: Policy
-        self.chained = self.led = 0
+        self.chained = self.led = self.unsure_steps = 0
         stones: SteppingStones | None = None
+        unsure: EpsilonExplore | None = None
         if random_only:
             policy = (self._walk() if loop.seed_policy == "feasible-walk"
                       else RandomSkillPolicy(self.library, self.rng))
@@ -209,10 +215,13 @@ class Trainer:
                     self.planner, self.library, self.tasks, self.collector.is_feasible,
                     self.planner_gen, self.rng, loop.chain_prob, loop.chain_below,
                     loop.lead_prob, follow_up=loop.probe_follow_ups)
-            policy = EpsilonExplore(act, explore, loop.explore_epsilon, self.rng)
+            policy = unsure = EpsilonExplore(act, explore, loop.explore_epsilon, self.rng,
+                                             loop.unsure_below, loop.unsure_epsilon)
         episodes = self.collector.collect(policy, self._train_seeds(n), task=self.cfg.env.task)
         if stones is not None:
             self.chained, self.led = stones.chained_episodes, stones.led_episodes
+        if unsure is not None:
+            self.unsure_steps = unsure.unsure_steps
         self.buffer.add(episodes)
         self.counters["episodes"] += len(episodes)
         return episodes
@@ -306,6 +315,8 @@ class Trainer:
                     stats["chained_episodes"] = self.chained
                 if self.cfg.loop.lead_prob > 0:
                     stats["led_episodes"] = self.led
+                if self.cfg.loop.unsure_below > 0:
+                    stats["unsure_steps"] = self.unsure_steps
                 if self.cfg.loop.probe_follow_ups:
                     stats["follow_ups"] = self.collector.follow_ups
                     stats["follow_ups_refuted"] = self.collector.refuted

@@ -119,6 +119,14 @@ def _step_goals(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, goal_labels="every-step"))
 
 
+def _unsure(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: unsure exploration, half of the steps whose chosen plan is predicted
+    to complete with probability below 0.1 taken by the explorer (from the red-on-target
+    states of stack, a goal-labelled model's chosen blue plans score 0.01 in the median,
+    ``scripts/probe_blue_after_red.py``)."""
+    return replace(cfg, loop=replace(cfg.loop, unsure_below=0.1, unsure_epsilon=0.5))
+
+
 def _gc_planet(cfg: RunConfig) -> RunConfig:
     """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H (and
     its sparse reward from the goal step: it learns no affordances to label)."""
@@ -165,6 +173,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-mlp-decoder": _decoder(_mlp(_STACK)),
     "stack-rnn-decoder-goals": _step_goals(_decoder(_STACK)),
     "stack-mlp-decoder-goals": _step_goals(_decoder(_mlp(_STACK))),
+    "stack-rnn-decoder-goals-unsure": _unsure(_step_goals(_decoder(_STACK))),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
