@@ -18,8 +18,7 @@ class ChainOracle:
         self.env = env
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
-        k = int(np.sum(obs["state"][: self.env.num_locks]))
-        return self.env.library.action(f"open(lock_{k})", [self.env.window_centres()[k]])
+        return dict(self.env.open_action())
 
 
 def test_successful_episode_records_the_goal_step() -> None:
@@ -113,7 +112,7 @@ class FollowUpOracle(ChainOracle):
         k = int(np.sum(obs["state"][: self.env.num_locks]))
         then = min(k + (2 if self.calls == 0 else 1), self.env.num_locks - 1)
         self.calls += 1
-        follow = self.env.library.action(f"open(lock_{then})", [self.env.window_centres()[then]])
+        follow = self.env.open_action(then)
         return {**super().__call__(obs), "then": follow}
 
 

@@ -1,7 +1,6 @@
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
@@ -178,23 +177,12 @@ def test_reconstruction_term_teaches_the_dynamics_the_observed_state() -> None:
     assert affordance < 0.5 * float(first.affordance)  # f_A still learns
 
 
-class _ChainOracle:
-    """Opens the next lock at its window centre (reads env internals; tests only)."""
-
-    def __init__(self, env: LockChainEnv) -> None:
-        self.env = env
-
-    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
-        k = int(np.sum(obs["state"][: self.env.num_locks]))
-        return self.env.library.action(f"open(lock_{k})", [self.env.window_centres()[k]])
-
-
 def _goal_batch() -> tuple[DAFModel, TensorBatch, torch.Tensor]:
     """Windows with the goal labels of every step: oracle and random lock-chain episodes."""
     env = daf.make("synthetic", num_locks=2)
     assert isinstance(env, LockChainEnv)
     collector = SerialCollector(env, goal_labels="every-step")
-    episodes = collector.collect(_ChainOracle(env), list(range(15)))
+    episodes = collector.collect(lambda obs: dict(env.open_action()), list(range(15)))
     episodes += collector.collect(RandomSkillPolicy(env.library, np.random.default_rng(0)),
                                   list(range(15, 30)))
     shape = tuple(env.observation_space["state"].shape)
@@ -219,7 +207,7 @@ def test_goal_label_term_trains_goal_skills_at_every_rollout_position() -> None:
     first = overshooting_loss(model, batch, goal_skills=goals)
     assert first.goal_labels is not None and float(first.goal_labels) > 0
     torch.testing.assert_close(first.total, off.total + first.goal_labels)
-    # unknown labels and steps outside the window's episode do not count ...
+    # unknown labels and steps outside the window's episode do not count
     hidden = torch.where(batch.mask[..., None] > 0, batch.goals, 1 - batch.goals)
     unknown = batch.goals.clone()
     unknown[0, 0, 0] = -1.0
@@ -227,7 +215,12 @@ def test_goal_label_term_trains_goal_skills_at_every_rollout_position() -> None:
         other = replace(batch, goals=goals_array)
         value = float(goal_label_loss(model, rollout_latents(model, other), other, goals))
         assert (value == pytest.approx(float(first.goal_labels))) == same
-    # ... and every label unknown gives a zero term
+    # a model that does not share first states gets every latent once per goal: same term
+    model.shares_first_state = False  # type: ignore[misc]
+    z = rollout_latents(model, batch)
+    torch.testing.assert_close(goal_label_loss(model, z, batch, goals), first.goal_labels)
+    del model.shares_first_state
+    # every label unknown gives a zero term
     none = replace(batch, goals=torch.full_like(batch.goals, -1.0))
     assert float(goal_label_loss(model, rollout_latents(model, none), none, goals)) == 0.0
     positive = (batch.goals[:, 1:, 0] == 1) & (batch.mask[:, 1:] == 1)

@@ -96,6 +96,14 @@ class LockChainEnv(SkillEnv):
         """Native window centres of the current episode, ``(K,)`` (for tests and oracles)."""
         return self._centres.copy()
 
+    def open_action(self, k: int | None = None) -> dict[str, object]:
+        """The action that opens lock ``k`` (default: the first closed one, or the last lock
+        if all are open) at its window centre; privileged, for tests and oracles."""
+        if k is None:
+            closed = np.flatnonzero(~self._open)
+            k = int(closed[0]) if closed.size else self.num_locks - 1
+        return self.library.action(f"open(lock_{k})", [self._centres[k]])
+
     # ------------------------------------------------------------------ hooks
     def _state_dim(self) -> int:
         return self.num_locks + 2

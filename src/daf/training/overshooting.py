@@ -164,10 +164,14 @@ def goal_label_loss(
         raise ValueError("the goal-label term needs the goal labels of every step (goals)")
     b, h, d = z.shape
     g = int(goal_skills.shape[0])
-    flat_z = z.reshape(b * h, 1, d).expand(b * h, g, d).reshape(b * h * g, d)
-    skills = goal_skills.to(batch.skills.device).repeat(b * h)  # (B * H * G,)
-    params = torch.zeros(b * h * g, batch.params.shape[-1], dtype=z.dtype, device=z.device)
-    logits = model.affordance_logits(flat_z, skills, params).reshape(b, h, g)
+    flat_z = z.reshape(b * h, d)
+    # goal-major rows: every latent against goal 1, then goal 2, ...; a model that shares
+    # first states reads the B H latents once for all G goals (as the planner's f_A call)
+    if not getattr(model, "shares_first_state", False):
+        flat_z = flat_z.repeat(g, 1)  # (G * B * H, D)
+    skills = goal_skills.to(batch.skills.device).repeat_interleave(b * h)  # (G * B * H,)
+    params = torch.zeros(g * b * h, batch.params.shape[-1], dtype=z.dtype, device=z.device)
+    logits = model.affordance_logits(flat_z, skills, params).reshape(g, b, h).permute(1, 2, 0)
     labels = batch.goals.to(z.dtype)
     valid = batch.mask[..., None] * (labels >= 0).to(z.dtype)  # (B, H, G)
     bce = F.binary_cross_entropy_with_logits(logits, labels.clamp(min=0.0), reduction="none")
