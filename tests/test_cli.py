@@ -37,6 +37,8 @@ def test_rollout_writes_a_video(tmp_path: Path, capsys: pytest.CaptureFixture[st
         (["rollout", "--episodes", "0"], "--episodes must be at least 1"),
         (["rollout", "--video", "/tmp/x.avi", "--task", "red"], "must end in .mp4 or .gif"),
         (["fly"], "unknown command 'fly'"),
+        (["plot", "no-such-experiment", "--results", "/nonexistent", "--recompute"],
+         "no logs at /nonexistent/no-such-experiment/logs"),
     ],
 )
 def test_user_errors_are_one_line(args: list[str], message: str,

@@ -329,6 +329,9 @@ class Plot:
 
     name: tyro.conf.Positional[str]
     results: Path = Path("results")
+    recompute: bool = False
+    """Re-run the snapshots for the heatmaps and the calibration diagram even where the data
+    cached beside them (plan_scores.npz, calibration.json) matches the snapshot files."""
 
 
 def run_plot(cmd: Plot) -> int:
@@ -337,7 +340,7 @@ def run_plot(cmd: Plot) -> int:
     folder = cmd.results / cmd.name
     if not (folder / "logs").is_dir():
         raise DafError(f"no logs at {folder / 'logs'}; run `daf experiment {cmd.name}` first")
-    for path in plot_experiment(folder):
+    for path in plot_experiment(folder, recompute=cmd.recompute):
         print(path)
     return 0
 

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -98,4 +99,44 @@ def test_calibration_figure_writes_png_and_json(tmp_path: Path) -> None:
     record = json.loads((tmp_path / "cal.json").read_text())
     assert record["ece"] == pytest.approx(rel.ece) and 0.0 <= rel.ece <= 1.0
     assert record["pairs"] == int(rel.counts.sum()) >= 2 and record["episodes"] == 100
+    env.close()
+
+
+def test_calibration_redraws_from_its_pairs_until_the_snapshot_changes(
+    tmp_path: Path, count_calls: Callable[[object, str], list[int]]
+) -> None:
+    import daf.experiments.calibration as C
+
+    cfg = preset("synthetic-fast")
+    cfg = replace(cfg, env=replace(cfg.env, kwargs={"num_locks": 2, "window": 0.4}),
+                  planner=replace(cfg.planner, num_samples=64, horizon=4))
+    env = daf.make("synthetic", num_locks=2, window=0.4)
+    shape = (4,)
+    snap = tmp_path / "model_000100.pt"
+
+    def write(seed: int) -> None:
+        torch.manual_seed(seed)
+        model = DAFModel(env.library, shape, cfg.model)
+        save_policy(snap, PolicyFile(cfg, env.library, shape, model.state_dict(), 100))
+
+    write(0)
+    calls = count_calls(C, "collect_pairs")
+    small = CalibrationConfig(episodes=2, bins=5)
+    out_json = tmp_path / "cal.json"
+    first = calibration_figure(snap, tmp_path / "a.png", out_json, small)
+    record = json.loads(out_json.read_text())
+    assert len(record["predictions"]) == len(record["outcomes"]) == record["pairs"]
+    again = calibration_figure(snap, tmp_path / "b.png", out_json, small)
+    assert len(calls) == 1 and again.ece == first.ece
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+    calibration_figure(snap, tmp_path / "b.png", out_json, small, recompute=True)
+    assert len(calls) == 2
+    calibration_figure(snap, tmp_path / "b.png", out_json, replace(small, episodes=1))
+    assert len(calls) == 3
+    write(1)
+    calibration_figure(snap, tmp_path / "b.png", out_json, replace(small, episodes=1))
+    assert len(calls) == 4
+    out_json.write_text("{not json")
+    calibration_figure(snap, tmp_path / "b.png", out_json, replace(small, episodes=1))
+    assert len(calls) == 5 and json.loads(out_json.read_text())["pairs"] >= 1
     env.close()

@@ -1,6 +1,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
@@ -112,3 +113,43 @@ def test_heatmaps_of_both_methods_are_written(tmp_path: Path) -> None:
     out = plan_score_heatmaps(snaps, tmp_path / "fig" / "plan_scores.png",
                               HeatmapConfig(grid=6, continuations=4))
     assert out.stat().st_size > 20_000
+
+
+def test_heatmaps_redraw_from_their_cache_until_a_snapshot_changes(
+    tmp_path: Path, count_calls: Callable[[object, str], list[int]]
+) -> None:
+    import daf.experiments.heatmaps as H
+
+    snaps = {"DAF": [_snapshot(tmp_path / "d200.pt", "tool-use-rnn", 200)]}
+    cfg = HeatmapConfig(grid=4, continuations=2)
+    cache = tmp_path / "plan_scores.npz"
+    real = H._panels
+    calls = count_calls(H, "_panels")
+    plan_score_heatmaps(snaps, tmp_path / "a.png", cfg, cache=cache)
+    assert len(calls) == 1 and cache.is_file()
+    panels, scenes = real(snaps, cfg)
+    key = H._key(snaps, cfg)
+    loaded = H.load_panels(cache, key)
+    assert loaded is not None
+    for got, want in zip(loaded[0], panels, strict=True):
+        assert (got.label, got.task, got.episodes) == (want.label, want.task, want.episodes)
+        np.testing.assert_allclose(got.scores, want.scores)
+    for task, (img, extent, wx, wy) in scenes.items():
+        c_img, c_extent, c_wx, c_wy = loaded[1][task]
+        assert np.array_equal(c_img, img) and c_extent == pytest.approx(extent)
+        np.testing.assert_allclose(c_wx, wx) and np.testing.assert_allclose(c_wy, wy)
+    # the same snapshots and settings: drawn from the cache, same picture
+    plan_score_heatmaps(snaps, tmp_path / "b.png", cfg, cache=cache)
+    assert len(calls) == 1
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+    # asked to, another setting, a changed snapshot file, a torn cache: computed again
+    plan_score_heatmaps(snaps, tmp_path / "c.png", cfg, cache=cache, recompute=True)
+    assert len(calls) == 2
+    plan_score_heatmaps(snaps, tmp_path / "c.png", replace(cfg, continuations=3), cache=cache)
+    assert len(calls) == 3 and H.load_panels(cache, key) is None
+    _snapshot(tmp_path / "d200.pt", "tool-use-rnn", 201)
+    plan_score_heatmaps(snaps, tmp_path / "c.png", cfg, cache=cache)
+    assert len(calls) == 4
+    cache.write_bytes(cache.read_bytes()[:100])
+    plan_score_heatmaps(snaps, tmp_path / "c.png", cfg, cache=cache)
+    assert len(calls) == 5 and H.load_panels(cache, H._key(snaps, cfg)) is not None

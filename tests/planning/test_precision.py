@@ -9,12 +9,13 @@ import pytest
 import torch
 
 import daf
+from daf.envs.base import SkillEnv
 from daf.models import DAFModel, ModelConfig
 from daf.planning import PlannerConfig, PlannerConfigError, ShootingPlanner
 from daf.planning.returns import ReturnPlanner
 
 
-def _model(dynamics: str, reward_head: bool = False) -> tuple[DAFModel, object]:
+def _model(dynamics: str, reward_head: bool = False) -> tuple[DAFModel, SkillEnv]:
     env = daf.make("synthetic", task="chain")
     torch.manual_seed(0)
     cfg = ModelConfig(latent_dim=16, hidden_dim=32, num_layers=2, dynamics=dynamics,

@@ -20,13 +20,18 @@ prediction; the expected calibration error is
     ECE = sum_b (n_b / n) |mean prediction_b - completion rate_b|.
 
 GC-PlaNet predicts returns, not completion probabilities, so only DAF snapshots apply.
+
+The JSON keeps every (prediction, outcome) pair and the key they were collected under (the
+settings and the snapshot's SHA-256, :mod:`daf.experiments.derived`), so the diagram is
+redrawn from it without replaying episodes while the key matches.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,11 +40,15 @@ import torch
 
 from daf.envs.base import SkillEnv
 from daf.errors import DafError
+from daf.experiments.derived import atomic_write, cache_key, save_figure
 from daf.models.world_model import obs_array
 from daf.planning.shooting import Plan, ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.envs import make_env
 from daf.training.evaluate import load_model, task_members
+
+log = logging.getLogger(__name__)
+CACHE_FORMAT = 1
 
 
 @dataclass(frozen=True)
@@ -189,23 +198,46 @@ def draw_reliability(rel: Reliability, title: str, out_png: Path) -> None:
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, loc="upper left")
     fig.tight_layout()
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_png, dpi=120)
+    save_figure(fig, out_png, dpi=120)
     plt.close(fig)
 
 
+def _cached_pairs(out_json: Path, key: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """The pairs stored in ``out_json`` if collected under ``key``; None otherwise."""
+    if not out_json.is_file():
+        return None
+    try:
+        record = json.loads(out_json.read_text())
+        if json.dumps(record.get("key"), sort_keys=True) != key:
+            return None
+        preds = np.asarray(record["predictions"], dtype=np.float64)
+        outs = np.asarray(record["outcomes"], dtype=np.float64)
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
+        log.warning("ignoring unreadable calibration record %s (%s); recomputing", out_json, err)
+        return None
+    if preds.shape != outs.shape or preds.ndim != 1 or preds.size == 0:
+        return None
+    return preds, outs
+
+
 def calibration_figure(
-    path: Path, out_png: Path, out_json: Path, cfg: CalibrationConfig | None = None
+    path: Path, out_png: Path, out_json: Path, cfg: CalibrationConfig | None = None,
+    recompute: bool = False,
 ) -> Reliability:
-    """Reliability diagram (PNG) and ECE with the bins (JSON) of DAF snapshot ``path``."""
+    """Reliability diagram (PNG) and ECE with the bins and the pairs (JSON) of DAF snapshot
+    ``path``; the pairs already in ``out_json`` are reused when they were collected from this
+    snapshot file with these settings (unless ``recompute``)."""
     cfg = cfg or CalibrationConfig()
-    preds, outs = collect_pairs(path, cfg)
+    key = cache_key({"format": CACHE_FORMAT, "calibration": asdict(cfg)}, {"snapshot": [path]})
+    cached = None if recompute else _cached_pairs(out_json, key)
+    preds, outs = cached if cached is not None else collect_pairs(path, cfg)
     rel = reliability(preds, outs, cfg.bins)
     episodes = load_policy(path).episodes
     draw_reliability(rel, f"DAF at {episodes} ep.: ECE {rel.ece:.3f} "
                           f"({int(rel.counts.sum())} plans)", out_png)
     record = {"snapshot": path.name, "episodes": episodes, "config": {
         "episodes_per_task": cfg.episodes, "seed": cfg.seed, "bins": cfg.bins,
-        "tasks": list(cfg.tasks)}, **rel.to_dict()}
-    out_json.write_text(json.dumps(record, indent=2) + "\n")
+        "tasks": list(cfg.tasks)}, **rel.to_dict(), "key": json.loads(key),
+        "predictions": [float(v) for v in preds], "outcomes": [float(v) for v in outs]}
+    atomic_write(out_json, json.dumps(record, indent=2) + "\n")
     return rel

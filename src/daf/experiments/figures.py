@@ -1,9 +1,11 @@
-"""Figures drawn from committed logs only (never from live models).
+"""Figures drawn from committed files: logs, and data derived from snapshots.
 
 ``learning_curves``: success rate against collected episodes, one panel per task, mean and
 standard deviation over seeds per method, like the paper's Fig. 3, with the scripted
 agents' measured success (``results/agents/<agent>_<task>.json``: the plan-skeleton baseline
-and the oracle) as labelled horizontal reference lines.
+and the oracle) as labelled horizontal reference lines. The plan-score heatmaps and the
+calibration diagram re-run snapshots once and then redraw from what they cached beside
+their PNGs (:mod:`daf.experiments.derived`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import json
 from pathlib import Path
 
 from daf.errors import DafError
+from daf.experiments.derived import save_figure
 
 REFERENCE_AGENTS = {
     "oracle": ("oracle (scripted, privileged state)", "--", "0.25"),
@@ -82,17 +85,20 @@ def learning_curves(
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
     fig.tight_layout()
     out = out or folder / "learning_curves.png"
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
     return out
 
 
-def plot_experiment(folder: Path, agents: Path | None = None) -> list[Path]:
+def plot_experiment(folder: Path, agents: Path | None = None, recompute: bool = False
+                    ) -> list[Path]:
     """Every figure of an experiment from its committed files: the learning curves (from
     ``logs/`` and ``summary.json``, with the reference agents), and, where
     ``snapshots/<method>/`` holds model snapshots of a Tool-Use run, the plan-score heatmaps
     (``plan_scores.png``, DAF and GC-PlaNet side by side) and DAF's calibration at its last
-    snapshot (``calibration.png``, ``calibration.json``)."""
+    snapshot (``calibration.png``, ``calibration.json``). Those two are drawn from the data
+    cached in ``plan_scores.npz`` and ``calibration.json`` while it matches the snapshot files
+    and settings; ``recompute`` re-runs the snapshots regardless."""
     from daf.experiments.calibration import calibration_figure
     from daf.experiments.heatmaps import HeatmapConfig, plan_score_heatmaps, snapshot_files
     from daf.experiments.sweeps import write_summary
@@ -116,9 +122,11 @@ def plot_experiment(folder: Path, agents: Path | None = None) -> list[Path]:
 
     tasks = tuple(ToolUseEnv.task_mixtures.get(env_cfg.task, (env_cfg.task,)))
     out.append(plan_score_heatmaps(snaps, folder / "plan_scores.png",
-                                   HeatmapConfig(tasks=tasks)))
+                                   HeatmapConfig(tasks=tasks), cache=folder / "plan_scores.npz",
+                                   recompute=recompute))
+    out.append(folder / "plan_scores.npz")
     if "DAF" in snaps:
         calibration_figure(snaps["DAF"][-1], folder / "calibration.png",
-                           folder / "calibration.json")
+                           folder / "calibration.json", recompute=recompute)
         out += [folder / "calibration.png", folder / "calibration.json"]
     return out

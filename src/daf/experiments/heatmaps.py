@@ -15,19 +15,27 @@ Grasp parameters live in the tool's frame, rotated by its yaw (``plan_grasp`` in
 top-down render (:meth:`~daf.envs.tool_use.ToolUseEnv.render_top_down`; image columns are
 world y, rows world x). Each panel is normalised by its own maximum (the paper's
 "normalized score"; red high, blue low); the raw maximum is in the panel title.
+
+The scores and the renders are cached in ``plan_scores.npz`` beside the PNG
+(:mod:`daf.experiments.derived`), so the figure redraws in seconds from committed files.
 """
 
 from __future__ import annotations
 
+import io
+import json
+import logging
 import math
+import zipfile
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from daf.errors import DafError
+from daf.experiments.derived import atomic_write, cache_key, save_figure
 from daf.models.world_model import DAFModel, obs_tensor
 from daf.planning.config import PlannerConfig
 from daf.planning.returns import ReturnPlanner
@@ -35,6 +43,9 @@ from daf.planning.shooting import ShootingPlanner
 from daf.skills.library import SkillLibrary
 from daf.training.checkpoint import load_policy
 from daf.training.evaluate import load_model
+
+log = logging.getLogger(__name__)
+CACHE_FORMAT = 1
 
 
 @dataclass(frozen=True)
@@ -125,9 +136,13 @@ class Panel:
     scores: np.ndarray
 
 
+Scene = tuple[np.ndarray, tuple[float, ...], np.ndarray, np.ndarray]
+"""A task's top-down render, its extent, and the grid's cell corners in world x and y."""
+
+
 def _panels(
     snapshots: Mapping[str, Sequence[Path]], cfg: HeatmapConfig
-) -> tuple[list[Panel], dict[str, tuple[np.ndarray, tuple[float, ...], np.ndarray, np.ndarray]]]:
+) -> tuple[list[Panel], dict[str, Scene]]:
     """Scores of every (method label, snapshot, task) and the render and grid per task."""
     from daf.envs.tool_use import ToolUseEnv
     from daf.skills.tool_use import object_yaw
@@ -168,13 +183,62 @@ def _panels(
     return panels, scenes
 
 
+def _key(snapshots: Mapping[str, Sequence[Path]], cfg: HeatmapConfig) -> str:
+    return cache_key({"format": CACHE_FORMAT, "heatmaps": asdict(cfg)},
+                     {k: list(v) for k, v in snapshots.items()})
+
+
+def save_panels(path: Path, key: str, panels: Sequence[Panel], scenes: Mapping[str, Scene]
+                ) -> None:
+    """Write panels and scenes to ``path`` (npz) under ``key``, atomically."""
+    tasks = list(scenes)
+    arrays: dict[str, np.ndarray] = {
+        "scores": np.stack([p.scores for p in panels]).astype(np.float64),
+        "meta": np.array(json.dumps({
+            "key": key, "tasks": tasks,
+            "panels": [[p.label, p.task, p.episodes] for p in panels],
+            "extents": [list(map(float, scenes[t][1])) for t in tasks]})),
+    }
+    for i, t in enumerate(tasks):
+        img, _, wx, wy = scenes[t]
+        arrays[f"image_{i}"], arrays[f"wx_{i}"], arrays[f"wy_{i}"] = img, wx, wy
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]
+    atomic_write(path, buf.getvalue())
+
+
+def load_panels(path: Path, key: str) -> tuple[list[Panel], dict[str, Scene]] | None:
+    """Panels and scenes cached at ``path`` if written under ``key``; None otherwise (no file,
+    another key, or an unreadable file, which is then recomputed: it is derived data)."""
+    if not path.is_file():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            if meta["key"] != key:
+                return None
+            scores = data["scores"]
+            panels = [Panel(str(label), str(task), int(n), scores[i])
+                      for i, (label, task, n) in enumerate(meta["panels"])]
+            scenes = {t: (data[f"image_{i}"], tuple(meta["extents"][i]), data[f"wx_{i}"],
+                          data[f"wy_{i}"]) for i, t in enumerate(meta["tasks"])}
+    except (OSError, EOFError, ValueError, KeyError, IndexError, TypeError,
+            zipfile.BadZipFile) as err:
+        log.warning("ignoring unreadable heatmap cache %s (%s); recomputing", path, err)
+        return None
+    return panels, scenes
+
+
 def plan_score_heatmaps(
-    snapshots: Mapping[str, Sequence[Path]], out: Path, cfg: HeatmapConfig | None = None
+    snapshots: Mapping[str, Sequence[Path]], out: Path, cfg: HeatmapConfig | None = None,
+    cache: Path | None = None, recompute: bool = False,
 ) -> Path:
     """Draw Fig. 4: rows (task, method label), columns the method's snapshots in order of
     collected episodes; writes ``out`` (PNG) and returns it.
 
     ``snapshots`` maps a method label (e.g. "DAF", "GC-PlaNet") to model snapshot files.
+    With ``cache`` (an ``.npz`` path) the scores are read from it when it was written for
+    these snapshot files and settings (unless ``recompute``), and written to it otherwise.
     """
     import matplotlib
 
@@ -186,7 +250,14 @@ def plan_score_heatmaps(
                  for k, v in snapshots.items() if v}
     if not snapshots:
         raise DafError("no snapshots to draw plan-score heatmaps from")
-    panels, scenes = _panels(snapshots, cfg)
+    key = _key(snapshots, cfg)
+    cached = None if cache is None or recompute else load_panels(cache, key)
+    if cached is None:
+        panels, scenes = _panels(snapshots, cfg)
+        if cache is not None:
+            save_panels(cache, key, panels, scenes)
+    else:
+        panels, scenes = cached
     rows = [(task, label) for task in cfg.tasks for label in snapshots]
     cols = max(len(v) for v in snapshots.values())
     fig, axes = plt.subplots(len(rows), cols, figsize=(2.8 * cols, 2.8 * len(rows)),
@@ -214,8 +285,7 @@ def plan_score_heatmaps(
         fig.colorbar(mesh, ax=axes, shrink=0.6, label="plan score / panel max")
     fig.suptitle(f"plan scores of {cfg.skill} at the initial state (env seed {cfg.env_seed})",
                  fontsize=9)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out, dpi=110)
     plt.close(fig)
     return out
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import shutil
 from collections.abc import Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -28,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from daf.errors import DafError
+from daf.experiments.derived import atomic_write
 from daf.runtime import tune_malloc_from_env
 
 
@@ -259,7 +259,7 @@ def _record_wall(folder: Path, wall: dict[str, float]) -> None:
     path = folder / "wall_clock.json"
     old = json.loads(path.read_text()) if path.exists() else {}
     old.update({k: round(v, 1) for k, v in wall.items()})
-    _atomic_write(path, json.dumps(old, indent=2, sort_keys=True) + "\n")
+    atomic_write(path, json.dumps(old, indent=2, sort_keys=True) + "\n")
 
 
 def read_eval(path: Path) -> dict[str, list[tuple[int, float]]]:
@@ -290,13 +290,5 @@ def write_summary(folder: Path) -> dict[str, object]:
         }
         for method, tasks in per.items()
     }
-    _atomic_write(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
+    atomic_write(folder / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    """Sweeps of one experiment may run in several processes: never leave a torn file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
