@@ -9,6 +9,8 @@ import pytest
 
 from daf.cli import main
 
+DEMO = str(Path(__file__).parents[1] / "src" / "daf" / "assets" / "tool_use_demo.pt")
+
 
 def test_rollout_prints_one_json_object(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["rollout", "--env", "tool-use", "--task", "red", "--agent", "oracle",
@@ -37,6 +39,10 @@ def test_rollout_writes_a_video(tmp_path: Path, capsys: pytest.CaptureFixture[st
         (["rollout", "--episodes", "0"], "--episodes must be at least 1"),
         (["rollout", "--video", "/tmp/x.avi", "--task", "red"], "must end in .mp4 or .gif"),
         (["fly"], "unknown command 'fly'"),
+        (["rollout", "--seed", "-1", "--task", "red"], "--seed must be an int in [0, 2^32"),
+        (["demo", "--seed", "-3"], "--seed must be an int in [0, 2^32"),
+        (["eval", "--checkpoint", DEMO, "--seed", "-1"],
+         "--seed must be an int in [0, 2^32"),
         (["plot", "no-such-experiment", "--results", "/nonexistent", "--recompute"],
          "no logs at /nonexistent/no-such-experiment/logs"),
     ],
@@ -103,7 +109,11 @@ def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
         (["train", "--preset", "tool-use-rnn", "--config.planner.horizon", "3"],
          "shorter than the 5-step skeleton"),
         (["train", "--resume", "/tmp"], "not a daf run folder"),
+        (["train", "--preset", "synthetic-fast", "--config.seed", "-1"],
+         "seed must be an int in [0, 2^32), got -1"),
         (["eval", "--checkpoint", "/nonexistent/model.pt"], "no checkpoint at"),
+        (["experiment", "synthetic", "--seeds", "0", "-2", "--runs", "/nonexistent/runs"],
+         "--seeds must be ints in [0, 2^32), got [-2]"),
     ],
 )
 def test_train_and_eval_errors_are_one_line(args: list[str], message: str, tmp_path: Path,

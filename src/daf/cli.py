@@ -89,12 +89,19 @@ def make_agent(name: str, env: Any, env_name: str, seed: int) -> Any:
     return PlanSkeletonAgent(skeletons, seed=seed)
 
 
+def check_seeds(first: int, episodes: int) -> None:
+    """Episodes use env seeds first .. first + episodes - 1, which must lie in [0, 2^32)."""
+    if not 0 <= first or first + episodes > 2**32:
+        raise DafError(f"--seed must be an int in [0, 2^32 - episodes], got {first}")
+
+
 def run_rollout(cmd: Rollout) -> int:
     import daf
     from daf.rollout import run_episodes
 
     if cmd.episodes < 1:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
+    check_seeds(cmd.seed, cmd.episodes)
     kwargs: dict[str, Any] = {}
     if cmd.task is not None:
         kwargs["task"] = cmd.task
@@ -185,6 +192,7 @@ def run_eval(cmd: Eval) -> int:
 
     if cmd.episodes < 1:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
+    check_seeds(cmd.seed, cmd.episodes)
     overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
                                    ("refine_iters", cmd.refine_iters),
                                    ("precision", cmd.precision),
@@ -262,6 +270,7 @@ def run_demo(cmd: Demo) -> int:
         check_video_path(cmd.video)
     if cmd.episodes < 1:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
+    check_seeds(cmd.seed, cmd.episodes)
     agent = DAFAgent(ckpt, seed=cmd.seed)
     env = daf.make(agent.config.env.domain, task=cmd.task, **agent.config.env.kwargs)
     narrated = _Narrated(agent, env.library.names)

@@ -10,6 +10,7 @@ from gymnasium.utils.env_checker import check_env
 
 import daf
 from daf.envs import tool_use_scene as S
+from daf.envs.base import SkillEnv
 from daf.envs.tool_use import ToolUseEnv
 from daf.skills.library import InvalidActionError
 
@@ -17,7 +18,7 @@ GOOD_HOOK_GRASP = [0.1, 0.0, 0.045]
 GOOD_POKE_GRASP = [-0.2, 0.0, 0.045]
 
 
-def act(env: ToolUseEnv, name: str, native: list[float] | None = None) -> dict:
+def act(env: SkillEnv, name: str, native: list[float] | None = None) -> dict:
     return env.library.action(name, native)
 
 

@@ -6,9 +6,10 @@ import torch
 import daf
 from daf.models import DAFModel, ModelConfig, ModelConfigError
 from daf.models.heads import RewardHead
+from daf.training.envs import obs_shape
 
 LIB = daf.make("synthetic").library
-OBS = tuple(daf.make("synthetic").observation_space["state"].shape)  # (K + 2,)
+OBS = obs_shape(daf.make("synthetic"))  # (K + 2,)
 B = 5
 
 

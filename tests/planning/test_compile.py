@@ -10,6 +10,7 @@ import torch
 import daf
 from daf.models import DAFModel, ModelConfig
 from daf.planning import PlannerConfig, PlannerConfigError, ShootingPlanner
+from daf.training.envs import obs_shape
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None and shutil.which("c++") is None,
                                 reason="torch.compile on CPU needs a C++ compiler")
@@ -20,7 +21,7 @@ def test_compiled_planner_scores_like_eager_and_follows_weight_updates() -> None
     torch.manual_seed(0)
     cfg = ModelConfig(latent_dim=16, hidden_dim=32, num_layers=2, dynamics="recurrent",
                       rnn_dim=32)
-    model = DAFModel(env.library, env.observation_space["state"].shape, cfg).eval()
+    model = DAFModel(env.library, obs_shape(env), cfg).eval()
     lib, goal = env.library, env.library.goal_skill("chain")
     eager = ShootingPlanner(model, lib, PlannerConfig(num_samples=64, horizon=4))
     fast = ShootingPlanner(model, lib, PlannerConfig(num_samples=64, horizon=4, compile=True))

@@ -17,6 +17,7 @@ def test_plan_action_names_the_second_step_only_when_asked() -> None:
     plan = _plan((3, 5, 9))
     action = plan_action(plan, follow_up=True)
     assert action["skill"] == 3 and action["then"]["skill"] == 5
+    assert plan.all_params is not None
     np.testing.assert_array_equal(action["then"]["params"], plan.all_params[1])
     assert set(plan_action(plan)) == {"skill", "params"}
     # a plan that is the goal skill alone continues with nothing

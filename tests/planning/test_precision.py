@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Literal
 
 import numpy as np
 import pytest
@@ -13,19 +14,24 @@ from daf.envs.base import SkillEnv
 from daf.models import DAFModel, ModelConfig
 from daf.planning import PlannerConfig, PlannerConfigError, ShootingPlanner
 from daf.planning.returns import ReturnPlanner
+from daf.training.envs import obs_shape
 
 
-def _model(dynamics: str, reward_head: bool = False) -> tuple[DAFModel, SkillEnv]:
+def _model(
+    dynamics: Literal["recurrent", "mlp"], reward_head: bool = False
+) -> tuple[DAFModel, SkillEnv]:
     env = daf.make("synthetic", task="chain")
     torch.manual_seed(0)
     cfg = ModelConfig(latent_dim=16, hidden_dim=32, num_layers=2, dynamics=dynamics,
                       rnn_dim=32, reward_head=reward_head)
-    model = DAFModel(env.library, env.observation_space["state"].shape, cfg).eval()
+    model = DAFModel(env.library, obs_shape(env), cfg).eval()
     return model, env
 
 
 @pytest.mark.parametrize("dynamics", ["recurrent", "mlp"])
-def test_bf16_scores_the_same_plans_within_bf16_rounding(dynamics: str) -> None:
+def test_bf16_scores_the_same_plans_within_bf16_rounding(
+    dynamics: Literal["recurrent", "mlp"],
+) -> None:
     model, env = _model(dynamics)
     lib = env.library
     fp32 = ShootingPlanner(model, lib, PlannerConfig(num_samples=64, horizon=4))

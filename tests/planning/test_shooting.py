@@ -8,6 +8,7 @@ import daf
 from daf.envs.synthetic import LockChainEnv, _window_bases
 from daf.planning import PlannerConfig, PlannerConfigError, PlannerPolicy, ShootingPlanner
 from daf.skills.library import SkillLibrary
+from daf.training.envs import obs_shape
 
 BIG = 30.0
 
@@ -123,7 +124,7 @@ def test_planning_from_a_shared_first_state_scores_as_the_expanded_one() -> None
     env = _env()
     lib = env.library
     torch.manual_seed(0)
-    model = DAFModel(lib, tuple(env.observation_space["state"].shape),
+    model = DAFModel(lib, obs_shape(env),
                      ModelConfig(latent_dim=8, hidden_dim=32, rnn_dim=16)).eval()
     obs, _ = env.reset(seed=0)
     x = torch.as_tensor(obs["state"])[None]

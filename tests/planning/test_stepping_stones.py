@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -156,7 +157,7 @@ def test_the_collector_starts_every_episode_of_a_wrapped_policy() -> None:
         def begin_episode(self, obs: dict[str, Any]) -> None:
             self.begun.append(int(obs["task"]))
 
-        def __call__(self, obs: dict[str, Any]) -> dict[str, Any]:
+        def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
             return {"skill": 0, "params": np.zeros(self.lib.max_params, np.float32)}
 
     env = daf.make("synthetic", task="chain")
@@ -184,7 +185,7 @@ class Unsure:
     def __init__(self, confidence: float, skill: int) -> None:
         self.last_confidence, self.skill = confidence, skill
 
-    def __call__(self, obs: dict[str, Any]) -> dict[str, Any]:
+    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         return {"skill": self.skill, "params": np.zeros(1, np.float32)}
 
 

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from daf.envs import tool_use_scene as S
+import daf.envs.tool_use_scene as S
 from daf.sim.collision import CollisionWorld
 
 

@@ -14,6 +14,7 @@ from daf.models import DAFModel, ModelConfig
 from daf.planning import RandomSkillPolicy
 from daf.training.buffer import ReplayBuffer
 from daf.training.collector import SerialCollector
+from daf.training.envs import obs_shape
 from daf.training.overshooting import (
     TensorBatch,
     goal_label_loss,
@@ -28,15 +29,16 @@ def _setup(batch_size: int = 64, horizon: int = 5, window_obs: bool = False,
     episodes = SerialCollector(env).collect(
         RandomSkillPolicy(env.library, np.random.default_rng(0)), list(range(20))
     )
-    shape = tuple(env.observation_space["state"].shape)
+    shape = obs_shape(env)
     buf = ReplayBuffer(shape, env.library.max_params, capacity=10_000)
     buf.add(episodes)
     b = buf.sample(batch_size, horizon, np.random.default_rng(0), window_obs=window_obs)
     torch.manual_seed(0)
     model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32,
                                                      obs_decoder=obs_decoder))
-    tensors = (b.obs, b.skills, b.params, b.feasible, b.mask)
-    batch = TensorBatch(*(torch.from_numpy(x) for x in tensors), task=torch.from_numpy(b.task),
+    t = torch.from_numpy
+    batch = TensorBatch(t(b.obs), t(b.skills), t(b.params), t(b.feasible), t(b.mask),
+                        task=t(b.task),
                         window_obs=None if b.window_obs is None else torch.from_numpy(b.window_obs))
     return model, batch, buf
 
@@ -185,7 +187,7 @@ def _goal_batch() -> tuple[DAFModel, TensorBatch, torch.Tensor]:
     episodes = collector.collect(lambda obs: dict(env.open_action()), list(range(15)))
     episodes += collector.collect(RandomSkillPolicy(env.library, np.random.default_rng(0)),
                                   list(range(15, 30)))
-    shape = tuple(env.observation_space["state"].shape)
+    shape = obs_shape(env)
     buf = ReplayBuffer(shape, env.library.max_params, capacity=10_000, num_tasks=1)
     buf.add(episodes)
     b = buf.sample(128, 4, np.random.default_rng(0))

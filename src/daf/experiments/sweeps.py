@@ -169,6 +169,9 @@ def run_experiment(
                        f"{', '.join(exp.methods)}")
     if workers < 1:
         raise DafError(f"--workers must be at least 1, got {workers}")
+    bad = [s for s in (seeds or exp.seeds) if not 0 <= s < 2**32]
+    if bad:
+        raise DafError(f"--seeds must be ints in [0, 2^32), got {bad}")
     missing = [f"{m} (needs {exp.sources[m]})" for m in chosen
                if m in exp.sources and exp.sources[m] not in chosen
                and not _finished(runs_root / exp.name, exp.sources[m], seeds or exp.seeds,

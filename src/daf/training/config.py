@@ -175,6 +175,9 @@ def validate(cfg: RunConfig) -> None:
         cfg.planner.validate()
     except (ModelConfigError, PlannerConfigError) as err:
         raise ConfigError(str(err)) from None
+    for name, value in (("seed", cfg.seed), ("loop.eval_seed", cfg.loop.eval_seed)):
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**32:
+            raise ConfigError(f"{name} must be an int in [0, 2^32), got {value!r}")
     _positive("optim", cfg.optim, ("batch_size", "overshoot", "updates_per_iter"))
     for name in ("lr", "grad_clip"):
         if not getattr(cfg.optim, name) > 0:
