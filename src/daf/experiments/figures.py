@@ -23,6 +23,7 @@ REFERENCE_AGENTS = {
 """Reference agent -> (legend label, line style, colour)."""
 
 PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-PlaNet",
+                "daf-unsure": "DAF + unsure exploration",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}
