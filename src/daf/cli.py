@@ -91,7 +91,9 @@ def make_agent(name: str, env: Any, env_name: str, seed: int) -> Any:
 
 def check_seeds(first: int, episodes: int) -> None:
     """Episodes use env seeds first .. first + episodes - 1, which must lie in [0, 2^32)."""
-    if not 0 <= first or first + episodes > 2**32:
+    from daf.training.config import SEED_LIMIT
+
+    if not 0 <= first or first + episodes > SEED_LIMIT:
         raise DafError(f"--seed must be an int in [0, 2^32 - episodes], got {first}")
 
 

@@ -12,6 +12,7 @@ the planner's code, which the key cannot see).
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import os
 from pathlib import Path
@@ -47,8 +48,6 @@ def atomic_write(path: Path, data: bytes | str) -> None:
 
 def save_figure(fig: Any, path: Path, dpi: int) -> Path:
     """Save a matplotlib figure as PNG atomically (an interrupted plot keeps the old PNG)."""
-    import io
-
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     atomic_write(path, buf.getvalue())

@@ -250,14 +250,16 @@ def plan_score_heatmaps(
                  for k, v in snapshots.items() if v}
     if not snapshots:
         raise DafError("no snapshots to draw plan-score heatmaps from")
-    key = _key(snapshots, cfg)
-    cached = None if cache is None or recompute else load_panels(cache, key)
-    if cached is None:
+    if cache is None:
         panels, scenes = _panels(snapshots, cfg)
-        if cache is not None:
+    else:  # the key hashes every snapshot file: only worth it when there is a cache
+        key = _key(snapshots, cfg)
+        cached = None if recompute else load_panels(cache, key)
+        if cached is None:
+            panels, scenes = _panels(snapshots, cfg)
             save_panels(cache, key, panels, scenes)
-    else:
-        panels, scenes = cached
+        else:
+            panels, scenes = cached
     rows = [(task, label) for task in cfg.tasks for label in snapshots]
     cols = max(len(v) for v in snapshots.values())
     fig, axes = plt.subplots(len(rows), cols, figsize=(2.8 * cols, 2.8 * len(rows)),

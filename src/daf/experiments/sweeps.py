@@ -29,6 +29,7 @@ import numpy as np
 from daf.errors import DafError
 from daf.experiments.derived import atomic_write
 from daf.runtime import tune_malloc_from_env
+from daf.training.config import SEED_LIMIT
 
 
 @dataclass(frozen=True)
@@ -169,7 +170,7 @@ def run_experiment(
                        f"{', '.join(exp.methods)}")
     if workers < 1:
         raise DafError(f"--workers must be at least 1, got {workers}")
-    bad = [s for s in (seeds or exp.seeds) if not 0 <= s < 2**32]
+    bad = [s for s in (seeds or exp.seeds) if not 0 <= s < SEED_LIMIT]
     if bad:
         raise DafError(f"--seeds must be ints in [0, 2^32), got {bad}")
     missing = [f"{m} (needs {exp.sources[m]})" for m in chosen

@@ -159,6 +159,10 @@ class RunConfig:
 METHODS = ("daf", "gc-planet")
 
 
+SEED_LIMIT = 2**32
+"""Seeds (run, env and evaluation seeds) lie in [0, SEED_LIMIT), what numpy and Gymnasium take."""
+
+
 def _positive(section: str, obj: Any, names: tuple[str, ...], allow_zero: bool = False) -> None:
     for name in names:
         value = getattr(obj, name)
@@ -176,7 +180,7 @@ def validate(cfg: RunConfig) -> None:
     except (ModelConfigError, PlannerConfigError) as err:
         raise ConfigError(str(err)) from None
     for name, value in (("seed", cfg.seed), ("loop.eval_seed", cfg.loop.eval_seed)):
-        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < 2**32:
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < SEED_LIMIT:
             raise ConfigError(f"{name} must be an int in [0, 2^32), got {value!r}")
     _positive("optim", cfg.optim, ("batch_size", "overshoot", "updates_per_iter"))
     for name in ("lr", "grad_clip"):
