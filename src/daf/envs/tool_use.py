@@ -9,7 +9,8 @@ physics.
 
 State observation (30 floats): for tool, cube1, cube2 the position (3) and orientation
 quaternion xyzw with w >= 0 (4); the gripper's position (3) and (sin, cos) of its yaw (2);
-a one-hot of what is held (nothing, tool, cube1, cube2).
+a one-hot of what is held (nothing, tool, cube1, cube2). With ``features="relative"``
+(beyond the paper) 43 object-relative floats follow (:mod:`daf.envs.tool_use_features`).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import pybullet as p
 
 from daf.envs import tool_use_scene as S
 from daf.envs.physical import PhysicalSkillEnv
+from daf.envs.tool_use_features import FEATURES, RELATIVE_DIM, WORLD_DIM, relative_features
 from daf.sim.bodies import build_body
 from daf.sim.camera import Camera, render
 from daf.sim.collision import CollisionWorld
@@ -29,7 +31,7 @@ from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
 from daf.sim.transforms import Transform, compose, invert, pose_to_transform, transform_to_pose
 from daf.skills import tool_use as K
-from daf.skills.library import SkillLibrary, SkillSpec
+from daf.skills.library import InvalidActionError, SkillLibrary, SkillSpec
 from daf.skills.motions import Close, Motion, Move, Release, Settle
 
 DT = 1.0 / 240.0
@@ -61,7 +63,14 @@ class ToolUseEnv(PhysicalSkillEnv):
     def __init__(self, task: str = "tool-use", obs: str = "state",
                  step_budget: int | None = None, image_size: int = 128,
                  render_mode: str | None = "rgb_array",
-                 motion: MotionConfig | None = None) -> None:
+                 motion: MotionConfig | None = None, features: str = "world") -> None:
+        if features not in FEATURES:
+            raise InvalidActionError(f"unknown features {features!r}; allowed: "
+                                     f"{', '.join(FEATURES)}")
+        if features != "world" and obs != "state":
+            raise InvalidActionError(f"features={features!r} describes the state observation; "
+                                     f"use obs='state' with it (got obs={obs!r})")
+        self.features = features
         super().__init__(task, obs, step_budget, image_size, render_mode)
         self.client = p.connect(p.DIRECT)
         c = self.client
@@ -106,7 +115,7 @@ class ToolUseEnv(PhysicalSkillEnv):
         return transform_to_pose((tuple(pos), tuple(orn)))  # type: ignore[arg-type]
 
     def _state_dim(self) -> int:
-        return 30
+        return WORLD_DIM + (RELATIVE_DIM if self.features == "relative" else 0)
 
     def _state(self) -> np.ndarray:
         out: list[float] = []
@@ -117,7 +126,10 @@ class ToolUseEnv(PhysicalSkillEnv):
         q = self.gripper_pose()
         out += [q[0], q[1], q[2], float(np.sin(q[3])), float(np.cos(q[3]))]
         out += [1.0 if self.held == h else 0.0 for h in HELD_ORDER]
-        return np.asarray(out, dtype=np.float32)
+        state = np.asarray(out, dtype=np.float32)
+        if self.features == "relative":
+            state = np.concatenate([state, relative_features(state)])
+        return state
 
     def _reset_world(self, rng: np.random.Generator, task: str) -> None:
         c = self.client

@@ -67,6 +67,8 @@ EXPERIMENTS: dict[str, Experiment] = {
            ("tool-use-fourier", "tool-use-rnn-fourier",
             "Fourier features of the skill parameters"),
            ("tool-use-decoder", "tool-use-rnn-decoder", "an observation decoder"),
+           ("tool-use-relative", "tool-use-rnn-relative",
+            "object-relative features of the state"),
        )},
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
@@ -79,10 +81,12 @@ EXPERIMENTS: dict[str, Experiment] = {
         description="tool-use + stack with an observation decoder (beyond the paper)"),
     "stack-goals": Experiment(
         "stack-goals", {"daf": "stack-rnn-decoder-goals", "daf-no-rnn": "stack-mlp-decoder-goals",
-                        "daf-unsure": "stack-rnn-decoder-goals-unsure"},
+                        "daf-unsure": "stack-rnn-decoder-goals-unsure",
+                        "daf-relative": "stack-rnn-decoder-goals-relative"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
-                    "every step (beyond the paper; daf-unsure adds unsure exploration)"),
+                    "every step (beyond the paper; daf-unsure adds unsure exploration, "
+                    "daf-relative object-relative state features)"),
     "tool-use-v1": Experiment(
         "tool-use-v1", {"daf": "tool-use-rnn-v1", "daf-no-rnn": "tool-use-mlp-v1",
                         "gc-planet": "tool-use-gcplanet"},

@@ -127,6 +127,16 @@ def _unsure(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, unsure_below=0.1, unsure_epsilon=0.5))
 
 
+def _relative(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: the run on the Tool-Use state with object-relative features
+    appended (poses in the gripper's, the tool's and the target's frames,
+    :mod:`daf.envs.tool_use_features`): at the states stack passes through after red, the
+    goal-labelled models believe grasp(cube2), poke(cube2) and place(cube1) unafforded
+    although they are (``scripts/probe_blue_belief_after_red.py``), and those states differ
+    from blue's own mostly in world coordinates."""
+    return replace(cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs, "features": "relative"}))
+
+
 def _gc_planet(cfg: RunConfig) -> RunConfig:
     """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H (and
     its sparse reward from the goal step: it learns no affordances to label)."""
@@ -169,11 +179,13 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-follow-ups": _TOOL_USE_FOLLOW_UPS,
     "tool-use-rnn-fourier": _TOOL_USE_FOURIER,
     "tool-use-rnn-decoder": _decoder(_TOOL_USE),
+    "tool-use-rnn-relative": _relative(_TOOL_USE),
     "stack-rnn-decoder": _decoder(_STACK),
     "stack-mlp-decoder": _decoder(_mlp(_STACK)),
     "stack-rnn-decoder-goals": _step_goals(_decoder(_STACK)),
     "stack-mlp-decoder-goals": _step_goals(_decoder(_mlp(_STACK))),
     "stack-rnn-decoder-goals-unsure": _unsure(_step_goals(_decoder(_STACK))),
+    "stack-rnn-decoder-goals-relative": _relative(_step_goals(_decoder(_STACK))),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
