@@ -41,7 +41,8 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(1)
     policy, model = load_policy(args.model), load_model(args.model)
-    env = ToolUseEnv(task="stack", render_mode=None)
+    env = ToolUseEnv(task="stack", render_mode=None,
+                     features=str(policy.config.env.kwargs.get("features", "world")))
     cfg = policy.config.planner
     if args.no_goal_skills_inside:
         cfg = replace(cfg, goal_skills_inside=False)

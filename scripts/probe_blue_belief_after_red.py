@@ -28,6 +28,7 @@ import torch
 from daf.agents.oracle import ToolUseOracle
 from daf.envs.tool_use import ToolUseEnv
 from daf.models.world_model import obs_array, obs_tensor
+from daf.training.checkpoint import load_policy
 from daf.training.evaluate import load_model
 
 STEPS = ("grasp(tool)", "poke(cube2)", "grasp(cube2)", "place(target)")
@@ -42,7 +43,8 @@ def main() -> None:
     args = ap.parse_args()
     torch.set_num_threads(1)
     model = load_model(args.model)
-    env = ToolUseEnv(task="stack", render_mode=None)
+    features = str(load_policy(args.model).config.env.kwargs.get("features", "world"))
+    env = ToolUseEnv(task="stack", render_mode=None, features=features)
     lib = env.library
     beliefs: dict[str, dict[str, list[float]]] = {c: {s: [] for s in (*STEPS, STACK_STEP)}
                                                   for c in ("start", "after red")}
