@@ -65,21 +65,16 @@ class RandomAgent:
                 "params": self.rng.uniform(-1, 1, self.d).astype(np.float32)}
 
 
-ORACLES = {"tool-use": ("daf.agents.oracle", "ToolUseOracle"),
-           "kitchen": ("daf.agents.kitchen_oracle", "KitchenOracle")}
-
-
 def make_agent(name: str, env: Any, env_name: str, seed: int) -> Any:
     if name == "random":
         return RandomAgent(seed)
     if name == "oracle":
-        if env_name not in ORACLES:
-            raise DafError(f"no oracle for the {env_name} env; oracles exist for "
-                           f"{', '.join(ORACLES)}")
-        import importlib
+        from daf.agents import make_oracle
 
-        module, cls = ORACLES[env_name]
-        return getattr(importlib.import_module(module), cls)(seed=seed)
+        try:
+            return make_oracle(env_name, seed)
+        except KeyError as err:
+            raise DafError(str(err.args[0])) from None
     skeletons = getattr(env, "skeletons", None)
     if not skeletons:
         raise DafError(f"the {env_name} env publishes no ground-truth skeletons, so it has no "

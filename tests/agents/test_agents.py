@@ -43,7 +43,11 @@ def test_oracle_plays_another_tasks_skeleton_inside_an_episode() -> None:
     obs, info = env.reset(seed=0)
     oracle = ToolUseOracle(seed=0)
     oracle.reset(env, obs, info, task="red")
-    for _ in range(7):
+    first = oracle.act(obs, info)
+    # the search ends at red's goal, not the episode's (stack): it finds the whole plan
+    assert len(oracle._plan) == len(SKELETONS["red"]) - 2
+    obs, _, _, _, info = env.step(first)
+    for _ in range(6):
         if env.goal_reached("red"):
             break
         obs, _, terminated, _, info = env.step(oracle.act(obs, info))

@@ -29,6 +29,7 @@ class SkeletonSearchOracle(ABC):
         self.max_trials = max_trials
         self.env: Any = None
         self._skeleton: tuple[str, ...] = ()
+        self._task = ""
         self._plan: list[dict[str, Any]] = []
         self._k = 0
         self._trials = 0
@@ -41,7 +42,8 @@ class SkeletonSearchOracle(ABC):
             raise TypeError(f"{type(self).__name__} needs the {self.domain} env "
                             "(privileged access)")
         self.env = env
-        self._skeleton = self.env.skeletons[task or info["task"]]
+        self._task = task or info["task"]
+        self._skeleton = self.env.skeletons[self._task]
         self._k = 0
         self._plan = []
 
@@ -70,7 +72,7 @@ class SkeletonSearchOracle(ABC):
     def _search(self, k: int) -> list[dict[str, Any]] | None:
         env, lib = self.env, self.env.library
         if k == len(self._skeleton) - 1:
-            return [] if env.goal_reached(env.task) else None
+            return [] if env.goal_reached(self._task) else None
         skill = lib.index(self._skeleton[k])
         for _ in range(self.candidates):
             if self._trials >= self.max_trials:

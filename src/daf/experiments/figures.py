@@ -25,6 +25,7 @@ REFERENCE_AGENTS = {
 PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-PlaNet",
                 "daf-unsure": "DAF + unsure exploration",
                 "daf-relative": "DAF + relative features",
+                "daf-scripted": "DAF + scripted red starts (privileged)",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

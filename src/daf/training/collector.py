@@ -64,6 +64,7 @@ from daf.models.world_model import obs_array
 from daf.planning.policy import Policy, begin_episode
 from daf.training.buffer import Episode
 from daf.training.config import GOAL_LABELS
+from daf.training.curriculum import ScriptedStart
 
 
 class Collector(Protocol):
@@ -89,7 +90,8 @@ class SerialCollector:
     """Collects episodes one after another in a single env."""
 
     def __init__(self, env: SkillEnv, record_goal_step: bool = True,
-                 goal_labels: str = "own", probe_follow_ups: bool = False) -> None:
+                 goal_labels: str = "own", probe_follow_ups: bool = False,
+                 start: ScriptedStart | None = None) -> None:
         if goal_labels not in GOAL_LABELS:
             raise ValueError(f"goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                              f"got {goal_labels!r}")
@@ -97,6 +99,8 @@ class SerialCollector:
         self.record_goal_step = record_goal_step
         self.goal_labels = goal_labels
         self.probe_follow_ups = probe_follow_ups
+        self.start = start
+        """Privileged scripted starts of training episodes (None: the env's start states)."""
         self.follow_ups = 0
         """Follow-up steps probed during the last :meth:`collect`."""
         self.refuted = 0
@@ -115,7 +119,9 @@ class SerialCollector:
     def _episode(self, policy: Policy, seed: int, task: str | None) -> Episode:
         env, lib = self.env, self.env.library
         options = {"task": task} if task is not None else None
-        obs, _ = env.reset(seed=seed, options=options)
+        obs, info = env.reset(seed=seed, options=options)
+        if self.start is not None:  # the oracle's steps are not recorded
+            obs = self.start(env, seed, obs, info)
         begin_episode(policy, obs)
         rows = _Rows()
         success, done = False, False

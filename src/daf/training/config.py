@@ -110,6 +110,15 @@ class LoopConfig:
     ``daf.training.collector``). Measured on Tool-Use (``daf experiment tool-use-follow-ups``,
     3 seeds): blue 0.72 +- 0.12 at 1000 episodes against 0.83 +- 0.02 without, so the
     presets leave it off."""
+    scripted_start: str = ""
+    """Scripted starts (beyond the paper, privileged; "" = off): the task whose skeleton the
+    domain's oracle plays at the start of ``scripted_start_prob`` of the training episodes
+    of ``scripted_start_tasks`` before the learner takes over (e.g. "red" in front of stack,
+    :class:`~daf.training.curriculum.ScriptedStart`). Evaluation never uses it."""
+    scripted_start_tasks: tuple[str, ...] = ()
+    """The tasks whose training episodes may start scripted (``scripted_start``)."""
+    scripted_start_prob: float = 0.0
+    """Probability that such an episode starts scripted."""
     goal_labels: str = "own"
     """Goal skills labelled at the end of each training episode: "own" (the episode's goal
     after a success, the goal step) or "all" (beyond the paper: every goal skill of the
@@ -220,10 +229,15 @@ def validate(cfg: RunConfig) -> None:
     if cfg.loop.goal_labels not in GOAL_LABELS:
         raise ConfigError(f"loop.goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                           f"got {cfg.loop.goal_labels!r}")
-    for name in ("chain_prob", "chain_below", "lead_prob", "unsure_below", "unsure_epsilon"):
+    for name in ("chain_prob", "chain_below", "lead_prob", "unsure_below", "unsure_epsilon",
+                 "scripted_start_prob"):
         value = getattr(cfg.loop, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
             raise ConfigError(f"loop.{name} must be in [0, 1], got {value!r}")
+    if cfg.loop.scripted_start_prob > 0 and not (cfg.loop.scripted_start
+                                                  and cfg.loop.scripted_start_tasks):
+        raise ConfigError("loop.scripted_start_prob > 0 needs loop.scripted_start (the task "
+                          "the oracle plays first) and loop.scripted_start_tasks")
     if not isinstance(cfg.loop.probe_follow_ups, bool):
         raise ConfigError(f"loop.probe_follow_ups must be true or false, "
                           f"got {cfg.loop.probe_follow_ups!r}")

@@ -36,6 +36,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from daf.agents import ORACLES, make_oracle
 from daf.envs.base import SkillEnv
 from daf.models.world_model import DAFModel
 from daf.planning.explore import AffordanceExplorer, FeasibleWalk, SteppingStones
@@ -71,6 +72,7 @@ from daf.training.config import (
     config_to_dict,
     validate,
 )
+from daf.training.curriculum import ScriptedStart
 from daf.training.envs import make_env, obs_shape, skeleton_lengths
 from daf.training.evaluate import EvalResult, evaluate, evaluate_planner, task_members
 from daf.training.logger import ScalarLogger
@@ -118,9 +120,10 @@ class Trainer:
             num_tasks=len(self.library.tasks) if cfg.loop.goal_labels == "every-step" else 0)
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
+        self.start = self._scripted_start()
         self.collector = collector or SerialCollector(
             self.env, goal_labels=cfg.loop.goal_labels,
-            probe_follow_ups=cfg.loop.probe_follow_ups)
+            probe_follow_ups=cfg.loop.probe_follow_ups, start=self.start)
         self.planner = make_planner(cfg.method, self.model, self.library, cfg.planner)
         self.counters = _counters()
         self.chained = 0
@@ -131,6 +134,22 @@ class Trainer:
         """Steps of the last collection explored because the plan was unsure."""
         self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
+
+    def _scripted_start(self) -> ScriptedStart | None:
+        """The privileged scripted starts of ``loop.scripted_start`` (None when off)."""
+        loop = self.cfg.loop
+        if loop.scripted_start_prob == 0:
+            return None
+        for name in (loop.scripted_start, *loop.scripted_start_tasks):
+            if name not in self.library.tasks:
+                raise ConfigError(f"loop.scripted_start: unknown task {name!r}; the env's "
+                                  f"tasks are {', '.join(self.library.tasks)}")
+        domain = self.cfg.env.domain
+        if domain not in ORACLES:
+            raise ConfigError(f"loop.scripted_start needs an oracle, and the {domain} env has "
+                              f"none (oracles exist for {', '.join(ORACLES)})")
+        return ScriptedStart(lambda seed: make_oracle(domain, seed), loop.scripted_start,
+                             tuple(loop.scripted_start_tasks), loop.scripted_start_prob)
 
     def init_weights(self, path: Path) -> None:
         """Fine-tuning: start from the weights of another run's model (``cfg.init_from``)."""
@@ -199,6 +218,8 @@ class Trainer:
         loop = self.cfg.loop
         policy: Policy
         self.chained = self.led = self.unsure_steps = 0
+        if self.start is not None:
+            self.start.started = self.start.reached = 0
         stones: SteppingStones | None = None
         unsure: EpsilonExplore | None = None
         if random_only:
@@ -317,6 +338,9 @@ class Trainer:
                     stats["led_episodes"] = self.led
                 if self.cfg.loop.unsure_below > 0:
                     stats["unsure_steps"] = self.unsure_steps
+                if self.start is not None:
+                    stats["scripted_starts"] = self.start.started
+                    stats["scripted_reached"] = self.start.reached
                 if self.cfg.loop.probe_follow_ups:
                     stats["follow_ups"] = self.collector.follow_ups
                     stats["follow_ups_refuted"] = self.collector.refuted

@@ -137,6 +137,15 @@ def _relative(cfg: RunConfig) -> RunConfig:
     return replace(cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs, "features": "relative"}))
 
 
+def _scripted(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper, privileged: half of the training stack episodes start after the
+    oracle has put red on the target (:mod:`daf.training.curriculum`), a diagnostic of
+    whether the missing experience of stack's second half is what keeps it at 0;
+    evaluation starts from the env's start states as always."""
+    return replace(cfg, loop=replace(cfg.loop, scripted_start="red",
+                                     scripted_start_tasks=("stack",), scripted_start_prob=0.5))
+
+
 def _gc_planet(cfg: RunConfig) -> RunConfig:
     """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H (and
     its sparse reward from the goal step: it learns no affordances to label)."""
@@ -186,6 +195,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-mlp-decoder-goals": _step_goals(_decoder(_mlp(_STACK))),
     "stack-rnn-decoder-goals-unsure": _unsure(_step_goals(_decoder(_STACK))),
     "stack-rnn-decoder-goals-relative": _relative(_step_goals(_decoder(_STACK))),
+    "stack-rnn-decoder-goals-scripted": _scripted(_step_goals(_decoder(_STACK))),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
