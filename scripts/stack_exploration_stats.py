@@ -2,9 +2,11 @@
 
 Counts, over the stack-task episodes in the checkpoint's buffer (with ``--all-tasks`` also
 over the blue ones), those in which red was on the target at some step, those in which
-additionally cube2 was out of its pipe, and those in which cube2 was held while red was on
-the target (state layout of ToolUseEnv: tool, cube1, cube2 poses of 7 numbers each, gripper
-pose of 5, then the held one-hot none/tool/cube1/cube2).
+additionally cube2 was out of its pipe, those in which cube2 was held while red was on
+the target, and those in which blue sat on red on the target (stacked); also how many
+began with red already on the target (scripted starts, ``loop.scripted_start``). State
+layout of ToolUseEnv: tool, cube1, cube2 poses of 7 numbers each, gripper pose of 5, then
+the held one-hot none/tool/cube1/cube2 (relative features, if any, follow).
 
     python scripts/stack_exploration_stats.py runs/stack/daf-seed0/checkpoints/latest.pt --all-tasks
 """
@@ -17,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from daf.envs.tool_use_scene import TARGET_CENTER, TARGET_HALF
-from daf.training.checkpoint import load_checkpoint
+from daf.training.checkpoint import CheckpointError, load_checkpoint
 
 CUBE1, CUBE2, HELD_CUBE2 = slice(7, 10), slice(14, 17), 29
 
@@ -28,7 +30,10 @@ def main() -> None:
     ap.add_argument("--all-tasks", action="store_true",
                     help="also count the blue episodes (those chained behind red's goal)")
     args = ap.parse_args()
-    ckpt = load_checkpoint(args.checkpoint)
+    try:
+        ckpt = load_checkpoint(args.checkpoint)
+    except CheckpointError as err:
+        raise SystemExit(f"stack_exploration_stats: {err}") from None
     b = ckpt.buffer
     obs = b["frames"][b["frame_index"]]
     c1, c2 = obs[:, CUBE1], obs[:, CUBE2]
@@ -37,13 +42,18 @@ def main() -> None:
     tasks = ["stack"] + (["blue"] if args.all_tasks else [])
     for task in tasks:
         episodes = np.unique(b["episode"][b["task"] == ckpt.library.task_index(task)])
-        counts = {"red_on_target": 0, "and_cube2_out": 0, "and_cube2_held": 0}
+        counts = {"red_on_target": 0, "and_cube2_out": 0, "and_cube2_held": 0,
+                  "and_stacked": 0, "starting_with_red_on_target": 0}
         for e in episodes:
             rows = b["episode"] == e
             red = red_on[rows]
             counts["red_on_target"] += bool(red.any())
             counts["and_cube2_out"] += bool((red & (c2[rows, 0] < 0.06)).any())
             counts["and_cube2_held"] += bool((red & (obs[rows, HELD_CUBE2] > 0.5)).any())
+            on_red = ((np.abs(c2[rows, :2] - c1[rows, :2]) < 0.03).all(axis=1)
+                      & (c2[rows, 2] - c1[rows, 2] > 0.03) & (obs[rows, HELD_CUBE2] < 0.5))
+            counts["and_stacked"] += bool((red & on_red).any())
+            counts["starting_with_red_on_target"] += bool(red[0])
         print(f"{args.checkpoint}: {len(episodes)} {task} episodes in the buffer; " +
               ", ".join(f"{k} {v}" for k, v in counts.items()))
 
