@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -18,6 +19,8 @@ def test_every_preset_is_valid_and_round_trips_through_json_dicts() -> None:
     for name, cfg in PRESETS.items():
         validate(cfg)
         assert config_from_dict(config_to_dict(cfg)) == cfg, name
+        # through JSON text, as config.json and checkpoints store it (no tuples there)
+        assert config_from_dict(json.loads(json.dumps(config_to_dict(cfg)))) == cfg, name
     assert preset("stack-mlp").model.dynamics == "mlp"
     assert preset("stack-rnn").env.task == "tool-use-stack"
     assert preset("tool-use-rnn").env.task == "tool-use"

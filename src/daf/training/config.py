@@ -293,7 +293,9 @@ def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
             if unknown:
                 raise ConfigError(f"unknown {key} fields {sorted(unknown)}; "
                                   f"allowed: {', '.join(sorted(allowed))}")
-            kwargs[key] = cls(**value)
+            # JSON has no tuples: tuple fields (loop.scripted_start_tasks) come back as lists
+            kwargs[key] = cls(**{k: tuple(v) if isinstance(v, list) else v
+                                 for k, v in value.items()})
         else:
             raise ConfigError(f"unknown config section {key!r}; allowed: "
                               f"{', '.join([*sections, 'seed', 'init_from', 'method'])}")
