@@ -76,7 +76,8 @@ def test_bad_scripted_start_configs_are_one_line_errors(tmp_path: Path) -> None:
     no_oracle = replace(synthetic, loop=replace(
         synthetic.loop, scripted_start="chain", scripted_start_tasks=("chain",),
         scripted_start_prob=0.5))
-    with pytest.raises(ConfigError, match="the synthetic env has none"):
+    with pytest.raises(ConfigError, match="needs an oracle: no oracle for the synthetic env; "
+                                          "oracles exist for tool-use, kitchen"):
         Trainer(no_oracle, tmp_path / "c")
     with pytest.raises(ConfigError, match=r"scripted_start_prob must be in \[0, 1\]"):
         Trainer(_scripted_cfg(scripted_start_prob=1.5), tmp_path / "d")

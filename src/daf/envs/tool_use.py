@@ -23,7 +23,7 @@ import pybullet as p
 
 from daf.envs import tool_use_scene as S
 from daf.envs.physical import PhysicalSkillEnv
-from daf.envs.tool_use_features import FEATURES, RELATIVE_DIM, WORLD_DIM, relative_features
+from daf.envs.tool_use_features import FEATURES, RELATIVE_DIM, WORLD_DIM, with_relative
 from daf.sim.bodies import build_body
 from daf.sim.camera import Camera, render
 from daf.sim.collision import CollisionWorld
@@ -127,9 +127,7 @@ class ToolUseEnv(PhysicalSkillEnv):
         out += [q[0], q[1], q[2], float(np.sin(q[3])), float(np.cos(q[3]))]
         out += [1.0 if self.held == h else 0.0 for h in HELD_ORDER]
         state = np.asarray(out, dtype=np.float32)
-        if self.features == "relative":
-            state = np.concatenate([state, relative_features(state)])
-        return state
+        return with_relative(state) if self.features == "relative" else state
 
     def _reset_world(self, rng: np.random.Generator, task: str) -> None:
         c = self.client

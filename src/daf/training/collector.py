@@ -114,6 +114,8 @@ class SerialCollector:
         self, policy: Policy, seeds: Sequence[int], task: str | None = None
     ) -> list[Episode]:
         self.follow_ups = self.refuted = 0
+        if self.start is not None:
+            self.start.reset_counts()
         return [self._episode(policy, int(seed), task) for seed in seeds]
 
     def _episode(self, policy: Policy, seed: int, task: str | None) -> Episode:

@@ -44,9 +44,12 @@ class ScriptedStart:
         self.prob = prob
         self.max_steps = max_steps
         self.started = 0
-        """Episodes started by the oracle since the counter was last reset."""
+        """Episodes started by the oracle since :meth:`reset_counts`."""
         self.reached = 0
         """Of those, the ones in which the prefix's goal held when the learner took over."""
+
+    def reset_counts(self) -> None:
+        self.started = self.reached = 0
 
     def __call__(self, env: SkillEnv, seed: int, obs: dict[str, Any],
                  info: dict[str, Any]) -> dict[str, Any]:

@@ -36,7 +36,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from daf.agents import ORACLES, make_oracle
+from daf.agents import make_oracle
 from daf.envs.base import SkillEnv
 from daf.models.world_model import DAFModel
 from daf.planning.explore import AffordanceExplorer, FeasibleWalk, SteppingStones
@@ -145,9 +145,10 @@ class Trainer:
                 raise ConfigError(f"loop.scripted_start: unknown task {name!r}; the env's "
                                   f"tasks are {', '.join(self.library.tasks)}")
         domain = self.cfg.env.domain
-        if domain not in ORACLES:
-            raise ConfigError(f"loop.scripted_start needs an oracle, and the {domain} env has "
-                              f"none (oracles exist for {', '.join(ORACLES)})")
+        try:
+            make_oracle(domain, 0)
+        except KeyError as err:
+            raise ConfigError(f"loop.scripted_start needs an oracle: {err.args[0]}") from None
         return ScriptedStart(lambda seed: make_oracle(domain, seed), loop.scripted_start,
                              tuple(loop.scripted_start_tasks), loop.scripted_start_prob)
 
@@ -218,8 +219,6 @@ class Trainer:
         loop = self.cfg.loop
         policy: Policy
         self.chained = self.led = self.unsure_steps = 0
-        if self.start is not None:
-            self.start.started = self.start.reached = 0
         stones: SteppingStones | None = None
         unsure: EpsilonExplore | None = None
         if random_only:
