@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from daf.models import DAFModel
 from daf.planning import PlannerConfig
 from daf.training import (
     CheckpointError,
@@ -206,3 +207,39 @@ def test_unsure_steps_are_explored_and_logged(tmp_path: Path) -> None:
     assert sum(steps) > 0
     train(cfg, tmp_path / "plain")
     assert "unsure_steps" not in read_csv(tmp_path / "plain" / "train.csv")[0]
+
+
+def first_weight(model: DAFModel) -> torch.Tensor:
+    layer = model.affordance.net[0]
+    assert isinstance(layer, torch.nn.Linear)
+    return layer.weight
+
+
+def test_an_ensemble_run_trains_every_member_and_resumes_as_if_uninterrupted(
+    tmp_path: Path,
+) -> None:
+    from daf.models.ensemble import DAFEnsemble, build_model
+    from daf.training.checkpoint import load_policy
+    from daf.training.evaluate import load_model
+
+    base = tiny()
+    cfg = replace(base, model=replace(base.model, ensemble_size=2))
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    train(cfg, full)
+    train(cfg, cut, stop_after=16)
+    resume(cut)
+    assert _rows(cut / "train.csv") == _rows(full / "train.csv")
+    model = load_model(full / "checkpoints" / "latest.pt")
+    assert isinstance(model, DAFEnsemble)
+    torch.manual_seed(cfg.seed)  # the weights the run started from
+    first = model.member_models()[0]
+    start = build_model(load_policy(full / "checkpoints" / "latest.pt").library,
+                        first.obs_shape, cfg.model)
+    assert isinstance(start, DAFEnsemble)
+    for trained, initial in zip(model.member_models(), start.member_models(), strict=True):
+        assert not torch.equal(first_weight(trained), first_weight(initial))  # all updated
+    a, b = model.member_models()
+    assert not torch.equal(first_weight(a), first_weight(b))
+    result = evaluate_checkpoint(full / "checkpoints" / "latest.pt", episodes=3, seed=1_000_000)
+    assert result.success["chain"] == pytest.approx(
+        float(read_csv(full / "eval.csv")[-1]["success/chain"]))

@@ -144,3 +144,12 @@ def test_reconstruction_weight_and_decoder_go_together() -> None:
     assert decoded == replace(base, model=replace(base.model, obs_decoder=True),
                               optim=replace(base.optim, reconstruction_weight=1.0))
     validate(decoded)
+
+
+def test_the_ensemble_preset_differs_in_the_ensemble_alone_and_gc_planet_refuses_one() -> None:
+    base = preset("tool-use-rnn")
+    assert preset("tool-use-rnn-ensemble") == replace(
+        base, model=replace(base.model, ensemble_size=3, ensemble_combine="mean"))
+    gc = preset("tool-use-gcplanet")
+    with pytest.raises(ConfigError, match="model.ensemble_size must be 1"):
+        validate(replace(gc, model=replace(gc.model, ensemble_size=2)))

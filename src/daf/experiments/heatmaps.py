@@ -30,13 +30,14 @@ import zipfile
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import cast
 
 import numpy as np
 import torch
 
 from daf.errors import DafError
 from daf.experiments.derived import atomic_write, cache_key, save_figure
-from daf.models.world_model import DAFModel, obs_tensor
+from daf.models.world_model import LatentModel, RewardModel, obs_tensor
 from daf.planning.config import PlannerConfig
 from daf.planning.returns import ReturnPlanner
 from daf.planning.shooting import ShootingPlanner
@@ -96,7 +97,7 @@ def cell_corners_world(
 
 @torch.inference_mode()
 def plan_scores(
-    model: DAFModel,
+    model: LatentModel,
     method: str,
     library: SkillLibrary,
     planner_cfg: PlannerConfig,
@@ -114,7 +115,7 @@ def plan_scores(
     skills = torch.full((m * k,), first_skill, dtype=torch.long)
     params = torch.from_numpy(first_params).repeat_interleave(k, dim=0)  # (M * K, P)
     if method == "gc-planet":
-        rp = ReturnPlanner(model, library, planner_cfg)
+        rp = ReturnPlanner(cast(RewardModel, model), library, planner_cfg)
         r = rp.sample_returns(x, library.task_index(task), generator, skills, params)
         return r.returns.reshape(m, k).amax(dim=1).numpy()
     if method != "daf":

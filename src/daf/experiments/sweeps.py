@@ -69,6 +69,8 @@ EXPERIMENTS: dict[str, Experiment] = {
            ("tool-use-decoder", "tool-use-rnn-decoder", "an observation decoder"),
            ("tool-use-relative", "tool-use-rnn-relative",
             "object-relative features of the state"),
+           ("tool-use-ensemble", "tool-use-rnn-ensemble",
+            "an ensemble of 3 models planned with together"),
        )},
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",

@@ -9,6 +9,7 @@ from daf.models.errors import ModelConfigError
 
 ENCODERS = ("mlp", "resnet")
 DYNAMICS = ("recurrent", "mlp")
+ENSEMBLE_COMBINES = ("mean", "min")
 CONV_STRIDES = (1, 2)
 
 
@@ -53,6 +54,15 @@ class ModelConfig:
     ``OptimConfig.reconstruction_weight``). It gives f_trans a dense target at every imagined
     step, the observed state itself, where DAF alone has only the affordance labels of later
     steps."""
+    ensemble_size: int = 1
+    """Members M of an ensemble of independently initialised models trained side by side
+    on the same replay buffer, each on its own minibatches (beyond the paper; 1 = one model,
+    as in the paper). The planner scores every plan step by the members' combined f_A
+    (``ensemble_combine``), so plans that only some members believe in rank lower.
+    Training and planning cost M times as much (:mod:`daf.models.ensemble`)."""
+    ensemble_combine: Literal["mean", "min"] = "mean"
+    """How the members' affordances are combined per step: "mean", their geometric mean;
+    "min", the least of them."""
 
     # ------------------------------------------------ image encoder ("resnet")
     conv_channels: tuple[int, ...] = (16, 32, 32)
@@ -89,6 +99,13 @@ class ModelConfig:
             if not isinstance(getattr(self, name), bool):
                 raise ModelConfigError(
                     f"model.{name} must be true or false, got {getattr(self, name)!r}")
+        size = self.ensemble_size
+        if not _positive_int(size) or size > 16:
+            raise ModelConfigError(f"model.ensemble_size must be an int in 1..16, got {size!r}")
+        if self.ensemble_combine not in ENSEMBLE_COMBINES:
+            raise ModelConfigError(
+                f"model.ensemble_combine={self.ensemble_combine!r} is unknown; allowed: "
+                f"{', '.join(ENSEMBLE_COMBINES)}")
         octaves = self.param_octaves
         if isinstance(octaves, bool) or not isinstance(octaves, int) or not 0 <= octaves <= 8:
             raise ModelConfigError(f"model.param_octaves must be an int in 0..8, got {octaves!r}")

@@ -255,6 +255,9 @@ def validate(cfg: RunConfig) -> None:
         if cfg.loop.explorer == "affordance":
             raise ConfigError("method='gc-planet' does not train f_A, which "
                               "loop.explorer='affordance' uses; use loop.explorer='feasible-walk'")
+        if cfg.model.ensemble_size > 1:
+            raise ConfigError("method='gc-planet' plans with one model's reward head; "
+                              "model.ensemble_size must be 1")
     if cfg.env.step_budget is not None and cfg.env.step_budget < 1:
         raise ConfigError(f"env.step_budget must be a positive int or None, "
                           f"got {cfg.env.step_budget}")

@@ -11,6 +11,7 @@ import numpy as np
 import torch
 
 from daf.envs.base import SkillEnv
+from daf.models.ensemble import DAFEnsemble, build_model
 from daf.models.world_model import DAFModel, LatentModel
 from daf.planning.config import PlannerConfig
 from daf.planning.policy import Planner, PlannerPolicy
@@ -107,10 +108,10 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
         env.close()
 
 
-def load_model(path: Path) -> DAFModel:
-    """The DAF model stored in a checkpoint or policy file, in eval mode."""
+def load_model(path: Path) -> DAFModel | DAFEnsemble:
+    """The DAF model (or ensemble) stored in a checkpoint or policy file, in eval mode."""
     ckpt = load_policy(path)
-    model = DAFModel(ckpt.library, ckpt.obs_shape, ckpt.config.model)
+    model = build_model(ckpt.library, ckpt.obs_shape, ckpt.config.model)
     model.load_state_dict(ckpt.model)
     model.eval()
     return model

@@ -38,6 +38,7 @@ from tqdm import tqdm
 
 from daf.agents import make_oracle
 from daf.envs.base import SkillEnv
+from daf.models.ensemble import DAFEnsemble, build_model
 from daf.models.world_model import DAFModel
 from daf.planning.explore import AffordanceExplorer, FeasibleWalk, SteppingStones
 from daf.planning.methods import make_planner
@@ -113,7 +114,7 @@ class Trainer:
         self.obs_shape = obs_shape(self.env)
         with torch.random.fork_rng():
             torch.manual_seed(cfg.seed)
-            self.model = DAFModel(self.library, self.obs_shape, cfg.model)
+            self.model = build_model(self.library, self.obs_shape, cfg.model)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.optim.lr)
         self.buffer = ReplayBuffer(
             self.obs_shape, self.library.max_params, cfg.loop.buffer_capacity,
@@ -247,41 +248,55 @@ class Trainer:
         return episodes
 
     def _update(self) -> dict[str, float]:
+        """K model updates; an ensemble's members each get their own minibatch per update
+        and their losses are summed (the logged scalars are the members' means)."""
         o = self.cfg.optim
         sums: dict[str, float] = {}
+        members = (self.model.member_models() if isinstance(self.model, DAFEnsemble)
+                   else [self.model])
         self.model.train()
         for _ in range(o.updates_per_iter):
-            b = self.buffer.sample(o.batch_size, o.overshoot, self.rng,
-                                   window_obs=o.consistency_weight > 0
-                                   or o.reconstruction_weight > 0)
-            tensor = torch.from_numpy
-            batch = TensorBatch(
-                obs=tensor(b.obs), skills=tensor(b.skills), params=tensor(b.params),
-                feasible=tensor(b.feasible), mask=tensor(b.mask), task=tensor(b.task),
-                window_obs=None if b.window_obs is None else tensor(b.window_obs),
-                goals=None if b.goals is None else tensor(b.goals))
-            total, parts = self._loss(batch)
+            total = torch.zeros(())
+            for member in members:
+                member_total, parts = self._loss(member, self._sample_batch())
+                total = total + member_total
+                for key, value in parts.items():
+                    sums[key] = sums.get(key, 0.0) + float(value.detach()) / len(members)
             self.optimizer.zero_grad(set_to_none=True)
             total.backward()  # type: ignore[no-untyped-call]
-            torch.nn.utils.clip_grad_norm_(self.model.parameters(), o.grad_clip)
+            for member in members:  # clipped per member: as if each were trained alone
+                torch.nn.utils.clip_grad_norm_(member.parameters(), o.grad_clip)
             self.optimizer.step()
-            for key, value in parts.items():
-                sums[key] = sums.get(key, 0.0) + float(value.detach())
         self.counters["updates"] += o.updates_per_iter
         self.model.eval()
         return {key: value / o.updates_per_iter for key, value in sums.items()}
 
-    def _loss(self, batch: TensorBatch) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        """The method's objective and the scalars logged for it."""
+    def _sample_batch(self) -> TensorBatch:
+        o = self.cfg.optim
+        b = self.buffer.sample(o.batch_size, o.overshoot, self.rng,
+                               window_obs=o.consistency_weight > 0
+                               or o.reconstruction_weight > 0)
+        tensor = torch.from_numpy
+        return TensorBatch(
+            obs=tensor(b.obs), skills=tensor(b.skills), params=tensor(b.params),
+            feasible=tensor(b.feasible), mask=tensor(b.mask), task=tensor(b.task),
+            window_obs=None if b.window_obs is None else tensor(b.window_obs),
+            goals=None if b.goals is None else tensor(b.goals))
+
+    def _loss(
+        self, model: DAFModel, batch: TensorBatch
+    ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
+        """The method's objective for ``model`` (the run's model or one ensemble member)
+        and the scalars logged for it."""
         w = self.cfg.optim.proposal_weight
         if self.cfg.method == "gc-planet":
-            r = gc_planet_loss(self.model, batch, w)
+            r = gc_planet_loss(model, batch, w)
             return r.total, {"loss": r.total, "loss_reward": r.reward,
                              "loss_proposal": r.proposal, "reward_at_goal": r.reward_at_goal,
                              "reward_elsewhere": r.reward_elsewhere}
         o = self.cfg.optim
-        t = overshooting_loss(self.model, batch, w, o.consistency_weight,
-                              o.reconstruction_weight, goal_skills=self.model.goal_skills)
+        t = overshooting_loss(model, batch, w, o.consistency_weight,
+                              o.reconstruction_weight, goal_skills=model.goal_skills)
         logged = {"loss": t.total, "loss_affordance": t.affordance,
                   "loss_proposal": t.proposal, "affordance_accuracy": t.accuracy}
         if t.consistency is not None:  # a column only for runs that use it

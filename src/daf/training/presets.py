@@ -146,6 +146,13 @@ def _scripted(cfg: RunConfig) -> RunConfig:
                                      scripted_start_tasks=("stack",), scripted_start_prob=0.5))
 
 
+def _ensemble(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: an ensemble of 3 models trained side by side, each plan step scored
+    by the geometric mean of their affordances; aimed at the winner's curse of ranking 9000
+    candidates by one model's f_A (plans that only one model believes in rank lower)."""
+    return replace(cfg, model=replace(cfg.model, ensemble_size=3, ensemble_combine="mean"))
+
+
 def _gc_planet(cfg: RunConfig) -> RunConfig:
     """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H (and
     its sparse reward from the goal step: it learns no affordances to label)."""
@@ -189,6 +196,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-fourier": _TOOL_USE_FOURIER,
     "tool-use-rnn-decoder": _decoder(_TOOL_USE),
     "tool-use-rnn-relative": _relative(_TOOL_USE),
+    "tool-use-rnn-ensemble": _ensemble(_TOOL_USE),
     "stack-rnn-decoder": _decoder(_STACK),
     "stack-mlp-decoder": _decoder(_mlp(_STACK)),
     "stack-rnn-decoder-goals": _step_goals(_decoder(_STACK)),

@@ -1,0 +1,136 @@
+"""An ensemble of latent affordance models planned with as one (beyond the paper).
+
+The planner ranks thousands of sampled plans by predicted completion and takes the best, so
+it finds the plans on which the model errs optimistically (the winner's curse the
+calibration diagram shows). Members trained apart disagree most where their data say least;
+scoring each step by what the members agree on, the least of their affordances
+(``combine="min"``) or their geometric mean (``"mean"``), ranks such plans down.
+
+:class:`EnsembleModel` is a :class:`~daf.models.world_model.LatentModel`, so the planner
+runs unchanged: the ensemble's latent and dynamics state are the members' concatenated,
+f_A is the combination of the members' f_A, each at its own latent, and f_pi the mixture
+of the members' proposals.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+from daf.models.config import ENSEMBLE_COMBINES, ModelConfig
+from daf.models.world_model import DAFModel, LatentModel
+from daf.skills.library import SkillLibrary
+
+
+class EnsembleModel:
+    """M latent models rolled out side by side; f_A combined per step by ``combine``.
+
+    Any :class:`LatentModel` can be a member (for example the models of several training
+    runs, loaded from their checkpoints); :class:`DAFEnsemble` is the trained one.
+    """
+
+    def __init__(self, members: Sequence[LatentModel], combine: str = "mean") -> None:
+        if len(members) < 1:
+            raise ValueError("an ensemble needs at least one member")
+        if combine not in ENSEMBLE_COMBINES:
+            raise ValueError(f"ensemble combine {combine!r} is unknown; allowed: "
+                             f"{', '.join(ENSEMBLE_COMBINES)}")
+        if len({m.num_skills for m in members}) != 1:
+            raise ValueError("ensemble members must share one skill library "
+                             f"(skill counts {[m.num_skills for m in members]})")
+        self.members = tuple(members)
+        self.combine = combine
+        self.num_skills = members[0].num_skills
+        self.shares_first_state = all(getattr(m, "shares_first_state", False) for m in members)
+        self._latent_sizes: list[int] = []
+        self._state_sizes: list[int] = []
+
+    def _split(self, x: torch.Tensor, sizes: list[int]) -> tuple[torch.Tensor, ...]:
+        """The members' parts of a concatenated latent or state (sizes learned from the
+        first ``encode`` and ``initial``, which every rollout starts with)."""
+        if not sizes:
+            raise RuntimeError("EnsembleModel: encode() and initial() come first in a rollout")
+        return torch.split(x, sizes, dim=-1)
+
+    # ------------------------------------------------------------ LatentModel
+    def encode(self, obs: torch.Tensor) -> torch.Tensor:
+        zs = [m.encode(obs) for m in self.members]
+        self._latent_sizes = [z.shape[-1] for z in zs]
+        return torch.cat(zs, dim=-1)
+
+    def initial(self, z: torch.Tensor) -> torch.Tensor:
+        parts = self._split(z, self._latent_sizes)
+        states = [m.initial(zm) for m, zm in zip(self.members, parts, strict=True)]
+        self._state_sizes = [s.shape[-1] for s in states]
+        return torch.cat(states, dim=-1)
+
+    def transition(
+        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        parts = self._split(s, self._state_sizes)
+        return torch.cat([m.transition(sm, skill, params)
+                          for m, sm in zip(self.members, parts, strict=True)], dim=-1)
+
+    def latent(self, s: torch.Tensor) -> torch.Tensor:
+        parts = self._split(s, self._state_sizes)
+        return torch.cat([m.latent(sm) for m, sm in zip(self.members, parts, strict=True)], dim=-1)
+
+    def affordance_logits(
+        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        """The members' f_A combined: the least logit (``min``), or the logit of the
+        geometric mean of their probabilities (``mean``)."""
+        parts = self._split(z, self._latent_sizes)
+        logits = torch.stack([m.affordance_logits(zm, skill, params).float()
+                              for m, zm in zip(self.members, parts, strict=True)])  # (M, B)
+        if self.combine == "min":
+            return logits.min(dim=0).values
+        log_p = F.logsigmoid(logits).mean(dim=0)  # log of the geometric mean, <= 0
+        # logit(p) = log p - log(1 - p); clamp keeps p = 1 finite
+        return log_p - torch.log(-torch.expm1(log_p.clamp(max=-1e-7)))
+
+    def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
+        """log of the mixture of the members' f_pi (equal weights)."""
+        parts = self._split(z, self._latent_sizes)
+        logs = torch.stack([F.log_softmax(m.proposal_logits(zm).float(), dim=-1)
+                            for m, zm in zip(self.members, parts, strict=True)])  # (M, B, S)
+        return torch.logsumexp(logs, dim=0) - math.log(len(self.members))
+
+
+class DAFEnsemble(nn.Module, EnsembleModel):
+    """``ModelConfig.ensemble_size`` DAF models trained side by side (beyond the paper).
+
+    Each member is a :class:`DAFModel` with its own initial weights; the training loop gives
+    each its own minibatches and sums their losses (:meth:`member_models`), so with Adam the
+    members learn exactly as if trained apart. Planning goes through
+    :class:`EnsembleModel`.
+    """
+
+    def __init__(
+        self, library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig
+    ) -> None:
+        nn.Module.__init__(self)
+        cfg.validate()
+        self.cfg = cfg
+        self.nets = nn.ModuleList(
+            [DAFModel(library, obs_shape, cfg) for _ in range(cfg.ensemble_size)])
+        EnsembleModel.__init__(self, list(self.nets), cfg.ensemble_combine)  # type: ignore[arg-type]
+        self.goal_skills = self.nets[0].goal_skills
+
+    def member_models(self) -> list[DAFModel]:
+        """The members, each a :class:`DAFModel` (what the loss trains one by one)."""
+        return list(self.nets)  # type: ignore[arg-type]
+
+
+def build_model(
+    library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig
+) -> DAFModel | DAFEnsemble:
+    """The model a config asks for: one :class:`DAFModel`, or a :class:`DAFEnsemble` of
+    ``cfg.ensemble_size`` members."""
+    if cfg.ensemble_size == 1:
+        return DAFModel(library, obs_shape, cfg)
+    return DAFEnsemble(library, obs_shape, cfg)
