@@ -147,9 +147,11 @@ def test_reconstruction_weight_and_decoder_go_together() -> None:
 
 
 def test_the_ensemble_preset_differs_in_the_ensemble_alone_and_gc_planet_refuses_one() -> None:
-    base = preset("tool-use-rnn")
-    assert preset("tool-use-rnn-ensemble") == replace(
-        base, model=replace(base.model, ensemble_size=3, ensemble_combine="mean"))
+    for name, base_name in (("tool-use-rnn-ensemble", "tool-use-rnn"),
+                            ("stack-rnn-decoder-goals-ensemble", "stack-rnn-decoder-goals")):
+        base = preset(base_name)
+        assert preset(name) == replace(
+            base, model=replace(base.model, ensemble_size=3, ensemble_combine="mean"))
     gc = preset("tool-use-gcplanet")
     with pytest.raises(ConfigError, match="model.ensemble_size must be 1"):
         validate(replace(gc, model=replace(gc.model, ensemble_size=2)))

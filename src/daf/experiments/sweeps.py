@@ -85,12 +85,14 @@ EXPERIMENTS: dict[str, Experiment] = {
         "stack-goals", {"daf": "stack-rnn-decoder-goals", "daf-no-rnn": "stack-mlp-decoder-goals",
                         "daf-unsure": "stack-rnn-decoder-goals-unsure",
                         "daf-relative": "stack-rnn-decoder-goals-relative",
-                        "daf-scripted": "stack-rnn-decoder-goals-scripted"},
+                        "daf-scripted": "stack-rnn-decoder-goals-scripted",
+                        "daf-ensemble": "stack-rnn-decoder-goals-ensemble"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
                     "every step (beyond the paper; daf-unsure adds unsure exploration, "
                     "daf-relative object-relative state features, daf-scripted privileged "
-                    "scripted red starts in half of the training stack episodes)"),
+                    "scripted red starts in half of the training stack episodes, "
+                    "daf-ensemble an ensemble of 3 models)"),
     "tool-use-v1": Experiment(
         "tool-use-v1", {"daf": "tool-use-rnn-v1", "daf-no-rnn": "tool-use-mlp-v1",
                         "gc-planet": "tool-use-gcplanet"},
