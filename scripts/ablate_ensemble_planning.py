@@ -48,12 +48,11 @@ def main() -> None:
     if missing:
         sys.exit(f"ablate_ensemble_planning: no such model file: {', '.join(missing)}")
     torch.set_num_threads(1)
-    first = load_policy(args.models[0])
-    libraries = {load_policy(p).library.describe() == first.library.describe()
-                 for p in args.models}
-    if libraries != {True}:
+    policies = [load_policy(p) for p in args.models]
+    first = policies[0]
+    if any(p.library.describe() != first.library.describe() for p in policies):
         sys.exit("ablate_ensemble_planning: the models were trained on different skill libraries")
-    members = [load_model(p) for p in args.models]
+    members = [load_model(p) for p in policies]
     model: LatentModel = (members[0] if args.combine == "single"
                           else EnsembleModel(members, args.combine))
     env = make_env(first.config.env)

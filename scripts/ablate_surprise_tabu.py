@@ -68,7 +68,8 @@ def main() -> None:
     ap.add_argument("--radius", type=float, default=0.3)
     args = ap.parse_args()
     torch.set_num_threads(1)
-    policy, model = load_policy(args.model), load_model(args.model)
+    policy = load_policy(args.model)
+    model = load_model(policy)
     env = ToolUseEnv(task=args.task, render_mode=None)
     planner = TabuPlanner(model, env.library, policy.config.planner)
     planner.radius = args.radius

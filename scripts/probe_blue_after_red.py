@@ -40,7 +40,8 @@ def main() -> None:
                     help="override planner.first_step_gain")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    policy, model = load_policy(args.model), load_model(args.model)
+    policy = load_policy(args.model)
+    model = load_model(policy)
     env = ToolUseEnv(task="stack", render_mode=None,
                      features=str(policy.config.env.kwargs.get("features", "world")))
     cfg = policy.config.planner

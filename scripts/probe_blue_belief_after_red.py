@@ -42,8 +42,9 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=10)
     args = ap.parse_args()
     torch.set_num_threads(1)
-    model = load_model(args.model)
-    features = str(load_policy(args.model).config.env.kwargs.get("features", "world"))
+    policy = load_policy(args.model)
+    model = load_model(policy)
+    features = str(policy.config.env.kwargs.get("features", "world"))
     env = ToolUseEnv(task="stack", render_mode=None, features=features)
     lib = env.library
     beliefs: dict[str, dict[str, list[float]]] = {c: {s: [] for s in (*STEPS, STACK_STEP)}

@@ -33,7 +33,8 @@ def main() -> None:
     ap.add_argument("--quiet", action="store_true", help="print only the classes")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    policy, model = load_policy(args.model), load_model(args.model)
+    policy = load_policy(args.model)
+    model = load_model(policy)
     env = ToolUseEnv(task="blue", render_mode=None)
     lib = env.library
     planner = ShootingPlanner(model, lib, policy.config.planner)

@@ -26,7 +26,7 @@ import torch
 
 from daf.envs.tool_use import ToolUseEnv
 from daf.experiments.heatmaps import grasp_grid
-from daf.models import DAFModel
+from daf.models import LatentModel
 from daf.models.world_model import obs_array, obs_tensor
 from daf.training.evaluate import load_model
 
@@ -58,7 +58,7 @@ def truth(env: ToolUseEnv, seed: int, grid: np.ndarray) -> tuple[np.ndarray, np.
 
 
 @torch.inference_mode()
-def belief(model: DAFModel, env: ToolUseEnv, obs: np.ndarray, grid: np.ndarray) -> np.ndarray:
+def belief(model: LatentModel, env: ToolUseEnv, obs: np.ndarray, grid: np.ndarray) -> np.ndarray:
     """``(G, G)`` max over :func:`poke_params` of f_A(poke(cube2)) after the imagined grasp."""
     lib = env.library
     grasp, poke = lib.index("grasp(tool)"), lib.index("poke(cube2)")

@@ -26,7 +26,7 @@ import torch
 from torch.nn import functional as F
 
 from daf.envs.tool_use import ToolUseEnv
-from daf.models import DAFModel
+from daf.models import LatentModel
 from daf.models.world_model import obs_array, obs_tensor
 from daf.planning.shooting import Plan, ShootingPlanner
 from daf.training.checkpoint import load_policy
@@ -34,7 +34,7 @@ from daf.training.evaluate import load_model
 
 
 @torch.inference_mode()
-def rest_probability(model: DAFModel, obs: object, skills: tuple[int, ...],
+def rest_probability(model: LatentModel, obs: object, skills: tuple[int, ...],
                      params: object) -> float:
     """prod_j sigmoid(f_A) of the given steps rolled out from the encoding of ``obs``."""
     s = model.initial(model.encode(obs_tensor(obs).unsqueeze(0)))
@@ -47,7 +47,7 @@ def rest_probability(model: DAFModel, obs: object, skills: tuple[int, ...],
     return math.exp(total)
 
 
-def rest_of_plan(model: DAFModel, before: np.ndarray, plan: Plan,
+def rest_of_plan(model: LatentModel, before: np.ndarray, plan: Plan,
                  after: np.ndarray) -> tuple[float, float]:
     """(imagined, observed) probability that the rest of ``plan`` completes once its first
     step is done: C_t / a_1 with a_1 from the observation ``before`` the step, and the rest
@@ -64,7 +64,8 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=20)
     args = ap.parse_args()
     torch.set_num_threads(1)
-    policy, model = load_policy(args.model), load_model(args.model)
+    policy = load_policy(args.model)
+    model = load_model(policy)
     env = ToolUseEnv(task="blue", render_mode=None)
     lib = env.library
     planner = ShootingPlanner(model, lib, policy.config.planner)

@@ -25,7 +25,7 @@ class DAFAgent:
         policy_file = load_policy(checkpoint)
         self.config = policy_file.config
         self.library = policy_file.library
-        self.model = load_model(checkpoint)
+        self.model = load_model(policy_file)
         self.planner_cfg = planner or self.config.planner
         self.planner = make_planner(self.config.method, self.model, self.library,
                                     self.planner_cfg)

@@ -132,7 +132,7 @@ def collect_pairs(path: Path, cfg: CalibrationConfig) -> tuple[np.ndarray, np.nd
     if pol.config.method != "daf":
         raise DafError(f"calibration needs a DAF snapshot (completion probabilities); "
                        f"{path} is {pol.config.method!r}")
-    model = load_model(path)
+    model = load_model(pol)
     env, checker = make_env(pol.config.env), make_env(pol.config.env)
     planner = ShootingPlanner(model, env.library, pol.config.planner)
     preds, outs = [], []

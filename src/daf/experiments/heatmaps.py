@@ -175,7 +175,7 @@ def _panels(
             pol = load_policy(path)
             if pol.library.describe() != lib.describe():
                 raise DafError(f"snapshot {path} was trained on a different skill library")
-            model = load_model(path)
+            model = load_model(pol)
             for task in cfg.tasks:
                 gen = torch.Generator().manual_seed(cfg.planner_seed)
                 s = plan_scores(model, pol.config.method, lib, pol.config.planner,

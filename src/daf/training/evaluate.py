@@ -16,7 +16,7 @@ from daf.models.world_model import DAFModel, LatentModel
 from daf.planning.config import PlannerConfig
 from daf.planning.policy import Planner, PlannerPolicy
 from daf.planning.shooting import ShootingPlanner
-from daf.training.checkpoint import load_policy
+from daf.training.checkpoint import PolicyFile, load_policy
 from daf.training.collector import Collector, SerialCollector
 from daf.training.config import ConfigError
 from daf.training.envs import make_env
@@ -101,16 +101,17 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
                           f"this checkpoint is {ckpt.config.method!r}")
     env = make_env(ckpt.config.env)
     try:
-        planner = make_planner(ckpt.config.method, load_model(path), env.library, planner_cfg)
+        planner = make_planner(ckpt.config.method, load_model(ckpt), env.library, planner_cfg)
         tasks = task_members(env, ckpt.config.env.task)
         return evaluate_planner(planner, env, tasks, episodes, seed)
     finally:
         env.close()
 
 
-def load_model(path: Path) -> DAFModel | DAFEnsemble:
-    """The DAF model (or ensemble) stored in a checkpoint or policy file, in eval mode."""
-    ckpt = load_policy(path)
+def load_model(source: Path | PolicyFile) -> DAFModel | DAFEnsemble:
+    """The DAF model (or ensemble) stored in a checkpoint or policy file, in eval mode;
+    ``source`` is its path or the file already read with :func:`load_policy`."""
+    ckpt = source if isinstance(source, PolicyFile) else load_policy(source)
     model = build_model(ckpt.library, ckpt.obs_shape, ckpt.config.model)
     model.load_state_dict(ckpt.model)
     model.eval()
