@@ -84,9 +84,18 @@ def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
     # a planner ablation on the same model: overrides are applied and recorded
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--episodes", "2", "--json",
                  "--refine-iters", "1", "--num-samples", "64", "--length-penalty", "0.2",
-                 "--first-step-gain", "0.1"]) == 0
-    assert json.loads(capsys.readouterr().out)["planner_overrides"] == {
-        "num_samples": 64, "refine_iters": 1, "length_penalty": 0.2, "first_step_gain": 0.1}
+                 "--first-step-gain", "0.1", "--selection", "medoid", "--tasks", "chain"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["planner_overrides"] == {
+        "num_samples": 64, "refine_iters": 1, "length_penalty": 0.2, "first_step_gain": 0.1,
+        "selection": "medoid"}
+    assert set(out["success"]) == {"chain"}
+    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--tasks", "red"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "task 'red' is not one of this run's tasks; allowed: chain" in err[0]
+    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--selection", "top"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "planner.selection must be one of best, medoid" in err[0]
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--refine-iters", "-2"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "planner.refine_iters must be a non-negative int" in err[0]

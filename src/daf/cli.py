@@ -166,6 +166,8 @@ class Eval:
     """Episodes per task."""
     seed: int = 1_000_000
     """Episode j of every task uses seed + j."""
+    tasks: tuple[str, ...] = ()
+    """Evaluate only these of the run's tasks (default: all of them)."""
     json: bool = False
     num_samples: int | None = None
     """Override the run's planner N (a planner ablation on the same model)."""
@@ -177,6 +179,8 @@ class Eval:
     """Override the planner's per-step length penalty on log C (>= 0; DAF only)."""
     first_step_gain: float | None = None
     """Override the planner's necessary-first-step filter (in [0, 1], 0 = off; DAF only)."""
+    selection: str | None = None
+    """Override which plan MPC executes: best (the paper) or medoid (DAF only)."""
     goal_skills_inside: bool | None = None
     """Override whether goal skills may be sampled before a plan's end (the paper: yes)."""
     compile: bool = False
@@ -195,12 +199,13 @@ def run_eval(cmd: Eval) -> int:
                                    ("precision", cmd.precision),
                                    ("length_penalty", cmd.length_penalty),
                                    ("first_step_gain", cmd.first_step_gain),
+                                   ("selection", cmd.selection),
                                    ("goal_skills_inside", cmd.goal_skills_inside))
                  if v is not None}
     if cmd.compile:
         overrides["compile"] = True
     result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,
-                                 planner_overrides=overrides)
+                                 planner_overrides=overrides, tasks=cmd.tasks or None)
     out = {"checkpoint": str(cmd.checkpoint), **result.to_dict(), "planner_overrides": overrides}
     if cmd.json:
         print(json.dumps(out))

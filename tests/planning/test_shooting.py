@@ -1,5 +1,7 @@
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -208,6 +210,8 @@ def test_mpc_with_perfect_model_solves_the_env(seed: int) -> None:
         (PlannerConfig(refine_elites=0), "refine_elites"),
         (PlannerConfig(refine_std=0.0), "refine_std"),
         (PlannerConfig(first_step_gain=1.5), "first_step_gain"),
+        (PlannerConfig(selection="mean"), "selection"),
+        (PlannerConfig(selection_min_ratio=0.0), "selection_min_ratio"),
     ],
 )
 def test_bad_planner_config_names_the_field(cfg: PlannerConfig, field: str) -> None:
@@ -253,6 +257,63 @@ def test_refinement_never_loses_the_best_plan_and_finds_narrow_parameters() -> N
         assert b.skills == (0, 1)
         gains.append(abs(a.params[0] - WindowModel.PEAK) - abs(b.params[0] - WindowModel.PEAK))
     assert np.mean(gains) > 0.01  # refined parameters sit closer to the narrow peak
+
+
+class EdgyModel(CounterModel):
+    """push(a) is believed afforded for a in [0.1, 0.9] (the goal then holds), most
+    optimistically at the edges of that band, as a model that believes a grasp holds in a band
+    wider than the object: the best plan opens at an edge."""
+
+    def transition(
+        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        inside = (skill == 0) & ((params[:, 0] - 0.5).abs() <= 0.4)
+        return torch.where(inside[:, None], torch.ones_like(s), s)
+
+    def affordance_logits(
+        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        off = (params[:, 0] - 0.5).abs()
+        push = torch.where(off <= 0.4, 3.0 + 2.0 * off, torch.full_like(off, -BIG))
+        return torch.where(skill == 0, push, torch.where(z[:, 0] > 0.5, BIG, -BIG))
+
+
+def test_medoid_selection_executes_the_middle_of_the_believed_band() -> None:
+    from daf.skills.library import SkillSpec
+
+    lib = SkillLibrary(skills=(SkillSpec("push", "box", (-1.0,), (1.0,), ("a",)),
+                               SkillSpec("done", "box", goal_for=("t",))), tasks=("t",))
+    model = EdgyModel(lib, goal=1)
+    obs = np.zeros(1, dtype=np.float32)
+    cfg = PlannerConfig(num_samples=256, horizon=3, uniform_mix=0.0)
+    best = ShootingPlanner(model, lib, cfg)
+    medoid = ShootingPlanner(model, lib, replace(cfg, selection="medoid"))
+    off_best, off_medoid = [], []
+    for seed in range(20):
+        a = best.plan(obs, 1, torch.Generator().manual_seed(seed))
+        b = medoid.plan(obs, 1, torch.Generator().manual_seed(seed))
+        assert a.skill == b.skill == 0 and b.skills[-1] == 1
+        # the medoid is an elite: within selection_min_ratio of the best plan's completion
+        assert b.score >= 0.5 * a.score - 1e-6 and b.score <= a.score + 1e-6
+        off_best.append(abs(float(a.params[0]) - 0.5))
+        off_medoid.append(abs(float(b.params[0]) - 0.5))
+    assert np.mean(off_best) > 0.3  # the argmax sits at the band's optimistic edge
+    assert np.mean(off_medoid) < 0.15  # the medoid in its middle
+
+
+def test_medoid_selection_keeps_a_goal_that_already_holds() -> None:
+    from daf.skills.library import SkillSpec
+
+    class Holding(EdgyModel):
+        def encode(self, obs: torch.Tensor) -> torch.Tensor:
+            return torch.ones(obs.shape[0], 1)  # the goal holds from the start
+
+    lib = SkillLibrary(skills=(SkillSpec("push", "box", (-1.0,), (1.0,), ("a",)),
+                               SkillSpec("done", "box", goal_for=("t",))), tasks=("t",))
+    planner = ShootingPlanner(Holding(lib, goal=1), lib, PlannerConfig(
+        num_samples=32, horizon=3, uniform_mix=0.0, selection="medoid"))
+    plan = planner.plan(np.zeros(1, dtype=np.float32), 1, torch.Generator().manual_seed(0))
+    assert plan.skills == (1,)  # the goal skill alone, not the medoid of longer plans
 
 
 class GrabModel(CounterModel):

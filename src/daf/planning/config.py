@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 PRECISIONS = ("float32", "bfloat16")
+SELECTIONS = ("best", "medoid")
 
 
 class PlannerConfigError(ValueError):
@@ -50,6 +51,23 @@ class PlannerConfig:
     """Plans whose skill sequences seed each refinement round."""
     refine_std: float = 0.1
     """Std of the first round's parameter noise (parameters live in [-1, 1]); halved per round."""
+
+    selection: str = "best"
+    """Which candidate MPC executes the first step of (beyond the paper): "best" (the paper:
+    the highest-ranked of the N x H candidates) or "medoid". The best of thousands of plans
+    is where f_A errs most optimistically (the winner's curse the calibration diagram
+    shows): the trained tool-use models believe grasps of the hook held in a band about
+    three times wider than the arm (``scripts/probe_grasp_belief.py``), and the argmax lands
+    anywhere in it. With "medoid" the elites are the sampled plans (each ranked by its best
+    end) that open with the best plan's first skill and score at least
+    ``selection_min_ratio`` of its completion probability, and the chosen plan is the elite
+    whose first-step parameters have the least summed distance to the other elites' (the
+    medoid: a sampled plan, in the middle of the region the model believes in rather than
+    at its optimistic edge). Not the elites with the very highest scores: those cluster
+    where the model is most optimistic."""
+    selection_min_ratio: float = 0.5
+    """An elite's predicted completion is at least this fraction of the best plan's
+    (``selection="medoid"`` only)."""
 
     precision: str = "float32"
     """Arithmetic of the latent rollout (beyond the paper): "float32", or "bfloat16", which
@@ -97,6 +115,13 @@ class PlannerConfig:
         gain = self.first_step_gain
         if isinstance(gain, bool) or not isinstance(gain, int | float) or not 0.0 <= gain <= 1.0:
             raise PlannerConfigError(f"planner.first_step_gain must be in [0, 1], got {gain!r}")
+        if self.selection not in SELECTIONS:
+            raise PlannerConfigError(f"planner.selection must be one of {', '.join(SELECTIONS)}, "
+                                     f"got {self.selection!r}")
+        ratio = self.selection_min_ratio
+        if isinstance(ratio, bool) or not isinstance(ratio, int | float) or not 0.0 < ratio <= 1.0:
+            raise PlannerConfigError(f"planner.selection_min_ratio must be in (0, 1], "
+                                     f"got {ratio!r}")
         if not self.length_penalty >= 0.0:
             raise PlannerConfigError(
                 f"planner.length_penalty must be >= 0, got {self.length_penalty!r}"

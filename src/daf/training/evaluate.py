@@ -80,13 +80,14 @@ def evaluate_planner(
 
 
 def evaluate_checkpoint(path: Path, episodes: int, seed: int,
-                        planner_overrides: Mapping[str, Any] | None = None) -> EvalResult:
+                        planner_overrides: Mapping[str, Any] | None = None,
+                        tasks: Sequence[str] | None = None) -> EvalResult:
     """Success per task of the model in checkpoint ``path`` on seeds ``seed..seed+episodes-1``.
 
     ``path`` is a full training checkpoint or a model-only policy file, of either method
     (DAF plans with :class:`ShootingPlanner`, GC-PlaNet with its return planner).
     ``planner_overrides`` replace fields of the run's planner config (a planner ablation on
-    a fixed model).
+    a fixed model). ``tasks`` picks some of the run's tasks (default: all of them).
     """
     from daf.planning.methods import make_planner
 
@@ -99,11 +100,20 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
     if ckpt.config.method != "daf" and planner_cfg.refine_iters > 0:
         raise ConfigError("planner.refine_iters applies to DAF's shooting planner only; "
                           f"this checkpoint is {ckpt.config.method!r}")
+    if ckpt.config.method != "daf" and planner_cfg.selection != "best":
+        raise ConfigError("planner.selection applies to DAF's shooting planner only; "
+                          f"this checkpoint is {ckpt.config.method!r}")
     env = make_env(ckpt.config.env)
     try:
+        run_tasks = task_members(env, ckpt.config.env.task)
+        if tasks:
+            unknown = [t for t in tasks if t not in run_tasks]
+            if unknown:
+                raise ConfigError(f"task {unknown[0]!r} is not one of this run's tasks; "
+                                  f"allowed: {', '.join(run_tasks)}")
+            run_tasks = tuple(dict.fromkeys(tasks))
         planner = make_planner(ckpt.config.method, load_model(ckpt), env.library, planner_cfg)
-        tasks = task_members(env, ckpt.config.env.task)
-        return evaluate_planner(planner, env, tasks, episodes, seed)
+        return evaluate_planner(planner, env, run_tasks, episodes, seed)
     finally:
         env.close()
 
