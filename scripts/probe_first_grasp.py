@@ -4,10 +4,11 @@ At the initial states of held-out blue episodes (seeds 1000000..), the model's p
 run's planner config, N = 1000, H = 9 for the presets) makes the first decision ``--draws``
 times (planner generator seeds 0..draws-1) under each ``planner.selection`` compared
 (``best``, the paper, and ``medoid`` at each ``--ratios`` value of
-``planner.selection_min_ratio``; ``--gain`` sets ``planner.first_step_gain`` for all). Where the decision opens with grasp(tool), the grasp is
-executed in the env (reset to the episode's seed) and counted as holding the tool, and as
-letting the hook poke where poke(cube2) is then afforded at any of the 64 fixed random poke
-parameters of ``probe_grasp_belief.py`` (the env's checker). Prints one line per selection:
+``planner.selection_min_ratio``, none with a bare ``--ratios``; ``--gain`` sets
+``planner.first_step_gain`` for all). Where the decision opens with grasp(tool), the grasp
+is executed in the env (reset to the episode's seed) and counted as holding the tool, and
+as letting the hook poke where poke(cube2) is then afforded at any of the 64 fixed random
+poke parameters of ``probe_grasp_belief.py`` (the env's checker). Prints one line per selection:
 decisions, how many open with grasp(tool), how many of those hold the tool and how many
 afford poke, and the mean predicted completion of the chosen plans.
 
@@ -37,7 +38,7 @@ def main() -> None:
     ap.add_argument("model", type=Path)
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--draws", type=int, default=3, help="planner seeds per episode")
-    ap.add_argument("--ratios", type=float, nargs="+", default=[0.5, 0.9],
+    ap.add_argument("--ratios", type=float, nargs="*", default=[0.5, 0.9],
                     help="planner.selection_min_ratio values of the medoid to compare")
     ap.add_argument("--gain", type=float, default=None,
                     help="planner.first_step_gain for every selection (default: the run's)")
