@@ -175,3 +175,21 @@ def test_tiny_gc_planet_run_trains_and_evaluates_through_the_loop(tmp_path: Path
     snap = run / "checkpoints" / "model_000022.pt"
     again = evaluate_snapshot(snap, episodes=3, seed=cfg.loop.eval_seed)
     assert again.success["chain"] == pytest.approx(float(eval_rows[-1]["success/chain"]))
+
+
+@pytest.mark.parametrize("override, field", [({"refine_iters": 1}, "planner.refine_iters"),
+                                             ({"selection": "medoid"}, "planner.selection")])
+def test_eval_refuses_shooting_options_for_gc_planet(tmp_path: Path, override: dict[str, object],
+                                                     field: str) -> None:
+    from daf.training.checkpoint import PolicyFile, save_policy
+    from daf.training.envs import make_env, obs_shape
+    from daf.training.evaluate import evaluate_checkpoint
+
+    cfg = preset("synthetic-gcplanet")
+    env = make_env(cfg.env)
+    model = DAFModel(env.library, obs_shape(env), cfg.model)
+    path = tmp_path / "gc.pt"
+    save_policy(path, PolicyFile(cfg, env.library, obs_shape(env), model.state_dict(), 0))
+    env.close()
+    with pytest.raises(ConfigError, match=f"{field} applies to DAF's shooting planner only"):
+        evaluate_checkpoint(path, episodes=1, seed=0, planner_overrides=override)
