@@ -60,14 +60,14 @@ def main() -> None:
     configs = {"best": replace(base, selection="best")}
     for r in args.ratios:
         configs[f"medoid@{r:g}"] = replace(base, selection="medoid", selection_min_ratio=r)
+    planners = {name: ShootingPlanner(model, lib, cfg) for name, cfg in configs.items()}
     counts = {name: {"decisions": 0, "grasp_tool": 0, "held": 0, "poke_afforded": 0,
                      "mean_score": 0.0} for name in configs}
     for j in range(args.episodes):
         seed = args.seed + j
         obs, _ = env.reset(seed=seed)
         x = obs_array(obs)
-        for name, cfg in configs.items():
-            planner = ShootingPlanner(model, lib, cfg)
+        for name, planner in planners.items():
             c = counts[name]
             for d in range(args.draws):
                 plan = planner.plan(x, goal, torch.Generator().manual_seed(d))

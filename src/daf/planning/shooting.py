@@ -18,7 +18,8 @@ candidates; plans that do not end in g are never scored. Candidates are ranked b
 plan padded with always-feasible no-op skills completes just as surely as the direct one,
 and without the penalty MPC keeps postponing progress (exact ties go to the shorter plan).
 With ``PlannerConfig.selection = "medoid"`` (beyond the paper) the plan executed is instead
-the medoid of the best plans opening with the best plan's first skill (:meth:`_medoid`).
+the medoid of the plans that open with the best plan's first skill and score within
+``selection_min_ratio`` of it (:meth:`_medoid`).
 All N plans are evaluated as batched tensor operations; the only Python loop is over H.
 
 For analysis (the plan-score heatmaps) :meth:`ShootingPlanner.sample` can force the first
@@ -320,21 +321,24 @@ class ShootingPlanner(SkillSampler):
         keep[0] = True  # the goal skill alone has no first step to question
         return ranked.masked_fill(~keep, float("-inf"))
 
-    def _medoid(self, samples: PlanSamples, ranked: torch.Tensor, best_row: int) -> int:
-        """The row of the medoid elite (``cfg.selection == "medoid"``): of the rows (each
+    def _medoid(
+        self, samples: PlanSamples, ranked: torch.Tensor, best_row: int
+    ) -> tuple[int, int]:
+        """(row, end) of the medoid elite (``cfg.selection == "medoid"``): of the rows (each
         ranked by its best end with a first step before the goal) that open with
         ``best_row``'s first skill and rank within ``log selection_min_ratio`` of it, the one
-        whose first-step parameters have the least summed Euclidean distance to the others'.
-        ``best_row`` itself is always an elite."""
-        per_row = ranked[1:].max(dim=0).values  # (N,): plans with at least one step
+        whose first-step parameters have the least summed Euclidean distance to the others',
+        with its best end. ``best_row`` itself is always an elite."""
+        per_row, ends = ranked[1:].max(dim=0)  # (N,): plans with at least one step
         first = samples.skills[:, 0]  # (N,)
         floor = per_row[best_row] + float(np.log(self.cfg.selection_min_ratio))
         elites = torch.nonzero((first == first[best_row]) & (per_row >= floor)).squeeze(-1)
-        if elites.numel() <= 2:  # the medoid of two is either; keep the best
-            return best_row
-        theta = samples.params[elites, 0]  # (E, P), zero outside the skill's dimensions
-        summed = torch.cdist(theta[None], theta[None])[0].sum(dim=1)  # (E,)
-        return int(elites[int(torch.argmin(summed))])
+        row = best_row
+        if elites.numel() > 2:  # the medoid of two is either; keep the best
+            theta = samples.params[elites, 0]  # (E, P), zero outside the skill's dimensions
+            summed = torch.cdist(theta[None], theta[None])[0].sum(dim=1)  # (E,)
+            row = int(elites[int(torch.argmin(summed))])
+        return row, 1 + int(ends[row])
 
     def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
         """The best goal-directed plan from observation ``obs`` for goal skill ``goal``."""
@@ -349,8 +353,7 @@ class ShootingPlanner(SkillSampler):
         best = int(torch.argmax(ranked.reshape(-1)))  # first max: shortest plan
         end, row = divmod(best, n)
         if self.cfg.selection == "medoid" and end > 0:
-            row = self._medoid(samples, ranked, row)
-            end = 1 + int(torch.argmax(ranked[1:, row]))
+            row, end = self._medoid(samples, ranked, row)
         plan_skills = (*samples.skills[row, :end].tolist(), goal)
         steps = torch.cat([samples.params[row, :end], samples.goal_params[row, end : end + 1]])
         return Plan(

@@ -97,12 +97,13 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
         planner_cfg.validate()
     except ValueError as err:
         raise ConfigError(str(err)) from None
-    if ckpt.config.method != "daf" and planner_cfg.refine_iters > 0:
-        raise ConfigError("planner.refine_iters applies to DAF's shooting planner only; "
-                          f"this checkpoint is {ckpt.config.method!r}")
-    if ckpt.config.method != "daf" and planner_cfg.selection != "best":
-        raise ConfigError("planner.selection applies to DAF's shooting planner only; "
-                          f"this checkpoint is {ckpt.config.method!r}")
+    shooting_only = (("refine_iters", planner_cfg.refine_iters > 0),
+                     ("selection", planner_cfg.selection != "best"))
+    if ckpt.config.method != "daf":
+        for name, used in shooting_only:
+            if used:
+                raise ConfigError(f"planner.{name} applies to DAF's shooting planner only; "
+                                  f"this checkpoint is {ckpt.config.method!r}")
     env = make_env(ckpt.config.env)
     try:
         run_tasks = task_members(env, ckpt.config.env.task)
