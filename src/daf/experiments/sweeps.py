@@ -86,13 +86,15 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-unsure": "stack-rnn-decoder-goals-unsure",
                         "daf-relative": "stack-rnn-decoder-goals-relative",
                         "daf-scripted": "stack-rnn-decoder-goals-scripted",
-                        "daf-ensemble": "stack-rnn-decoder-goals-ensemble"},
+                        "daf-ensemble": "stack-rnn-decoder-goals-ensemble",
+                        "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
                     "every step (beyond the paper; daf-unsure adds unsure exploration, "
                     "daf-relative object-relative state features, daf-scripted privileged "
                     "scripted red starts in half of the training stack episodes, "
-                    "daf-ensemble an ensemble of 3 models)"),
+                    "daf-ensemble an ensemble of 3 models; gc-planet is the stack "
+                    "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(
         "tool-use-v1", {"daf": "tool-use-rnn-v1", "daf-no-rnn": "tool-use-mlp-v1",
                         "gc-planet": "tool-use-gcplanet"},

@@ -79,6 +79,12 @@ def evaluate_planner(
     return EvalResult(success=success, episodes=episodes, seed=seed)
 
 
+SHOOTING_ONLY = ("refine_iters", "selection", "selection_min_ratio", "length_penalty",
+                 "first_step_gain")
+"""Planner fields only DAF's shooting planner reads: overriding one for a GC-PlaNet
+checkpoint is refused rather than silently ignored."""
+
+
 def evaluate_checkpoint(path: Path, episodes: int, seed: int,
                         planner_overrides: Mapping[str, Any] | None = None,
                         tasks: Sequence[str] | None = None) -> EvalResult:
@@ -97,11 +103,9 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
         planner_cfg.validate()
     except ValueError as err:
         raise ConfigError(str(err)) from None
-    shooting_only = (("refine_iters", planner_cfg.refine_iters > 0),
-                     ("selection", planner_cfg.selection != "best"))
     if ckpt.config.method != "daf":
-        for name, used in shooting_only:
-            if used:
+        for name in SHOOTING_ONLY:
+            if getattr(planner_cfg, name) != getattr(ckpt.config.planner, name):
                 raise ConfigError(f"planner.{name} applies to DAF's shooting planner only; "
                                   f"this checkpoint is {ckpt.config.method!r}")
     env = make_env(ckpt.config.env)
