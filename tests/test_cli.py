@@ -54,6 +54,20 @@ def test_user_errors_are_one_line(args: list[str], message: str,
     assert len(err) == 1 and message in err[0]
 
 
+def test_plot_draws_a_subset_of_methods(tmp_path: Path,
+                                        capsys: pytest.CaptureFixture[str]) -> None:
+    log = tmp_path / "exp" / "logs" / "daf-seed0"
+    log.mkdir(parents=True)
+    (log / "eval.csv").write_text("episodes,success/red,success/mean\n100,0.5,0.5\n")
+    assert main(["plot", "exp", "--results", str(tmp_path), "--methods", "daf"]) == 0
+    assert capsys.readouterr().out.strip() == str(tmp_path / "exp" / "learning_curves_daf.png")
+    assert not (tmp_path / "exp" / "learning_curves.png").exists()
+    assert main(["plot", "exp", "--results", str(tmp_path), "--methods", "planet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "method 'planet' has no results" in err[0]
+    assert "allowed: daf" in err[0]
+
+
 def test_console_script_runs() -> None:
     out = subprocess.run([sys.executable, "-m", "daf.cli", "rollout", "--agent", "random",
                           "--episodes", "2", "--json"], capture_output=True, text=True,

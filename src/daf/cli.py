@@ -343,14 +343,24 @@ class Plot:
     recompute: bool = False
     """Re-run the snapshots for the heatmaps and the calibration diagram even where the data
     cached beside them (plan_scores.npz, calibration.json) matches the snapshot files."""
+    methods: tuple[str, ...] = ()
+    """Draw only the learning curves of these methods (for example ``daf daf-no-rnn
+    gc-planet``, the paper's Fig. 3), to ``learning_curves_<methods>.png``; the other
+    figures are left as they are."""
 
 
 def run_plot(cmd: Plot) -> int:
-    from daf.experiments.figures import plot_experiment
+    from daf.experiments.figures import learning_curves, plot_experiment
 
     folder = cmd.results / cmd.name
     if not (folder / "logs").is_dir():
         raise DafError(f"no logs at {folder / 'logs'}; run `daf experiment {cmd.name}` first")
+    if cmd.methods:
+        from daf.experiments.sweeps import write_summary
+
+        write_summary(folder)
+        print(learning_curves(folder, methods=cmd.methods))
+        return 0
     for path in plot_experiment(folder, recompute=cmd.recompute):
         print(path)
     return 0

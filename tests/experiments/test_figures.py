@@ -7,6 +7,7 @@ import pytest
 import torch
 
 import daf
+from daf.errors import DafError
 from daf.experiments.figures import learning_curves, plot_experiment, reference_success
 from daf.experiments.sweeps import collect_snapshots, nearest_snapshots
 from daf.models import DAFModel
@@ -46,6 +47,20 @@ def test_reference_lines_come_from_the_agent_files(tmp_path: Path) -> None:
                                                "seeds": 1}
     plain = learning_curves(folder, tmp_path / "plain.png", agents=tmp_path / "none")
     assert plain.stat().st_size != out[0].stat().st_size  # the reference lines were drawn
+
+
+def test_a_subset_of_methods_is_drawn_in_the_order_asked(tmp_path: Path) -> None:
+    folder = _results(tmp_path)
+    plot_experiment(folder)
+    both = folder / "learning_curves.png"
+    one = learning_curves(folder, methods=["gc-planet"])
+    assert one == folder / "learning_curves_gc-planet.png"
+    assert one.stat().st_size != both.stat().st_size
+    assert learning_curves(folder, methods=["gc-planet", "daf"]).name == (
+        "learning_curves_gc-planet+daf.png")
+    with pytest.raises(DafError, match="method 'planet' has no results in .*; allowed: daf, "
+                                       "gc-planet"):
+        learning_curves(folder, methods=["planet"])
 
 
 def test_snapshots_nearest_the_targets_are_copied_small(tmp_path: Path) -> None:

@@ -11,6 +11,7 @@ their PNGs (:mod:`daf.experiments.derived`).
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 from daf.errors import DafError
@@ -46,10 +47,15 @@ def reference_success(agents: Path, task: str) -> dict[str, tuple[float, int]]:
 
 
 def learning_curves(
-    folder: Path, out: Path | None = None, agents: Path | None = None
+    folder: Path, out: Path | None = None, agents: Path | None = None,
+    methods: Sequence[str] | None = None,
 ) -> Path:
     """Draw ``folder/summary.json`` as ``folder/learning_curves.png``, with the reference
-    agents of ``agents`` (default ``folder/../agents``) as horizontal lines."""
+    agents of ``agents`` (default ``folder/../agents``) as horizontal lines.
+
+    ``methods`` draws only those of the summary's methods, in that order (for example the
+    paper's Fig. 3 methods out of an experiment that also holds variants beyond it), by
+    default to ``folder/learning_curves_<m1>+<m2>...png``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -59,6 +65,13 @@ def learning_curves(
     if not path.is_file():
         raise DafError(f"no results at {path}; run `daf experiment {folder.name}` first")
     summary = json.loads(path.read_text())
+    if methods:
+        unknown = [m for m in methods if m not in summary]
+        if unknown:
+            raise DafError(f"method {unknown[0]!r} has no results in {path}; allowed: "
+                           f"{', '.join(summary)}")
+        summary = {m: summary[m] for m in dict.fromkeys(methods)}
+        out = out or folder / f"learning_curves_{'+'.join(summary)}.png"
     agents_dir = agents if agents is not None else folder.parent / "agents"
     tasks = sorted({t for m in summary.values() for t in m})
     fig, axes = plt.subplots(1, len(tasks), figsize=(4.4 * len(tasks), 4.4), squeeze=False)
