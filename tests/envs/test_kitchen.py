@@ -245,3 +245,25 @@ def test_unknown_task_raises_and_gym_registration() -> None:
     obs, info = e.reset(seed=0)
     assert info["task"] == "get-tea" and obs["state"].shape == (28,)
     e.close()
+
+
+def test_exploration_cells_follow_the_coffee_chain(env: KitchenEnv) -> None:
+    """(drawer, hand, where the mug stands, tea / beans in the mug, beans in the hopper,
+    coffee in the mug) along the get-coffee skeleton."""
+    env.reset(seed=0, options={"task": "get-coffee"})
+    cells = [env.exploration_cell()]
+    for name, native in [*FETCH, ("place(bean_tap)", [0.0, 0.0]), ("grasp(mug)", FRONT),
+                         ("pour(coffee_machine)", POUR), ("place(machine_platform)", [0.0, 0.0])]:
+        run(env, [(name, native)])
+        cells.append(env.exploration_cell())
+    assert cells == [
+        (0, 0, 1, 0, 0, 0, 0),  # drawer closed, mug in it
+        (2, 0, 1, 0, 0, 0, 0),  # drawer open by 0.2
+        (2, 1, 0, 0, 0, 0, 0),  # top grasp
+        (2, 0, 2, 0, 0, 0, 0),  # on the platform
+        (2, 2, 0, 0, 0, 0, 0),  # side grasp
+        (2, 0, 4, 0, 2, 0, 0),  # under the bean tap, 5+ beans in the mug
+        (2, 2, 0, 0, 2, 0, 0),
+        (2, 2, 0, 0, 0, 2, 0),  # poured: 5+ beans in the hopper
+        (2, 0, 5, 0, 0, 2, 2),  # on the machine's platform: coffee in the mug
+    ]

@@ -153,6 +153,12 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         g = self.library.goal_skill(task)
         return self._feasible(g, np.zeros(self.library.skills[g].dim))
 
+    def exploration_cell(self) -> tuple[int, ...] | None:
+        """A coarse discrete description of the current state for archive starts
+        (:mod:`daf.training.archive`; domain knowledge, beyond the paper), or None if the
+        env defines none. States in one cell count as the same progress."""
+        return None
+
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> dict[str, Any]:
         out: dict[str, Any] = {"task": self.library.task_index(self.task)}

@@ -345,3 +345,28 @@ class KitchenEnv(PhysicalSkillEnv):
     def info_extra(self) -> dict[str, Any]:
         return {"held": self.held, "mode": self.mode}
 
+    def exploration_cell(self) -> tuple[int, ...]:
+        """(drawer opening in 0.08 steps, hand: empty / top grasp / side grasp, where the
+        mug stands: elsewhere or toppled / in the drawer / on one of the place surfaces,
+        tea in the mug 0 / 1-2 / 3+, beans in the mug 0 / 1-4 / 5+, beans in the hopper
+        0 / 1-4 / 5+, coffee in the mug 0 / 1-2 / 3+)."""
+        hand = 0 if self.held is None else (2 if self.mode == "side" else 1)
+        pos, orn = self._pose("mug")
+        where = 0
+        if self.held is None and K.upright(orn):
+            drawer = self._pose("drawer")[0]
+            spots = [drawer[:2]] + [centre for centre, _ in S.SURFACES.values()]
+            for i, (x, y) in enumerate(spots):
+                if max(abs(pos[0] - x), abs(pos[1] - y)) < 0.06:
+                    where = i + 1
+                    break
+        counts = self.bead_counts()
+        mug, hopper = counts["mug"], counts["coffee_machine"]
+        return (min(int(self.drawer_opening() / 0.08), 3), hand, where,
+                _bucket(mug["tea"], 3), _bucket(mug["bean"], MIN_BEANS),
+                _bucket(hopper["bean"], MIN_BEANS), _bucket(mug["coffee"], 3))
+
+
+def _bucket(count: int, enough: int) -> int:
+    """0 for none, 1 for some, 2 for at least ``enough``."""
+    return 0 if count <= 0 else (1 if count < enough else 2)

@@ -104,6 +104,10 @@ class LockChainEnv(SkillEnv):
             k = int(closed[0]) if closed.size else self.num_locks - 1
         return self.library.action(f"open(lock_{k})", [self._centres[k]])
 
+    def exploration_cell(self) -> tuple[int, ...]:
+        """How many locks are open."""
+        return (int(self._open.sum()),)
+
     # ------------------------------------------------------------------ hooks
     def _state_dim(self) -> int:
         return self.num_locks + 2

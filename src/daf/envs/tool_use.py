@@ -229,3 +229,8 @@ class ToolUseEnv(PhysicalSkillEnv):
 
     def info_extra(self) -> dict[str, Any]:
         return {"held": self.held}
+
+    def exploration_cell(self) -> tuple[int, ...]:
+        """(what is held, red: beyond the wall / across it / on the target, blue: in its
+        pipe / out / on the target / on red on the target)."""
+        return (HELD_ORDER.index(self.held), *K.progress_cell(self.poses(), self.held))

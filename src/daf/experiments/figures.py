@@ -27,6 +27,9 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "daf-unsure": "DAF + unsure exploration",
                 "daf-relative": "DAF + relative features",
                 "daf-scripted": "DAF + scripted red starts (privileged)",
+                "daf-ensemble": "DAF ensemble of 3", "daf-archive": "DAF + archive starts",
+                "scratch-archive": "DAF from scratch + archive starts",
+                "finetune-archive": "DAF fine-tuned from get-tea + archive starts",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

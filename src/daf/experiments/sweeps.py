@@ -87,13 +87,15 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-relative": "stack-rnn-decoder-goals-relative",
                         "daf-scripted": "stack-rnn-decoder-goals-scripted",
                         "daf-ensemble": "stack-rnn-decoder-goals-ensemble",
+                        "daf-archive": "stack-rnn-decoder-goals-archive",
                         "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
                     "every step (beyond the paper; daf-unsure adds unsure exploration, "
                     "daf-relative object-relative state features, daf-scripted privileged "
                     "scripted red starts in half of the training stack episodes, "
-                    "daf-ensemble an ensemble of 3 models; gc-planet is the stack "
+                    "daf-ensemble an ensemble of 3 models, daf-archive archive starts; "
+                    "gc-planet is the stack "
                     "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(
         "tool-use-v1", {"daf": "tool-use-rnn-v1", "daf-no-rnn": "tool-use-mlp-v1",
@@ -115,11 +117,15 @@ EXPERIMENTS: dict[str, Experiment] = {
     "kitchen-transfer": Experiment(
         "kitchen-transfer", {"get-tea": "kitchen-tea-features",
                              "scratch": "kitchen-coffee-features",
-                             "finetune": "kitchen-coffee-finetune"},
-        episodes=900, budgets={"get-tea": 600, "finetune": 300},
-        sources={"finetune": "get-tea"}, snapshot_episodes=(300, 600, 900),
+                             "finetune": "kitchen-coffee-finetune",
+                             "scratch-archive": "kitchen-coffee-features-archive",
+                             "finetune-archive": "kitchen-coffee-finetune-archive"},
+        episodes=900, budgets={"get-tea": 600, "finetune": 300, "finetune-archive": 300},
+        sources={"finetune": "get-tea", "finetune-archive": "get-tea"},
+        snapshot_episodes=(300, 600, 900),
         description="get-coffee from scratch vs fine-tuned from get-tea, on the hand-defined "
-                    "features (the paper's Fig. 6)"),
+                    "features (the paper's Fig. 6); the *-archive methods add archive starts "
+                    "(beyond the paper)"),
     "synthetic": Experiment(
         "synthetic", {"daf": "synthetic-fast"}, seeds=(0, 1), episodes=200,
         description="the lock-chain env; a smoke test of the sweep machinery"),

@@ -2,7 +2,8 @@
 
 A checkpoint holds the format version, the run config and skill library as JSON, the model
 and optimizer state dicts, the replay buffer arrays, every RNG state (numpy, torch global,
-the planner's torch generator, python's ``random``) and the loop counters. It is written to
+the planner's torch generator, python's ``random``), the loop counters and, for runs with
+archive starts, the archive (JSON). It is written to
 a temporary file and moved into place with ``os.replace``, so a crash never leaves a
 half-written checkpoint, and it is read back with ``torch.load(weights_only=True)``, which
 refuses anything but tensors and plain containers.
@@ -75,6 +76,8 @@ class Checkpoint:
     buffer: dict[str, np.ndarray]
     rng: RngState
     counters: dict[str, int]
+    archive: dict[str, Any] | None = None
+    """The archive of archive starts (``daf.training.archive``), if the run keeps one."""
 
 
 def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
@@ -94,6 +97,7 @@ def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
             "python": json.dumps(ckpt.rng.python),
         },
         "counters": dict(ckpt.counters),
+        "archive": "" if ckpt.archive is None else json.dumps(ckpt.archive),
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -144,6 +148,7 @@ def load_checkpoint(path: Path) -> Checkpoint:
                 python=_python_state(rng["python"]),
             ),
             counters={k: int(v) for k, v in raw["counters"].items()},
+            archive=json.loads(raw["archive"]) if raw.get("archive") else None,
         )
     except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
         raise CheckpointError(f"corrupt checkpoint {path}: bad or missing field {err}") from None

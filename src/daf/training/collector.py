@@ -49,6 +49,12 @@ infeasible, records it as an infeasible attempt at the new observation (no env s
 world is unchanged by it, as by any infeasible step). Feasible follow-ups are not recorded:
 they were not executed, and a recorded feasible step would claim a change that never
 happened. Without probes ``"then"`` is dropped.
+
+Archive starts (``archive``, beyond the paper; :mod:`daf.training.archive`). Every state a
+training episode passes through is offered to the archive with the feasible skills that
+led there; an episode the archive sends home resets to the archived episode's seed and
+replays those skills (recorded as the episode's first rows, as executed) before the policy
+takes over.
 """
 
 from __future__ import annotations
@@ -62,6 +68,7 @@ import numpy as np
 from daf.envs.base import SkillEnv
 from daf.models.world_model import obs_array
 from daf.planning.policy import Policy, begin_episode
+from daf.training.archive import CellArchive
 from daf.training.buffer import Episode
 from daf.training.config import GOAL_LABELS
 from daf.training.curriculum import ScriptedStart
@@ -91,7 +98,7 @@ class SerialCollector:
 
     def __init__(self, env: SkillEnv, record_goal_step: bool = True,
                  goal_labels: str = "own", probe_follow_ups: bool = False,
-                 start: ScriptedStart | None = None) -> None:
+                 start: ScriptedStart | None = None, archive: CellArchive | None = None) -> None:
         if goal_labels not in GOAL_LABELS:
             raise ValueError(f"goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                              f"got {goal_labels!r}")
@@ -101,6 +108,9 @@ class SerialCollector:
         self.probe_follow_ups = probe_follow_ups
         self.start = start
         """Privileged scripted starts of training episodes (None: the env's start states)."""
+        self.archive = archive
+        """Archive starts of training episodes (None: off); every state the episodes pass
+        through is offered to it (:mod:`daf.training.archive`)."""
         self.follow_ups = 0
         """Follow-up steps probed during the last :meth:`collect`."""
         self.refuted = 0
@@ -116,19 +126,30 @@ class SerialCollector:
         self.follow_ups = self.refuted = 0
         if self.start is not None:
             self.start.reset_counts()
+        if self.archive is not None:
+            self.archive.reset_counts()
         return [self._episode(policy, int(seed), task) for seed in seeds]
 
     def _episode(self, policy: Policy, seed: int, task: str | None) -> Episode:
         env, lib = self.env, self.env.library
+        home = self.archive.draw(seed) if self.archive is not None else None
+        if home is not None:  # return to an archived cell: its seed, then its skills
+            seed, task = home.seed, home.reset_task
         options = {"task": task} if task is not None else None
         obs, info = env.reset(seed=seed, options=options)
         if self.start is not None:  # the oracle's steps are not recorded
             obs = self.start(env, seed, obs, info)
-        begin_episode(policy, obs)
+        replay: list[dict[str, Any]] = [{"skill": s, "params": np.asarray(p, dtype=np.float32)}
+                  for s, p in (home.actions if home is not None else ())]
+        path: list[tuple[int, list[float]]] = []  # the feasible skills since the reset
+        self._offer(seed, task, path)
+        if not replay:
+            begin_episode(policy, obs)
         rows = _Rows()
         success, done = False, False
         while not done:
-            action = dict(policy(obs))
+            replayed = bool(replay)
+            action: dict[str, Any] = replay.pop(0) if replayed else dict(policy(obs))
             goals = self._goal_labels_now()  # of the state before the step, as the obs
             for probe in action.pop("rejected", ()):
                 rows.add(obs_array(obs), probe, 0.0, goals)
@@ -138,6 +159,14 @@ class SerialCollector:
             rows.add(before, action, float(info["feasible"]), goals)
             success = bool(info["success"])
             done = terminated or truncated
+            if info["feasible"]:
+                path.append((int(action["skill"]),
+                             [float(x) for x in np.asarray(action["params"], np.float32)]))
+                self._offer(seed, task, path)
+            elif replayed:
+                replay.clear()  # the replay diverged (randomised motion plans): explore here
+            if replayed and not replay and not done:
+                begin_episode(policy, obs)
             if follow_up is not None and self.probe_follow_ups and not done:
                 self.follow_ups += 1
                 if not env.is_feasible(follow_up):
@@ -161,6 +190,17 @@ class SerialCollector:
             env_steps=env_steps,
             goals=np.asarray(rows.goals, dtype=np.float32) if self.every_step else None,
         )
+
+    def _offer(self, seed: int, task: str | None, path: list[tuple[int, list[float]]]) -> None:
+        """Show the archive the current state's cell and the path that reached it."""
+        if self.archive is None:
+            return
+        env = self.env
+        cell = env.exploration_cell()
+        if cell is None:
+            raise ValueError(f"{type(env).__name__} defines no exploration cells")
+        self.archive.observe(env.task, cell, seed, task if task is not None else env.task_name,
+                             path, env.step_budget)
 
     @property
     def every_step(self) -> bool:

@@ -119,6 +119,12 @@ class LoopConfig:
     """The tasks whose training episodes may start scripted (``scripted_start``)."""
     scripted_start_prob: float = 0.0
     """Probability that such an episode starts scripted."""
+    archive_prob: float = 0.0
+    """Archive starts (beyond the paper, domain cells; 0 = off): the probability that a
+    training episode first returns to a rarely visited cell of the env's
+    ``exploration_cell`` by replaying the shortest feasible path that reached it, then
+    explores from there (Go-Explore's "return, then explore";
+    :mod:`daf.training.archive`). Evaluation never uses it."""
     goal_labels: str = "own"
     """Goal skills labelled at the end of each training episode: "own" (the episode's goal
     after a success, the goal step) or "all" (beyond the paper: every goal skill of the
@@ -230,7 +236,7 @@ def validate(cfg: RunConfig) -> None:
         raise ConfigError(f"loop.goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                           f"got {cfg.loop.goal_labels!r}")
     for name in ("chain_prob", "chain_below", "lead_prob", "unsure_below", "unsure_epsilon",
-                 "scripted_start_prob"):
+                 "scripted_start_prob", "archive_prob"):
         value = getattr(cfg.loop, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
             raise ConfigError(f"loop.{name} must be in [0, 1], got {value!r}")
@@ -238,6 +244,9 @@ def validate(cfg: RunConfig) -> None:
                                                   and cfg.loop.scripted_start_tasks):
         raise ConfigError("loop.scripted_start_prob > 0 needs loop.scripted_start (the task "
                           "the oracle plays first) and loop.scripted_start_tasks")
+    if cfg.loop.archive_prob > 0 and cfg.loop.scripted_start_prob > 0:
+        raise ConfigError("loop.archive_prob and loop.scripted_start_prob cannot both be on: "
+                          "an episode starts either from the archive or from the oracle")
     if not isinstance(cfg.loop.probe_follow_ups, bool):
         raise ConfigError(f"loop.probe_follow_ups must be true or false, "
                           f"got {cfg.loop.probe_follow_ups!r}")

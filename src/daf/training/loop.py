@@ -48,6 +48,7 @@ from daf.planning.policy import (
     Policy,
     RandomSkillPolicy,
 )
+from daf.training.archive import CellArchive
 from daf.training.buffer import Episode, ReplayBuffer
 from daf.training.checkpoint import (
     CHECKPOINT_DIR,
@@ -122,9 +123,11 @@ class Trainer:
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
         self.start = self._scripted_start()
+        self.archive = self._archive()
         self.collector = collector or SerialCollector(
             self.env, goal_labels=cfg.loop.goal_labels,
-            probe_follow_ups=cfg.loop.probe_follow_ups, start=self.start)
+            probe_follow_ups=cfg.loop.probe_follow_ups, start=self.start,
+            archive=self.archive)
         self.planner = make_planner(cfg.method, self.model, self.library, cfg.planner)
         self.counters = _counters()
         self.chained = 0
@@ -152,6 +155,15 @@ class Trainer:
             raise ConfigError(f"loop.scripted_start needs an oracle: {err.args[0]}") from None
         return ScriptedStart(lambda seed: make_oracle(domain, seed), loop.scripted_start,
                              tuple(loop.scripted_start_tasks), loop.scripted_start_prob)
+
+    def _archive(self) -> CellArchive | None:
+        """The archive of ``loop.archive_prob`` (None when off)."""
+        if self.cfg.loop.archive_prob == 0:
+            return None
+        if type(self.env).exploration_cell is SkillEnv.exploration_cell:
+            raise ConfigError(f"loop.archive_prob > 0 needs exploration cells, which "
+                              f"{type(self.env).__name__} does not define")
+        return CellArchive(self.cfg.loop.archive_prob)
 
     def init_weights(self, path: Path) -> None:
         """Fine-tuning: start from the weights of another run's model (``cfg.init_from``)."""
@@ -182,6 +194,7 @@ class Trainer:
             buffer=self.buffer.state_arrays(),
             rng=capture_rng(self.rng, self.planner_gen),
             counters=self.counters,
+            archive=None if self.archive is None else self.archive.state(),
         ))
         self.save_model_snapshot()
         return self.checkpoint_path
@@ -206,6 +219,11 @@ class Trainer:
             raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
         restore_rng(ckpt.rng, self.rng, self.planner_gen)
         self.counters = dict(ckpt.counters)
+        if self.archive is not None:
+            if ckpt.archive is None:
+                raise CheckpointError(f"checkpoint {path} holds no archive, which this run's "
+                                      "loop.archive_prob needs")
+            self.archive.load(ckpt.archive)
 
     # ------------------------------------------------------------------ steps
     def _train_seeds(self, n: int) -> list[int]:
@@ -352,6 +370,9 @@ class Trainer:
                     stats["led_episodes"] = self.led
                 if self.cfg.loop.unsure_below > 0:
                     stats["unsure_steps"] = self.unsure_steps
+                if self.archive is not None:
+                    stats["archive_starts"] = self.archive.started
+                    stats["archive_cells"] = len(self.archive.cells)
                 if self.start is not None:
                     stats["scripted_starts"] = self.start.started
                     stats["scripted_reached"] = self.start.reached

@@ -153,6 +153,14 @@ def _ensemble(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, ensemble_size=3, ensemble_combine="mean"))
 
 
+def _archive(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper (domain cells): half of the training episodes first return to a
+    rarely visited exploration cell by replaying the shortest path that reached it
+    (Go-Explore's "return, then explore", ``daf.training.archive``), aimed at goals that
+    exploration from the start state never reaches (get-coffee: 0 of 900 episodes)."""
+    return replace(cfg, loop=replace(cfg.loop, archive_prob=0.5))
+
+
 def _gc_planet(cfg: RunConfig) -> RunConfig:
     """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H (and
     its sparse reward from the goal step: it learns no affordances to label)."""
@@ -205,6 +213,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-rnn-decoder-goals-relative": _relative(_step_goals(_decoder(_STACK))),
     "stack-rnn-decoder-goals-scripted": _scripted(_step_goals(_decoder(_STACK))),
     "stack-rnn-decoder-goals-ensemble": _ensemble(_step_goals(_decoder(_STACK))),
+    "stack-rnn-decoder-goals-archive": _archive(_step_goals(_decoder(_STACK))),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
@@ -214,6 +223,8 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-tea-features": _KITCHEN_TEA,
     "kitchen-coffee-features": _KITCHEN_COFFEE,
     "kitchen-coffee-finetune": _KITCHEN_COFFEE_FINETUNE,
+    "kitchen-coffee-features-archive": _archive(_KITCHEN_COFFEE),
+    "kitchen-coffee-finetune-archive": _archive(_KITCHEN_COFFEE_FINETUNE),
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
     "kitchen-pixels-gcplanet": _gc_planet(_KITCHEN_PIXELS),
     "synthetic-gcplanet": _gc_planet(
