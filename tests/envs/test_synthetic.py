@@ -82,6 +82,23 @@ def test_budget_truncates_and_distractors_are_no_ops() -> None:
     assert env.is_feasible(env.library.action("knock(door)", [0.9, 0.9]))
 
 
+def test_extra_steps_extend_one_episode_beyond_the_horizon() -> None:
+    env = daf.make("synthetic", num_locks=2)
+    env.reset(seed=1, options={"extra_steps": 3})
+    assert (env.horizon, env.step_budget) == (6, 9)
+    wiggle = env.library.action("wiggle(handle)", [0.3])
+    for _ in range(8):
+        assert not env.step(wiggle)[3]
+    assert env.step(wiggle)[3]  # truncated at 9
+    env.reset(seed=1)
+    assert env.step_budget == 6  # granted for that episode only
+    for bad in (-1, 1.5, True):
+        with pytest.raises(InvalidActionError, match="extra_steps must be an int >= 0"):
+            env.reset(seed=1, options={"extra_steps": bad})
+    with pytest.raises(InvalidActionError, match=r"allowed: \['extra_steps', 'task'\]"):
+        env.reset(seed=1, options={"budget": 3})
+
+
 def test_same_seed_same_episode() -> None:
     a, b = daf.make("synthetic"), daf.make("synthetic")
     oa, _ = a.reset(seed=7)

@@ -25,14 +25,14 @@ from daf.training.loop import Trainer
 def test_the_archive_keeps_the_shortest_path_and_counts_visits() -> None:
     archive = CellArchive(1.0)
     long = [(0, [0.1]), (3, [0.2]), (1, [0.3])]
-    assert archive.observe("chain", (2,), 7, "chain", long, budget=10)
-    assert not archive.observe("chain", (2,), 8, "chain", long[1:], budget=10)
+    assert archive.observe("chain", (2,), 7, "chain", long, 10)
+    assert not archive.observe("chain", (2,), 8, "chain", long[1:], 10)
     cell = archive.cells["chain:2"]
     assert (cell.seed, cell.actions, cell.visits) == (8, [(3, [0.2]), (1, [0.3])], 2)
-    # a path that leaves fewer than two steps of the budget is not kept, but counted
-    assert not archive.observe("chain", (3,), 9, "chain", long, budget=4)
+    # a path as long as the task horizon is not kept (no step would be left for the goal)
+    assert not archive.observe("chain", (3,), 9, "chain", long, 3)
     assert "chain:3" not in archive.cells
-    archive.observe("chain", (2,), 9, "chain", long, budget=10)
+    archive.observe("chain", (2,), 9, "chain", long, 10)
     assert archive.cells["chain:2"].seed == 8  # not shorter: the kept path stays
     copy = CellArchive(1.0)
     copy.load(archive.state())
@@ -41,10 +41,10 @@ def test_the_archive_keeps_the_shortest_path_and_counts_visits() -> None:
 
 def test_rarely_visited_cells_are_drawn_most() -> None:
     archive = CellArchive(1.0)
-    archive.observe("chain", (0,), 1, "chain", [], budget=10)
+    archive.observe("chain", (0,), 1, "chain", [], 10)
     for _ in range(99):
-        archive.observe("chain", (0,), 1, "chain", [], budget=10)
-    archive.observe("chain", (1,), 2, "chain", [(0, [0.5])], budget=10)
+        archive.observe("chain", (0,), 1, "chain", [], 10)
+    archive.observe("chain", (1,), 2, "chain", [(0, [0.5])], 10)
     drawn = [archive.draw(seed) for seed in range(200)]
     rare = sum(c is archive.cells["chain:1"] for c in drawn if c is not None)
     assert rare > 150  # weights 1/sqrt(2) against 1/sqrt(101): about 88% of draws

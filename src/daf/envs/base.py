@@ -64,6 +64,9 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self.obs_mode = obs
         self.image_size = image_size
         self._budget_override = step_budget
+        self.extra_steps = 0
+        """Steps granted on top of the task horizon T this episode (reset option
+        ``extra_steps``: archive starts replay their path outside the explore budget)."""
         self.action_space = spaces.Dict(
             {
                 "skill": spaces.Discrete(self.library.num_skills),
@@ -100,7 +103,13 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
     @property
     def step_budget(self) -> int:
-        """The task horizon T of the current episode."""
+        """The step budget of the current episode: the task horizon T plus the episode's
+        ``extra_steps`` (0 unless its reset granted some)."""
+        return self.horizon + self.extra_steps
+
+    @property
+    def horizon(self) -> int:
+        """The task horizon T of the current task (the budget of an evaluation episode)."""
         if self._budget_override is not None:
             return self._budget_override
         return self.default_budgets.get(self.task, 10)
@@ -111,11 +120,16 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     ) -> tuple[dict[str, Any], dict[str, Any]]:
         super().reset(seed=seed)
         options = dict(options or {})
-        unknown = set(options) - {"task"}
+        unknown = set(options) - {"task", "extra_steps"}
         if unknown:
-            raise InvalidActionError(f"unknown reset options {sorted(unknown)}; allowed: ['task']")
+            raise InvalidActionError(f"unknown reset options {sorted(unknown)}; "
+                                     "allowed: ['extra_steps', 'task']")
+        extra = options.get("extra_steps", 0)
+        if isinstance(extra, bool) or not isinstance(extra, (int, np.integer)) or extra < 0:
+            raise InvalidActionError(f"reset option extra_steps must be an int >= 0, got {extra!r}")
         name = options.get("task", self.task_name)
         self._check_task(name)
+        self.extra_steps = int(extra)
         self.task = self._draw_task(name)
         self.steps = 0
         self._reset_world(self.np_random, self.task)

@@ -17,11 +17,12 @@ sequence of feasible skills that reached it from a seeded reset, and how often t
 was visited. With probability ``loop.archive_prob`` a training episode then starts by
 resetting to an archived episode's seed and replaying its feasible skills (infeasible
 attempts change nothing, so they are left out), and the loop's own policy continues from
-there for the rest of the step budget. Cells are drawn with weight ``1 / sqrt(1 + visits)``,
-so rare cells are returned to most.
+there with the task horizon T ahead of it (the replayed steps are granted on top of the
+budget, reset option ``extra_steps``; paths are kept only while shorter than T). Cells
+are drawn with weight ``1 / sqrt(1 + visits)``, so rare cells are returned to most.
 
 The replayed steps are real env steps of this episode and are recorded like any other
-(rows, affordance labels, step budget): the data show the whole path from the start state,
+(rows, affordance labels): the data show the whole path from the start state,
 which is what f_trans and f_A must learn to plan it. Motion planning is randomised (RRT),
 so a replay may diverge: a replayed step that turns out infeasible ends the replay there.
 Evaluation never uses the archive; what is reported is still success from the env's start
@@ -72,13 +73,14 @@ class CellArchive:
         return f"{task}:{','.join(str(int(c)) for c in cell)}"
 
     def observe(self, task: str, cell: tuple[int, ...], seed: int, reset_task: str,
-                actions: list[tuple[int, list[float]]], budget: int) -> bool:
+                actions: list[tuple[int, list[float]]], horizon: int) -> bool:
         """Count a visit of ``cell`` in an episode of ``task``; keep ``actions`` as its path
-        if the cell is new or the path is shorter (paths that leave fewer than two steps of
-        ``budget`` are not kept). Returns whether the cell was new."""
+        if the cell is new or the path is shorter (paths of ``horizon`` steps or more, which
+        no episode of the task could extend to its goal, are not kept). Returns whether the
+        cell was new."""
         k = self.key(task, cell)
         known = self.cells.get(k)
-        keep = len(actions) <= budget - 2
+        keep = len(actions) < horizon
         if known is None:
             if not keep:
                 return False

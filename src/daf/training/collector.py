@@ -54,7 +54,7 @@ Archive starts (``archive``, beyond the paper; :mod:`daf.training.archive`). Eve
 training episode passes through is offered to the archive with the feasible skills that
 led there; an episode the archive sends home resets to the archived episode's seed and
 replays those skills (recorded as the episode's first rows, as executed) before the policy
-takes over.
+takes over, with the task horizon T still ahead of it (reset option ``extra_steps``).
 """
 
 from __future__ import annotations
@@ -135,12 +135,14 @@ class SerialCollector:
         home = self.archive.draw(seed) if self.archive is not None else None
         if home is not None:  # return to an archived cell: its seed, then its skills
             seed, task = home.seed, home.reset_task
-        options = {"task": task} if task is not None else None
-        obs, info = env.reset(seed=seed, options=options)
+        replay: list[dict[str, Any]] = [{"skill": s, "params": np.asarray(p, dtype=np.float32)}
+                                        for s, p in (home.actions if home is not None else ())]
+        options: dict[str, Any] = {} if task is None else {"task": task}
+        if replay:  # the way back is not taken out of the explore budget
+            options["extra_steps"] = len(replay)
+        obs, info = env.reset(seed=seed, options=options or None)
         if self.start is not None:  # the oracle's steps are not recorded
             obs = self.start(env, seed, obs, info)
-        replay: list[dict[str, Any]] = [{"skill": s, "params": np.asarray(p, dtype=np.float32)}
-                  for s, p in (home.actions if home is not None else ())]
         path: list[tuple[int, list[float]]] = []  # the feasible skills since the reset
         self._offer(seed, task, path)
         if not replay:
@@ -200,7 +202,7 @@ class SerialCollector:
         if cell is None:
             raise ValueError(f"{type(env).__name__} defines no exploration cells")
         self.archive.observe(env.task, cell, seed, task if task is not None else env.task_name,
-                             path, env.step_budget)
+                             path, env.horizon)
 
     @property
     def every_step(self) -> bool:
