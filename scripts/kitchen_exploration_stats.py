@@ -32,9 +32,11 @@ def main() -> None:
     args = ap.parse_args()
     ckpt = load_checkpoint(args.checkpoint)
     b = ckpt.buffer
-    if "obs" not in b or b["obs"].shape[-1] != POSES + 3 * len(COUNTED):
+    # the flat layout of older checkpoints, or the frames and their per-row index
+    obs = b["obs"] if "obs" in b else b["frames"][b["frame_index"]]
+    if obs.ndim != 2 or obs.shape[-1] != POSES + 3 * len(COUNTED):
         raise SystemExit(f"{args.checkpoint} is not a Kitchen run on the features (obs='state')")
-    obs, episode = b["obs"], b["episode"]
+    episode = b["episode"]
     counts = dict.fromkeys(COUNTS, 0)
     episodes = np.unique(episode)
     for e in episodes:
