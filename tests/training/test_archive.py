@@ -72,6 +72,8 @@ def test_episodes_return_to_archived_cells_and_explore_deeper() -> None:
     assert max(archive.cells) == f"chain:{max(int(k.split(':')[1]) for k in archive.cells)}"
     # the first row of every episode is a start state: the path is replayed as rows
     assert set(first_rows) == {0}
+    # goal states are never archived: a return there would end the episode on arrival
+    assert "chain:6" not in archive.cells and "chain:5" in archive.cells
     # every kept path replays, from its seed, to its cell
     env = LockChainEnv(num_locks=6, window=0.3, step_budget=12)
     for key, cell in archive.cells.items():

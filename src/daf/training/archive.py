@@ -12,7 +12,9 @@ earlier episode made by luck is not built on.
 Nature 2021) fitted to the loop. Each state a training episode passes through is mapped to
 a coarse *cell* by the env (:meth:`~daf.envs.base.SkillEnv.exploration_cell`: domain
 knowledge, for example "red on the target, blue out of its pipe, nothing held"; an env
-without cells cannot use archive starts). The archive keeps, per (task, cell), the shortest
+without cells cannot use archive starts); states where the episode's goal holds are left
+out, since a return there would end the episode on arrival. The archive keeps, per (task,
+cell), the shortest
 sequence of feasible skills that reached it from a seeded reset, and how often the cell
 was visited. With probability ``loop.archive_prob`` a training episode then starts by
 resetting to an archived episode's seed and replaying its feasible skills (infeasible

@@ -164,7 +164,8 @@ class SerialCollector:
             if info["feasible"]:
                 path.append((int(action["skill"]),
                              [float(x) for x in np.asarray(action["params"], np.float32)]))
-                self._offer(seed, task, path)
+                if not success:  # a return to a goal state would end the episode on arrival
+                    self._offer(seed, task, path)
             elif replayed:
                 replay.clear()  # the replay diverged (randomised motion plans): explore here
             if replayed and not replay and not done:
