@@ -233,4 +233,8 @@ class ToolUseEnv(PhysicalSkillEnv):
     def exploration_cell(self) -> tuple[int, ...]:
         """(what is held, red: beyond the wall / across it / on the target, blue: in its
         pipe / out / on the target / on red on the target)."""
-        return (HELD_ORDER.index(self.held), *K.progress_cell(self.poses(), self.held))
+        across, in_pipe = K.cube_progress(self.poses())
+        red = 2 if self.goal_reached("red") else int(across)
+        blue = (2 if self.goal_reached("blue") else 3 if self.goal_reached("stack")
+                else int(not in_pipe))
+        return (HELD_ORDER.index(self.held), red, blue)

@@ -255,23 +255,13 @@ def goal_holds(skill: SkillSpec, poses: Mapping[str, Transform], held: str | Non
     raise ValueError(f"{skill.name} is not a goal skill")
 
 
-def progress_cell(poses: Mapping[str, Transform], held: str | None) -> tuple[int, int]:
-    """(red, blue) of a Tool-Use state's exploration cell (``ToolUseEnv.exploration_cell``)."""
-    target_top = S.TARGET_HALF[2] * 2
-    red_pos = poses["cube1"][0]
-    red_on = held != "cube1" and _rests_on(poses, "cube1", "target", target_top)
-    red = 2 if red_on else int(red_pos[0] > S.WALL_X)
-    blue_pos = poses["cube2"][0]
-    in_pipe = (abs(blue_pos[0] - S.PIPE_CENTER[0]) < S.PIPE_HALF_LEN
-               and abs(blue_pos[1] - S.PIPE_CENTER[1]) < S.PIPE_INNER_HALF_W + S.PIPE_WALL)
-    if held != "cube2" and _rests_on(poses, "cube2", "target", target_top):
-        blue = 2
-    elif red_on and held != "cube2" and _rests_on(poses, "cube2", "cube1",
-                                                  red_pos[2] + HALF_Z["cube1"]):
-        blue = 3
-    else:
-        blue = int(not in_pipe)
-    return (red, blue)
+def cube_progress(poses: Mapping[str, Transform]) -> tuple[bool, bool]:
+    """Whether red has been pulled across the virtual wall, and whether blue is still in its
+    pipe (the parts of ``ToolUseEnv.exploration_cell`` that no goal skill answers)."""
+    red, blue = poses["cube1"][0], poses["cube2"][0]
+    in_pipe = (abs(blue[0] - S.PIPE_CENTER[0]) < S.PIPE_HALF_LEN
+               and abs(blue[1] - S.PIPE_CENTER[1]) < S.PIPE_INNER_HALF_W + S.PIPE_WALL)
+    return bool(red[0] > S.WALL_X), bool(in_pipe)
 
 
 PLANNERS = {"grasp": plan_grasp, "place": plan_place, "hook": plan_hook, "poke": plan_poke}

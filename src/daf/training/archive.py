@@ -110,8 +110,7 @@ class CellArchive:
     # ------------------------------------------------------------ checkpoint
     def state(self) -> dict[str, Any]:
         """Plain data for the checkpoint (floats kept exactly)."""
-        return {"prob": self.prob,
-                "cells": {k: {"seed": c.seed, "reset_task": c.reset_task,
+        return {"cells": {k: {"seed": c.seed, "reset_task": c.reset_task,
                               "actions": [[s, [float(x) for x in p]] for s, p in c.actions],
                               "visits": c.visits} for k, c in self.cells.items()}}
 
