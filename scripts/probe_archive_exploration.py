@@ -34,15 +34,17 @@ def explore(domain: str, task: str, episodes: int, prob: float, every: int,
     collector = SerialCollector(env, record_goal_step=False, archive=archive)
     rng = np.random.default_rng(seed)
     walk = FeasibleWalk(env.library, rng, env.is_feasible)
-    goals = starts = 0
+    goals = starts = cut = 0
     rows, t0 = [], time.perf_counter()
     seeds = [int(s) for s in rng.integers(1_000_000, size=episodes)]
     for i in range(0, episodes, every):
         batch = collector.collect(walk, seeds[i:i + every], task=task)
         goals += sum(e.success for e in batch)
         starts += archive.started  # counted per collect
+        cut += archive.replays_cut
         rows.append({"episodes": i + len(batch), "goal_episodes": goals,
                      "cells": len(archive.cells), "archive_starts": starts,
+                     "replays_cut": cut,
                      "seconds": round(time.perf_counter() - t0, 1)})
         print(json.dumps({"prob": prob, **rows[-1]}), flush=True)
     print("cells:", ", ".join(f"{k} ({c.visits}, {len(c.actions)} steps)"

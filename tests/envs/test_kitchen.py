@@ -168,18 +168,28 @@ def test_infeasible_attempt_changes_nothing_but_the_step_count(env: KitchenEnv) 
 
 
 def test_same_seed_and_actions_give_the_same_observations() -> None:
-    runs = []
-    for _ in range(2):
-        e = daf.make("kitchen", task="get-tea")
-        assert isinstance(e, KitchenEnv)
+    """Also in an env that ran another episode before: every reset builds a fresh world,
+    so nothing of the drawer's or the beads' earlier physics carries over."""
+
+    def trace(e: KitchenEnv) -> np.ndarray:
         obs, _ = e.reset(seed=5)
-        trace = [obs["state"]]
+        out = [obs["state"]]
         for name, native in [*FETCH, ("place(tea_tap)", [0.01, 0.0])]:
             obs, *_ = e.step(act(e, name, native))
-            trace.append(obs["state"])
-        runs.append(np.stack(trace))
+            out.append(obs["state"])
+        return np.stack(out)
+
+    runs = []
+    for again in (False, True):
+        e = daf.make("kitchen", task="get-tea")
+        assert isinstance(e, KitchenEnv)
+        runs.append(trace(e))
+        if again:
+            e.reset(seed=0, options={"task": "get-coffee"})
+            run(e, [*FETCH, ("place(bean_tap)", [0.0, 0.0])])
+            runs.append(trace(e))
         e.close()
-    assert np.array_equal(runs[0], runs[1])
+    assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])
     assert runs[0][-1][18] >= 3  # tea beads in the mug (state index 18)
 
 

@@ -183,19 +183,28 @@ def test_feasibility_queries_do_not_change_the_world() -> None:
 
 
 def test_same_seed_and_actions_give_the_same_observations() -> None:
+    """Also in an env that ran another episode before (every reset builds a fresh world)."""
     actions = [("grasp(tool)", GOOD_HOOK_GRASP), ("hook(cube1)", [-0.06, 0.02, 0.35, -0.05]),
                ("grasp(cube1)", [0.0, 0.0, 0.04]), ("place(target)", [0.01, 0.0])]
-    runs = []
-    for _ in range(2):
-        env = daf.make("tool-use", task="red")
-        obs, _ = env.reset(seed=7)
-        trace = [obs["state"]]
+
+    def trace(env: ToolUseEnv, seed: int) -> np.ndarray:
+        obs, _ = env.reset(seed=seed)
+        out = [obs["state"]]
         for name, native in actions:
             obs, *_ = env.step(act(env, name, native))
-            trace.append(obs["state"])
-        runs.append(np.stack(trace))
+            out.append(obs["state"])
+        return np.stack(out)
+
+    runs = []
+    for again in (False, True):
+        env = daf.make("tool-use", task="red")
+        assert isinstance(env, ToolUseEnv)
+        runs.append(trace(env, 7))
+        if again:
+            trace(env, 3)
+            runs.append(trace(env, 7))
         env.close()
-    assert np.array_equal(runs[0], runs[1])
+    assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])
     other = daf.make("tool-use", task="red")
     obs, _ = other.reset(seed=8)
     assert not np.array_equal(obs["state"], runs[0][0])

@@ -52,3 +52,20 @@ def test_goal_outside_the_workspace_is_rejected() -> None:
     planner = MotionPlanner(MotionConfig())
     q0, q1 = np.array([0.0, 0.0, 0.1, 0.0]), np.array([-0.45, 0.0, 0.1, 0.0])
     assert planner.plan(q0, q1, lambda q: True, lambda a, b: True) is None
+
+
+def test_an_rrt_path_depends_only_on_its_query() -> None:
+    """The same query gives the same path whatever the process planned before it; another
+    query draws other samples (OMPL is reseeded per query, not once per process)."""
+    pose_ok, segment_ok = wall_world(0.3, 0.45)
+    q0, q1 = np.array([-0.3, -0.4, 0.05, 0.0]), np.array([0.5, -0.4, 0.05, 0.5])
+    first = MotionPlanner(MotionConfig(simplify=False)).plan(q0, q1, pose_ok, segment_ok)
+    other = MotionPlanner(MotionConfig(simplify=False))
+    detour = other.plan(q0 + [0.0, 0.05, 0.0, 0.0], q1, pose_ok, segment_ok)
+    for _ in range(3):
+        other.plan(q1, q0, pose_ok, segment_ok)
+    again = other.plan(q0, q1, pose_ok, segment_ok)
+    assert first is not None and again is not None and detour is not None
+    assert np.array_equal(np.array(first), np.array(again))
+    assert len(detour) != len(first) or not np.allclose(np.array(detour)[1:-1],
+                                                        np.array(first)[1:-1])

@@ -14,6 +14,7 @@ from daf.agents import make_oracle
 from daf.envs.synthetic import LockChainEnv
 from daf.envs.tool_use import ToolUseEnv
 from daf.planning import RandomSkillPolicy
+from daf.planning.explore import FeasibleWalk
 from daf.training import load_checkpoint, resume, train
 from daf.training.archive import CellArchive
 from daf.training.collector import SerialCollector
@@ -125,3 +126,23 @@ def test_archive_starts_need_cells_and_exclude_scripted_starts(tmp_path: Path) -
         train(both, tmp_path / "both")
     with pytest.raises(ConfigError, match=r"loop.archive_prob must be in \[0, 1\]"):
         train(replace(cfg, loop=replace(cfg.loop, archive_prob=1.5)), tmp_path / "bad")
+
+
+def test_tool_use_replays_reach_their_cells_exactly() -> None:
+    """In the physics domain too a return replays its path: every reset builds a fresh world
+    and each RRT query has its own seed, so nothing of the episodes run before matters."""
+    env = ToolUseEnv(task="stack", render_mode=None)
+    archive = CellArchive(0.7)
+    collector = SerialCollector(env, record_goal_step=False, archive=archive)
+    rng = np.random.default_rng(3)
+    collector.collect(FeasibleWalk(env.library, rng, env.is_feasible), list(range(10)))
+    assert archive.started >= 3 and archive.replays_cut == 0
+    deep = [(k, c) for k, c in archive.cells.items() if len(c.actions) >= 2]
+    assert deep
+    for key, cell in deep:
+        env.reset(seed=cell.seed, options={"task": cell.reset_task})
+        for skill, params in cell.actions:
+            _, _, _, _, info = env.step({"skill": skill, "params": np.asarray(params, np.float32)})
+            assert info["feasible"]
+        assert CellArchive.key(env.task, env.exploration_cell()) == key
+    env.close()

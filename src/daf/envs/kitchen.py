@@ -46,6 +46,14 @@ from daf.skills.motions import Move, Release, Settle
 
 DT = 1.0 / 240.0
 HOME = np.array([0.3, 0.0, S.SAFE_Z, 0.0])
+PLACED: dict[str, tuple[Any, tuple[float, float, float]]] = {
+    "table": (S.TABLE, (0.0, 0.0, 0.0)),
+    "platform": (S.PLATFORM, (*S.PLATFORM_CENTER, 0.0)),
+    "tea_dispenser": (S.TEA, (*S.TEA_CENTER, 0.0)),
+    "bean_dispenser": (S.BEAN, (*S.BEAN_CENTER, 0.0)),
+    "coffee_machine": (S.MACHINE, (*S.MACHINE_CENTER, 0.0)),
+}
+"""The static bodies: spec and base position."""
 CAMERA = Camera(eye=(0.9, 0.0, 0.95), target=(-0.1, 0.0, 0.1), fov=60.0)
 MOTION = MotionConfig(low=(-0.55, -0.55, 0.0), high=(0.5, 0.55, 0.65), transit_z=S.SAFE_Z)
 COUNTED = ("mug", "coffee_machine", "tea_dispenser", "bean_dispenser")
@@ -80,18 +88,24 @@ class KitchenEnv(PhysicalSkillEnv):
                  render_mode: str | None = "rgb_array",
                  motion: MotionConfig | None = None) -> None:
         super().__init__(task, obs, step_budget, image_size, render_mode)
-        self.client = c = p.connect(p.DIRECT)
+        self._init_physics()
+        specs = {n: spec for n, (spec, _) in PLACED.items()}
+        specs.update(cabinet=S.CABINET, drawer=S.DRAWER, mug=S.MUG)
+        self.world = K.KitchenWorld(specs, margin=0.001)
+        self.world.sync({n: ((pos[0], pos[1], pos[2]), (0.0, 0.0, 0.0, 1.0))
+                         for n, (_, pos) in PLACED.items()})
+        self.world.sync({"cabinet": (S.CAB_POS, (0.0, 0.0, 0.0, 1.0))})
+        self.planner = MotionPlanner(motion or MOTION)
+        self.mode = "top"
+        self.tilt = 0.0
+        self._yaw = 0.0
+
+    def _build_scene(self) -> DrivenGripper:
+        c = self.client
         p.setGravity(0, 0, -9.81, physicsClientId=c)
         p.setTimeStep(DT, physicsClientId=c)
         p.setPhysicsEngineParameter(numSolverIterations=100, physicsClientId=c)
-        placed = {
-            "table": (S.TABLE, (0.0, 0.0, 0.0)),
-            "platform": (S.PLATFORM, (*S.PLATFORM_CENTER, 0.0)),
-            "tea_dispenser": (S.TEA, (*S.TEA_CENTER, 0.0)),
-            "bean_dispenser": (S.BEAN, (*S.BEAN_CENTER, 0.0)),
-            "coffee_machine": (S.MACHINE, (*S.MACHINE_CENTER, 0.0)),
-        }
-        self.ids = {n: build_body(c, spec, pos) for n, (spec, pos) in placed.items()}
+        self.ids = {n: build_body(c, spec, pos) for n, (spec, pos) in PLACED.items()}
         self.cabinet = build_prismatic_body(c, S.CABINET, S.DRAWER, S.CAB_POS, S.DRAWER_OFFSET,
                                             (1.0, 0.0, 0.0), (0.0, S.DRAWER_TRAVEL))
         self.ids["mug"] = build_body(c, S.MUG, (0.0, 0.0, -3.0))
@@ -104,17 +118,7 @@ class KitchenEnv(PhysicalSkillEnv):
         self.released = {kind: 0 for kind in self.beads}
         self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
         home = ((float(HOME[0]), float(HOME[1]), float(HOME[2])), (0.0, 0.0, 0.0, 1.0))
-        self._init_physics(c, DrivenGripper(c, self.gripper, S.GRIPPER.mass, home, DT))
-        specs = {n: spec for n, (spec, _) in placed.items()}
-        specs.update(cabinet=S.CABINET, drawer=S.DRAWER, mug=S.MUG)
-        self.world = K.KitchenWorld(specs, margin=0.001)
-        self.world.sync({n: ((pos[0], pos[1], pos[2]), (0.0, 0.0, 0.0, 1.0))
-                         for n, (_, pos) in placed.items()})
-        self.world.sync({"cabinet": (S.CAB_POS, (0.0, 0.0, 0.0, 1.0))})
-        self.planner = MotionPlanner(motion or MOTION)
-        self.mode = "top"
-        self.tilt = 0.0
-        self._yaw = 0.0
+        return DrivenGripper(c, self.gripper, S.GRIPPER.mass, home, DT)
 
     @classmethod
     def _build_library(cls) -> SkillLibrary:
@@ -184,14 +188,7 @@ class KitchenEnv(PhysicalSkillEnv):
 
     def _reset_world(self, rng: np.random.Generator, task: str) -> None:
         c = self.client
-        self._release()
-        p.resetJointState(self.cabinet, 0, 0.0, 0.0, physicsClientId=c)
-        for k, kind in enumerate(("tea", "bean", "coffee")):
-            for i, b in enumerate(self.beads[kind]):
-                p.resetBasePositionAndOrientation(b, self._park_pos(k, i), (0, 0, 0, 1),
-                                                  physicsClientId=c)
-                p.resetBaseVelocity(b, (0, 0, 0), (0, 0, 0), physicsClientId=c)
-            self.released[kind] = 0
+        self._rebuild_scene()  # drawer closed, beads parked, nothing held
         drawer = self._pose("drawer")
         jitter = rng.uniform(-0.008, 0.008, 2)
         mug = (drawer[0][0] + jitter[0], drawer[0][1] + jitter[1],

@@ -32,11 +32,10 @@ class PhysicalSkillEnv(SkillEnv):
     world: Any
     """The domain's collision world (queries only; closed with the env)."""
 
-    def _init_physics(self, client: int, hand: DrivenGripper) -> None:
-        """Call once the gripper exists."""
-        self.client = client
-        self.hand = hand
-        hand.on_step = self._on_step
+    def _init_physics(self) -> None:
+        """Connect a simulation and build the scene in it (call once, from ``__init__``)."""
+        self.client = p.connect(p.DIRECT)
+        self.hand = self._new_scene()
         self.held: str | None = None
         self.held_tf: Transform | None = None
         self._plan_cache: tuple[tuple[int, bytes, int], Any] | None = None
@@ -54,6 +53,32 @@ class PhysicalSkillEnv(SkillEnv):
             self.client = -1
             self.world.close()
         super().close()
+
+    @abstractmethod
+    def _build_scene(self) -> DrivenGripper:
+        """Create the domain's bodies in the empty simulation ``self.client`` (gravity, time
+        step and solver settings included) and return the gripper that drives skills."""
+
+    def _new_scene(self) -> DrivenGripper:
+        hand = self._build_scene()
+        hand.on_step = self._on_step
+        return hand
+
+    def _rebuild_scene(self) -> None:
+        """Empty the simulation and build the scene again (the first thing a reset does).
+
+        PyBullet carries solver and contact state from step to step that moving the bodies
+        back does not clear (nor did ``restoreState`` of a saved start, a new drive
+        constraint or ``deterministicOverlappingPairs``, all tried): an episode's physics
+        then depended, by 1e-5 m at first, on the episodes the process ran before. In a
+        fresh world it depends on the episode's seed and actions only, so a snapshot
+        evaluated inside a training process and in a new ``daf eval`` behaves the same, and
+        an archived path replays as it was recorded (``tests/envs``: same seed and actions,
+        same observations, also after another episode)."""
+        p.resetSimulation(physicsClientId=self.client)
+        self.hand = self._new_scene()
+        self.held, self.held_tf = None, None
+        self._version += 1
 
     @abstractmethod
     def _context(self) -> Any:

@@ -37,6 +37,8 @@ from daf.skills.motions import Close, Motion, Move, Release, Settle
 DT = 1.0 / 240.0
 HOME = np.array([0.1, 0.0, S.SAFE_Z, 0.0])
 HELD_ORDER = (None, "tool", "cube1", "cube2")
+BODIES = (S.TABLE, S.PIPE, S.TARGET, S.TOOL, S.CUBE1, S.CUBE2)
+"""The bodies the collision world mirrors, in build order."""
 CAMERA = Camera(eye=(0.95, 0.0, 1.15), target=(0.0, 0.0, 0.0), fov=55.0)
 
 
@@ -72,14 +74,22 @@ class ToolUseEnv(PhysicalSkillEnv):
                                      f"use obs='state' with it (got obs={obs!r})")
         self.features = features
         super().__init__(task, obs, step_budget, image_size, render_mode)
-        self.client = p.connect(p.DIRECT)
+        self._init_physics()
+        specs = {s.name: s for s in BODIES}
+        self.world = CollisionWorld(specs, S.GRIPPER, margin=0.001)
+        for name in ("table", "pipe", "target"):
+            self.world.sync({name: self._pose(name)})
+        self.sensor = self.world.add_sensor(S.GRASP_REGION)
+        self.planner = MotionPlanner(motion or MotionConfig())
+        self._masses = {s.name: s.mass for s in (S.TOOL, S.CUBE1, S.CUBE2)}
+
+    def _build_scene(self) -> DrivenGripper:
         c = self.client
         p.setGravity(0, 0, -9.81, physicsClientId=c)
         p.setTimeStep(DT, physicsClientId=c)
         p.setPhysicsEngineParameter(numSolverIterations=150, physicsClientId=c)
-        specs = {s.name: s for s in (S.TABLE, S.PIPE, S.TARGET, S.TOOL, S.CUBE1, S.CUBE2)}
-        self.ids = {name: build_body(c, spec, (0.0, 0.0, -5.0 - i))
-                    for i, (name, spec) in enumerate(specs.items())}
+        self.ids = {spec.name: build_body(c, spec, (0.0, 0.0, -5.0 - i))
+                    for i, spec in enumerate(BODIES)}
         p.resetBasePositionAndOrientation(self.ids["table"], (0, 0, 0), (0, 0, 0, 1),
                                           physicsClientId=c)
         p.resetBasePositionAndOrientation(self.ids["pipe"], (*S.PIPE_CENTER, 0.0), (0, 0, 0, 1),
@@ -88,14 +98,7 @@ class ToolUseEnv(PhysicalSkillEnv):
                                           (0, 0, 0, 1), physicsClientId=c)
         build_body(c, S.WALL_MARKER, (S.WALL_X, 0.0, 0.0006))
         self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
-        self._init_physics(c, DrivenGripper(c, self.gripper, S.GRIPPER.mass,
-                                            pose_to_transform(HOME), DT))
-        self.world = CollisionWorld(specs, S.GRIPPER, margin=0.001)
-        for name in ("table", "pipe", "target"):
-            self.world.sync({name: self._pose(name)})
-        self.sensor = self.world.add_sensor(S.GRASP_REGION)
-        self.planner = MotionPlanner(motion or MotionConfig())
-        self._masses = {s.name: s.mass for s in (S.TOOL, S.CUBE1, S.CUBE2)}
+        return DrivenGripper(c, self.gripper, S.GRIPPER.mass, pose_to_transform(HOME), DT)
 
     @classmethod
     def _build_library(cls) -> SkillLibrary:
@@ -131,7 +134,7 @@ class ToolUseEnv(PhysicalSkillEnv):
 
     def _reset_world(self, rng: np.random.Generator, task: str) -> None:
         c = self.client
-        self._release()
+        self._rebuild_scene()
         tool_xy = np.asarray(S.TOOL_START) + rng.uniform(-0.02, 0.02, 2)
         starts = {
             "tool": ((*tool_xy, S.BAR + 1e-4), p.getQuaternionFromEuler(

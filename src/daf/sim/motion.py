@@ -6,13 +6,17 @@ up, across while turning, straight down). Otherwise RRT-Connect searches in SE(2
 yaw and z) within a budget of validity checks, and every segment of the simplified path is
 re-checked by conservative advancement.
 
-OMPL's random generator is seeded once per process (:data:`OMPL_SEED`): runs of the same
-program are reproducible; within one process RRT results depend on the queries made before.
+OMPL's random generator is reseeded before every RRT-Connect query from :data:`OMPL_SEED` and
+the query's own start and goal (:func:`query_seed`), and each query builds its planner, space
+and samplers afresh: the path found depends only on the query and the world it is checked
+against, not on what the process planned before. An evaluation in a long training process
+and one in a fresh ``daf eval`` therefore see the same motions.
 """
 
 from __future__ import annotations
 
 import math
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -23,14 +27,23 @@ import ompl.util as ou
 
 OMPL_SEED = 20210601
 ou.setLogLevel(ou.LOG_ERROR)
-_seeded = False
 
 
-def _seed_once() -> None:
-    global _seeded
-    if not _seeded:
-        ou.RNG.setSeed(OMPL_SEED)
-        _seeded = True
+def query_seed(q0: np.ndarray, q1: np.ndarray) -> int:
+    """A nonzero 32-bit seed determined by :data:`OMPL_SEED` and the query (q0, q1), rounded
+    to 1e-6 so that float noise below the planner's resolution does not change it."""
+    key = np.round(np.concatenate([q0, q1]).astype(np.float64), 6) + 0.0  # no -0.0
+    return zlib.crc32(key.tobytes(), OMPL_SEED) or 1
+
+
+def _reseed(seed: int) -> None:
+    """Restart OMPL's seed sequence (OMPL reports an error when seeds were drawn before;
+    restarting is the point here, so the report is silenced for the call)."""
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(seed)
+    finally:
+        ou.setLogLevel(ou.LOG_ERROR)
 
 
 @dataclass(frozen=True)
@@ -88,7 +101,7 @@ class MotionPlanner:
     def _rrt(
         self, q0: np.ndarray, q1: np.ndarray, pose_ok: PoseOk, segment_ok: SegmentOk
     ) -> list[np.ndarray] | None:
-        _seed_once()
+        _reseed(query_seed(q0, q1))
         self.rrt_calls += 1
         cfg = self.cfg
         se2 = ob.SE2StateSpace()

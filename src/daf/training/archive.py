@@ -66,9 +66,11 @@ class CellArchive:
     cells: dict[str, Cell] = field(default_factory=dict)
     started: int = 0
     """Episodes started from the archive since :meth:`reset_counts`."""
+    replays_cut: int = 0
+    """Of those, the ones whose replay met an infeasible step and ended early."""
 
     def reset_counts(self) -> None:
-        self.started = 0
+        self.started = self.replays_cut = 0
 
     @staticmethod
     def key(task: str, cell: tuple[int, ...]) -> str:

@@ -167,7 +167,9 @@ class SerialCollector:
                 if not success:  # a return to a goal state would end the episode on arrival
                     self._offer(seed, task, path)
             elif replayed:
-                replay.clear()  # the replay diverged (randomised motion plans): explore here
+                replay.clear()  # the replay diverged (see daf.training.archive): explore here
+                if self.archive is not None:
+                    self.archive.replays_cut += 1
             if replayed and not replay and not done:
                 begin_episode(policy, obs)
             if follow_up is not None and self.probe_follow_ups and not done:

@@ -38,6 +38,19 @@ class ScalarLogger:
             writer.writeheader()
             writer.writerows(r for r in rows if int(r[STEP]) <= step)
 
+    @staticmethod
+    def _widen(path: Path, fields: list[str]) -> None:
+        """Rewrite ``path`` under the header ``fields`` (earlier rows leave the new columns
+        empty), through a temporary file so an interruption loses nothing."""
+        with path.open(newline="") as f:
+            rows = list(csv.DictReader(f))
+        tmp = path.with_suffix(".csv.tmp")
+        with tmp.open("w", newline="") as f:
+            writer = csv.DictWriter(f, fieldnames=fields)
+            writer.writeheader()
+            writer.writerows(rows)
+        tmp.replace(path)
+
     def log(self, group: str, step: int, values: dict[str, Any]) -> None:
         row = {STEP: step, **values}
         path = self.run_dir / f"{group}.csv"
@@ -49,6 +62,10 @@ class ScalarLogger:
                 self._columns[group] = list(row)
                 with path.open("w", newline="") as f:
                     csv.writer(f).writerow(self._columns[group])
+        new = [k for k in row if k not in self._columns[group]]
+        if new:  # a column this file has not seen (a run resumed by newer code)
+            self._widen(path, self._columns[group] + new)
+            self._columns[group] += new
         with path.open("a", newline="") as f:
             csv.DictWriter(f, fieldnames=self._columns[group]).writerow(row)
         for name, value in values.items():

@@ -373,6 +373,7 @@ class Trainer:
                 if self.archive is not None:
                     stats["archive_starts"] = self.archive.started
                     stats["archive_cells"] = len(self.archive.cells)
+                    stats["archive_replays_cut"] = self.archive.replays_cut
                 if self.start is not None:
                     stats["scripted_starts"] = self.start.started
                     stats["scripted_reached"] = self.start.reached
