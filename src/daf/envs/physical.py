@@ -3,8 +3,9 @@
 A :class:`PhysicalSkillEnv` decides a skill's affordance by planning it (a motion plan in
 the domain's collision world, or ``None``) and executes the same plan physically; the plan of
 the last query is cached, so ``step`` after ``is_feasible`` (or the step's own check) does not
-plan twice. Domains fill in ``_context`` (what a skill planner may look at) and
-``skill_planners`` (skill type -> planner function).
+plan twice. Domains fill in ``_build_scene`` (their bodies, built anew at every reset),
+``_context`` (what a skill planner may look at) and ``skill_planners`` (skill type ->
+planner function).
 """
 
 from __future__ import annotations
