@@ -35,7 +35,7 @@ import pybullet as p
 from daf.envs import kitchen_scene as S
 from daf.envs.physical import PhysicalSkillEnv
 from daf.sim.articulated import build_prismatic_body, build_sphere
-from daf.sim.bodies import build_body
+from daf.sim.bodies import BodySpec, build_body
 from daf.sim.camera import Camera, render
 from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
@@ -46,7 +46,7 @@ from daf.skills.motions import Move, Release, Settle
 
 DT = 1.0 / 240.0
 HOME = np.array([0.3, 0.0, S.SAFE_Z, 0.0])
-PLACED: dict[str, tuple[Any, tuple[float, float, float]]] = {
+PLACED: dict[str, tuple[BodySpec, tuple[float, float, float]]] = {
     "table": (S.TABLE, (0.0, 0.0, 0.0)),
     "platform": (S.PLATFORM, (*S.PLATFORM_CENTER, 0.0)),
     "tea_dispenser": (S.TEA, (*S.TEA_CENTER, 0.0)),

@@ -27,29 +27,21 @@ class ScalarLogger:
         self.writer = SummaryWriter(str(run_dir / "tb"), purge_step=resume_step)
 
     @staticmethod
-    def _truncate(path: Path, step: int) -> None:
-        with path.open(newline="") as f:
-            rows = list(csv.DictReader(f))
-        if not rows:
-            return
-        fields = list(rows[0])
-        with path.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=fields)
-            writer.writeheader()
-            writer.writerows(r for r in rows if int(r[STEP]) <= step)
-
-    @staticmethod
-    def _widen(path: Path, fields: list[str]) -> None:
-        """Rewrite ``path`` under the header ``fields`` (earlier rows leave the new columns
+    def _rewrite(path: Path, fields: list[str], rows: list[dict[str, str]]) -> None:
+        """Replace ``path`` by ``rows`` under the header ``fields`` (columns a row lacks stay
         empty), through a temporary file so an interruption loses nothing."""
-        with path.open(newline="") as f:
-            rows = list(csv.DictReader(f))
         tmp = path.with_suffix(".csv.tmp")
         with tmp.open("w", newline="") as f:
             writer = csv.DictWriter(f, fieldnames=fields)
             writer.writeheader()
             writer.writerows(rows)
         tmp.replace(path)
+
+    @classmethod
+    def _truncate(cls, path: Path, step: int) -> None:
+        rows = read_csv(path)
+        if rows:
+            cls._rewrite(path, list(rows[0]), [r for r in rows if int(r[STEP]) <= step])
 
     def log(self, group: str, step: int, values: dict[str, Any]) -> None:
         row = {STEP: step, **values}
@@ -64,7 +56,7 @@ class ScalarLogger:
                     csv.writer(f).writerow(self._columns[group])
         new = [k for k in row if k not in self._columns[group]]
         if new:  # a column this file has not seen (a run resumed by newer code)
-            self._widen(path, self._columns[group] + new)
+            self._rewrite(path, self._columns[group] + new, read_csv(path))
             self._columns[group] += new
         with path.open("a", newline="") as f:
             csv.DictWriter(f, fieldnames=self._columns[group]).writerow(row)
