@@ -30,6 +30,7 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "daf-ensemble": "DAF ensemble of 3", "daf-archive": "DAF + archive starts",
                 "scratch-archive": "DAF from scratch + archive starts",
                 "finetune-archive": "DAF fine-tuned from get-tea + archive starts",
+                "finetune-archive-goals": "DAF fine-tuned + archive starts + step goal labels",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

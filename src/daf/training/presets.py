@@ -225,6 +225,7 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-coffee-finetune": _KITCHEN_COFFEE_FINETUNE,
     "kitchen-coffee-features-archive": _archive(_KITCHEN_COFFEE),
     "kitchen-coffee-finetune-archive": _archive(_KITCHEN_COFFEE_FINETUNE),
+    "kitchen-coffee-finetune-archive-goals": _archive(_step_goals(_KITCHEN_COFFEE_FINETUNE)),
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
     "kitchen-pixels-gcplanet": _gc_planet(_KITCHEN_PIXELS),
     "synthetic-gcplanet": _gc_planet(
