@@ -54,6 +54,28 @@ def test_a_shared_first_state_gives_the_rows_of_the_expanded_one(dynamics: str) 
             model.affordance_logits(z[:3], skill, params)
 
 
+def test_a_step_without_gradients_is_the_gru_cell_of_training() -> None:
+    """Planning (no gradient recorded) runs the GRU equations with folded biases and in-place
+    gates; training autograds through nn.GRUCell. Both give the same next state, for a
+    state per row and for one shared state, and training's gradient still flows."""
+    cfg = ModelConfig(latent_dim=8, hidden_dim=16, rnn_dim=12, dynamics="recurrent")
+    model = DAFModel(LIB, OBS, cfg)
+    s = model.transition(model.initial(model.encode(torch.randn(B, *OBS))),
+                         torch.randint(LIB.num_skills, (B,)), torch.rand(B, LIB.max_params))
+    skill = torch.randint(LIB.num_skills, (B,))
+    params = torch.rand(B, LIB.max_params) * 2 - 1
+    trained = model.transition(s, skill, params)  # grad enabled: nn.GRUCell
+    assert trained.requires_grad
+    with torch.inference_mode():
+        planned = model.transition(s.detach(), skill, params)
+        shared = model.transition(s[:1].detach(), skill, params)
+    torch.testing.assert_close(planned, trained.detach())
+    expanded = model.transition(s[:1].expand(B, -1), skill, params)
+    torch.testing.assert_close(shared, expanded.detach())
+    trained.sum().backward()
+    assert model.dynamics.cell.weight_hh.grad is not None  # type: ignore[union-attr]
+
+
 def test_skill_vector_is_one_hot_plus_masked_params() -> None:
     model = DAFModel(LIB, OBS, ModelConfig(latent_dim=4, hidden_dim=8))
     goal = LIB.goal_skill("chain")  # no parameters

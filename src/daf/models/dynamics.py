@@ -14,7 +14,10 @@ a rollout starts from ``h_1 = 0``.
 ``step`` also takes a *shared* state: ``s`` of one row against ``u`` of B rows (every
 rollout of a planning decision leaves the same z_1). The recurrent variant then computes
 W_hh h and the z-part of W_ih [z, u] once instead of B times, which is exact: the rows are
-the ones the expanded state would give, up to float rounding.
+the ones the expanded state would give, up to float rounding. Where no gradient is recorded
+(planning) the recurrent step runs the GRU equations itself, biases folded and gates in
+place; training autograds through :class:`torch.nn.GRUCell` (the same values up to float
+rounding, tested).
 """
 
 from __future__ import annotations
@@ -64,25 +67,32 @@ class RecurrentDynamics(nn.Module):
 
     def step(self, s: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
         h, z = s[..., : self.rnn_dim], s[..., self.rnn_dim :]
-        if s.shape[0] != u.shape[0]:  # a shared state (1, Hd + D)
-            h = self._shared_cell(h, z, u)
+        if torch.is_grad_enabled():  # training: autograd through nn.GRUCell
+            b = u.shape[0]
+            h = self.cell(torch.cat([z.expand(b, -1), u], dim=-1), h.expand(b, -1))
         else:
-            h = self.cell(torch.cat([z, u], dim=-1), h)  # (B, Hd)
+            h = self._cell_no_grad(h, z, u)  # (B, Hd)
         return torch.cat([h, self.decoder(h)], dim=-1)  # (B, Hd + D)
 
-    def _shared_cell(self, h: torch.Tensor, z: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
-        """``self.cell([z, u_b], h)`` for one shared (h, z) ``(1, .)`` and B skills ``u``:
-        the GRU equations of :class:`torch.nn.GRUCell` with the shared products computed once."""
-        d, c = z.shape[-1], self.cell
-        gi = nn.functional.linear(u, c.weight_ih[:, d:]) + nn.functional.linear(
-            z, c.weight_ih[:, :d], c.bias_ih)  # (B, 3 Hd)
-        gh = nn.functional.linear(h, c.weight_hh, c.bias_hh)  # (1, 3 Hd)
-        i_r, i_z, i_n = gi.chunk(3, dim=-1)
-        h_r, h_z, h_n = gh.chunk(3, dim=-1)
-        r = torch.sigmoid(i_r + h_r)
-        update = torch.sigmoid(i_z + h_z)
-        n = torch.tanh(i_n + r * h_n)
-        return n + update * (h - n)  # (1 - update) * n + update * h, (B, Hd)
+    def _cell_no_grad(self, h: torch.Tensor, z: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
+        """``self.cell([z, u], h)`` where no gradient is recorded (planning): the GRU
+        equations of :class:`torch.nn.GRUCell` from bias-free products, with the biases
+        folded into the gates (b_ih + b_hh once for r and z) and the gates computed in
+        place, which saves two (B, 3 Hd) bias copies and as many buffers per step. A shared
+        (h, z) ``(1, .)`` against B skills ``u`` computes W_hh h and the z-part of
+        W_ih [z, u] once."""
+        c, d, k = self.cell, z.shape[-1], self.rnn_dim
+        if z.shape[0] == u.shape[0]:
+            gi = torch.mm(torch.cat([z, u], dim=-1), c.weight_ih.t())  # (B, 3 Hd)
+        else:  # a shared state: the z-part broadcast over the B skills
+            gi = torch.mm(u, c.weight_ih[:, d:].t()).add_(torch.mm(z, c.weight_ih[:, :d].t()))
+        gh = torch.mm(h, c.weight_hh.t())  # (B or 1, 3 Hd)
+        b_ih, b_hh = c.bias_ih, c.bias_hh
+        rz = (gi[:, : 2 * k] + gh[:, : 2 * k]).add_(b_ih[: 2 * k] + b_hh[: 2 * k]).sigmoid_()
+        r, update = rz[:, :k], rz[:, k:]
+        n = (r * (gh[:, 2 * k :] + b_hh[2 * k :])).add_(gi[:, 2 * k :]).add_(b_ih[2 * k :])
+        n = n.tanh_()
+        return n.add_(update * (h - n))  # (1 - update) * n + update * h
 
     def latent(self, s: torch.Tensor) -> torch.Tensor:
         return s[..., self.rnn_dim :]  # (B, D)
