@@ -119,8 +119,11 @@ class SkillSampler:
         cost on N rows of a few skills (it took 15% of a decision).
         """
         with self._arithmetic():
-            logits = self.model.proposal_logits(z)
-        probs = F.softmax(logits.float(), dim=-1)  # (N or 1, S)
+            logits = self.model.proposal_logits(z).float()  # (N or 1, S)
+        # softmax written out: F.softmax over a last dimension of a dozen skills cost
+        # several times these three operations on N rows
+        probs = (logits - logits.amax(dim=-1, keepdim=True)).exp_()
+        probs = probs.div_(probs.sum(dim=-1, keepdim=True))
         eps = self.cfg.uniform_mix
         probs = (1.0 - eps) * probs + eps / self.num_skills
         if not self.cfg.goal_skills_inside:  # renormalising is left to the inverse CDF
