@@ -3,7 +3,7 @@ motion plans; beads come from dispensers and the coffee machine under the physic
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 
 import numpy as np
 import pybullet as p
@@ -167,27 +167,21 @@ def test_infeasible_attempt_changes_nothing_but_the_step_count(env: KitchenEnv) 
     assert np.array_equal(obs0["state"], obs1["state"]) and env.steps == 1
 
 
-def test_same_seed_and_actions_give_the_same_observations() -> None:
+def test_same_seed_and_actions_give_the_same_observations(
+    state_trace: Callable[..., np.ndarray],
+) -> None:
     """Also in an env that ran another episode before: every reset builds a fresh world,
     so nothing of the drawer's or the beads' earlier physics carries over."""
-
-    def trace(e: KitchenEnv) -> np.ndarray:
-        obs, _ = e.reset(seed=5)
-        out = [obs["state"]]
-        for name, native in [*FETCH, ("place(tea_tap)", [0.01, 0.0])]:
-            obs, *_ = e.step(act(e, name, native))
-            out.append(obs["state"])
-        return np.stack(out)
-
+    steps = [*FETCH, ("place(tea_tap)", [0.01, 0.0])]
     runs = []
     for again in (False, True):
         e = daf.make("kitchen", task="get-tea")
         assert isinstance(e, KitchenEnv)
-        runs.append(trace(e))
+        runs.append(state_trace(e, 5, steps))
         if again:
             e.reset(seed=0, options={"task": "get-coffee"})
             run(e, [*FETCH, ("place(bean_tap)", [0.0, 0.0])])
-            runs.append(trace(e))
+            runs.append(state_trace(e, 5, steps))
         e.close()
     assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])
     assert runs[0][-1][18] >= 3  # tea beads in the mug (state index 18)

@@ -3,6 +3,8 @@ and outcomes come from the physics."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pybullet as p
 import pytest
@@ -182,27 +184,20 @@ def test_feasibility_queries_do_not_change_the_world() -> None:
         b.close()
 
 
-def test_same_seed_and_actions_give_the_same_observations() -> None:
+def test_same_seed_and_actions_give_the_same_observations(
+    state_trace: Callable[..., np.ndarray],
+) -> None:
     """Also in an env that ran another episode before (every reset builds a fresh world)."""
     actions = [("grasp(tool)", GOOD_HOOK_GRASP), ("hook(cube1)", [-0.06, 0.02, 0.35, -0.05]),
                ("grasp(cube1)", [0.0, 0.0, 0.04]), ("place(target)", [0.01, 0.0])]
-
-    def trace(env: ToolUseEnv, seed: int) -> np.ndarray:
-        obs, _ = env.reset(seed=seed)
-        out = [obs["state"]]
-        for name, native in actions:
-            obs, *_ = env.step(act(env, name, native))
-            out.append(obs["state"])
-        return np.stack(out)
-
     runs = []
     for again in (False, True):
         env = daf.make("tool-use", task="red")
         assert isinstance(env, ToolUseEnv)
-        runs.append(trace(env, 7))
+        runs.append(state_trace(env, 7, actions))
         if again:
-            trace(env, 3)
-            runs.append(trace(env, 7))
+            state_trace(env, 3, actions)
+            runs.append(state_trace(env, 7, actions))
         env.close()
     assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])
     other = daf.make("tool-use", task="red")

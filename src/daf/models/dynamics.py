@@ -12,12 +12,12 @@ variant ``s = [h, z]``, ``h_{t+1} = GRU(h_t, [z_t, u_t])`` and ``z_{t+1} = f_dec
 a rollout starts from ``h_1 = 0``.
 
 ``step`` also takes a *shared* state: ``s`` of one row against ``u`` of B rows (every
-rollout of a planning decision leaves the same z_1). The recurrent variant then computes
-W_hh h and the z-part of W_ih [z, u] once instead of B times, which is exact: the rows are
-the ones the expanded state would give, up to float rounding. Where no gradient is recorded
+rollout of a planning decision leaves the same z_1). Where no gradient is recorded
 (planning) the recurrent step runs the GRU equations itself, biases folded and gates in
-place; training autograds through :class:`torch.nn.GRUCell` (the same values up to float
-rounding, tested).
+place, and computes W_hh h and the z-part of W_ih [z, u] of a shared state once instead of
+B times; the rows are the ones the expanded state would give, up to float rounding. With
+gradients (training) it expands a shared state and autograds through
+:class:`torch.nn.GRUCell` (the same values up to float rounding, tested).
 """
 
 from __future__ import annotations

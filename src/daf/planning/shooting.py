@@ -123,7 +123,7 @@ class SkillSampler:
         # softmax written out: F.softmax over a last dimension of a dozen skills cost
         # several times these three operations on N rows
         probs = (logits - logits.amax(dim=-1, keepdim=True)).exp_()
-        probs = probs.div_(probs.sum(dim=-1, keepdim=True))
+        probs.div_(probs.sum(dim=-1, keepdim=True))
         eps = self.cfg.uniform_mix
         probs = (1.0 - eps) * probs + eps / self.num_skills
         if not self.cfg.goal_skills_inside:  # renormalising is left to the inverse CDF
