@@ -6,7 +6,12 @@ a first, compiling decision whose time is reported too), the median latency over
 the achieved FLOP rate (FLOPs of every matrix product the decision runs, counted by
 ``torch.utils.flop_counter``) as a fraction of the FLOP rate of a dense 1024^3 matmul of the
 same dtype measured in the same run (``fraction_of_matmul``), and of a matmul of the planner's own
-largest layer shape, with the process's page faults per decision. ``--allocator tuned``
+largest layer shape, with the process's page faults per decision. These roll every plan out
+to H (``planner.bound = False``): an untrained model's affordances are all near 0.5, and
+branch and bound on them says nothing about a trained one. Branch and bound (the default
+planner) is measured on the shipped trained Tool-Use model instead, on the observations of
+its own episodes, against the full rollout of the same decisions (``trained``; skipped with
+``--no-trained``). ``--allocator tuned``
 (the default) first calls :func:`daf.runtime.tune_malloc`, as the ``daf`` command does;
 ``--allocator default`` leaves glibc's malloc as it is. Writes
 ``results/bench/planner.json`` (tuned) or ``results/bench/planner_default_malloc.json``.
@@ -22,15 +27,24 @@ import platform
 import resource
 import statistics
 import time
+from dataclasses import replace
+from importlib.resources import files
 from pathlib import Path
 
 import torch
 from torch.utils.flop_counter import FlopCounterMode
 
+from daf.cli import DEMO_CHECKPOINT
 from daf.models import DAFModel
+from daf.models.world_model import obs_array, obs_tensor
 from daf.planning import PlannerConfig, ShootingPlanner
+from daf.planning.methods import make_planner
+from daf.planning.policy import PlannerPolicy
 from daf.runtime import tune_malloc
 from daf.skills.library import SkillLibrary, SkillSpec
+from daf.training.checkpoint import PolicyFile, load_policy
+from daf.training.envs import make_env
+from daf.training.evaluate import load_model
 from daf.training.presets import preset
 
 OBS_DIM = 32  # object poses + gripper state, about what the Tool-Use state holds
@@ -89,6 +103,72 @@ def decision_latency(planner: ShootingPlanner, obs: object, goal: int,
     return times, resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults
 
 
+def trained_observations(policy: PolicyFile, episodes: int) -> list[tuple[object, int]]:
+    """(observation, goal skill) of every decision of the policy's greedy MPC episodes on
+    the evaluation seeds 1000000.., ``episodes`` per task of its env."""
+    env = make_env(policy.config.env)
+    lib = env.library
+    planner = make_planner(policy.config.method, load_model(policy), lib, policy.config.planner)
+    act = PlannerPolicy(planner, lib, torch.Generator().manual_seed(0))
+    out: list[tuple[object, int]] = []
+    for j in range(episodes * len(lib.tasks)):
+        obs, _ = env.reset(seed=1_000_000 + j)
+        done = False
+        while not done:
+            out.append((obs_array(dict(obs)), lib.goal_skill(lib.tasks[int(obs["task"])])))
+            action = act(obs)
+            obs, _, terminated, truncated, _ = env.step(
+                {"skill": action["skill"], "params": action["params"]})
+            done = terminated or truncated
+    env.close()
+    return out
+
+
+def trained_model(repeats: int, matmul_flops: float) -> dict[str, object]:
+    """The shipped trained Tool-Use model (``daf demo``'s) at N = 1000, H = 9, float32 eager,
+    on the observations of its own episodes: per observation the median decision time with
+    branch and bound (``planner.bound``, the default) and without, interleaved; the median
+    over observations of each and of their ratio, the share of (plan, position) rows the
+    bound evaluates, and the FLOP rate of the bounded decisions."""
+    policy = load_policy(Path(str(files("daf") / "assets" / DEMO_CHECKPOINT)))
+    cfg = replace(policy.config.planner, num_samples=1000, horizon=9, bound=True)
+    model = load_model(policy)
+    lib = policy.library
+    bounded = ShootingPlanner(model, lib, cfg)
+    full = ShootingPlanner(model, lib, replace(cfg, bound=False))
+    observations = trained_observations(policy, episodes=2)
+    on, off, ratios, rows, flops = [], [], [], [], []
+    per = max(1, repeats // 10)
+    for obs, goal in observations:
+        t_on, t_off = [], []
+        for k in range(per):
+            for planner, times in ((bounded, t_on), (full, t_off)):
+                gen = torch.Generator().manual_seed(k)
+                t = time.perf_counter()
+                planner.plan(obs, goal, gen)  # type: ignore[arg-type]
+                times.append(time.perf_counter() - t)
+        on.append(statistics.median(t_on))
+        off.append(statistics.median(t_off))
+        ratios.append(on[-1] / off[-1])
+        x = obs_tensor(obs).unsqueeze(0)  # type: ignore[arg-type]
+        scores = bounded.sample(x, goal, torch.Generator().manual_seed(0), bound=True).log_scores
+        rows.append(float(torch.isfinite(scores).float().mean()))
+        gen = torch.Generator().manual_seed(0)
+        flops.append(count_flops(lambda: bounded.plan(obs, goal, gen)))  # noqa: B023
+    achieved = statistics.median(f / t for f, t in zip(flops, on, strict=True))
+    return {
+        "what": "the shipped Tool-Use model (src/daf/assets/tool_use_demo.pt), float32 eager, "
+                "the observations of its greedy episodes, 2 per task",
+        "decisions": len(observations),
+        "repeats_per_decision": per,
+        "median_latency_ms_bound": statistics.median(on) * 1e3,
+        "median_latency_ms_full": statistics.median(off) * 1e3,
+        "median_ratio_bound_to_full": statistics.median(ratios),
+        "median_share_of_rows_evaluated": statistics.median(rows),
+        "fraction_of_matmul_bound": achieved / matmul_flops,
+    }
+
+
 def add_allocator_args(ap: argparse.ArgumentParser, name: str) -> None:
     """``--out`` and ``--allocator`` of a benchmark writing ``results/bench/<name>.json``."""
     ap.add_argument("--out", type=Path, default=None,
@@ -114,6 +194,8 @@ def main() -> None:
     ap.add_argument("--dynamics", default="recurrent", choices=["recurrent", "mlp"])
     ap.add_argument("--no-compile", action="store_true",
                     help="skip the torch.compile-d variants (planner.compile)")
+    ap.add_argument("--no-trained", action="store_true",
+                    help="skip the shipped trained model's decisions (branch and bound)")
     add_allocator_args(ap, "planner")
     args = ap.parse_args()
     tuned = apply_allocator(args, "planner")
@@ -121,8 +203,6 @@ def main() -> None:
     torch.manual_seed(0)
     lib = tool_use_sized_library()
     cfg = preset("tool-use-rnn").model
-    from dataclasses import replace
-
     model = DAFModel(lib, (OBS_DIM,), replace(cfg, dynamics=args.dynamics)).eval()
     obs = torch.randn(OBS_DIM).numpy()
     goal = lib.goal_skill("stack")
@@ -130,8 +210,11 @@ def main() -> None:
     if not args.no_compile:
         variants.update({"float32_compiled": ("float32", True),
                          "bfloat16_compiled": ("bfloat16", True)})
+    # every plan rolled out to H (no branch and bound): the FLOPs of Algorithm 2 itself,
+    # whatever the untrained weights predict
     planners = {v: ShootingPlanner(model, lib, PlannerConfig(num_samples=1000, horizon=9,
-                                                             precision=p, compile=c))
+                                                             precision=p, compile=c,
+                                                             bound=False))
                 for v, (p, c) in variants.items()}
     gen = torch.Generator().manual_seed(0)
     flops = count_flops(lambda: planners["float32"].plan(obs, goal, gen))
@@ -194,6 +277,8 @@ def main() -> None:
         "torch": torch.__version__,
         "cpu": platform.processor() or platform.machine(),
     }
+    if not args.no_trained:
+        result["trained"] = trained_model(args.repeats, peaks["float32"])
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result, indent=2))

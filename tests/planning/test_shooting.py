@@ -8,7 +8,7 @@ import torch
 
 import daf
 from daf.envs.synthetic import LockChainEnv, _window_bases
-from daf.planning import PlannerConfig, PlannerConfigError, PlannerPolicy, ShootingPlanner
+from daf.planning import Plan, PlannerConfig, PlannerConfigError, PlannerPolicy, ShootingPlanner
 from daf.skills.library import SkillLibrary
 from daf.training.envs import obs_shape
 
@@ -404,3 +404,90 @@ def test_goal_skills_can_be_kept_out_of_the_inside_of_plans() -> None:
     assert drawn[False] == set(range(lib.num_skills)) - set(goals)
     with pytest.raises(PlannerConfigError, match="planner.goal_skills_inside must be true"):
         ShootingPlanner(model, lib, PlannerConfig(goal_skills_inside=1))  # type: ignore[arg-type]
+
+
+def _assert_same_plan(a: Plan, b: Plan) -> None:
+    assert a.skills == b.skills
+    assert a.all_params is not None and b.all_params is not None
+    np.testing.assert_allclose(a.all_params, b.all_params)
+
+
+@pytest.mark.parametrize("penalty", [0.0, 0.02, 0.3])
+def test_branch_and_bound_chooses_the_plan_of_the_full_rollout(penalty: float) -> None:
+    from daf.models import DAFModel, ModelConfig
+
+    env = _env(num_locks=4)
+    lib = env.library
+    torch.manual_seed(1)
+    model = DAFModel(lib, obs_shape(env),
+                     ModelConfig(latent_dim=8, hidden_dim=32, rnn_dim=16)).eval()
+    last = model.affordance.net[-1]
+    assert isinstance(last, torch.nn.Linear)
+    with torch.no_grad():  # affordances far from 0.5, as a trained model's are
+        last.weight.mul_(20.0)
+    cfg = PlannerConfig(num_samples=256, horizon=6, length_penalty=penalty)
+    bounded = ShootingPlanner(model, lib, cfg)
+    full = ShootingPlanner(model, lib, replace(cfg, bound=False))
+    goal = lib.goal_skill("chain")
+    dropped = 0
+    for seed in range(12):
+        obs, _ = env.reset(seed=seed)
+        x = obs["state"]
+        g1, g2 = torch.Generator().manual_seed(seed), torch.Generator().manual_seed(seed)
+        a, b = bounded.plan(x, goal, g1), full.plan(x, goal, g2)
+        _assert_same_plan(a, b)
+        assert a.score == pytest.approx(b.score, rel=1e-5)
+        # the same random numbers were drawn: the next decision starts alike
+        assert torch.equal(g1.get_state(), g2.get_state())
+        scores = bounded.sample(torch.as_tensor(x)[None], goal,
+                                torch.Generator().manual_seed(seed), bound=True).log_scores
+        dropped += int(torch.isinf(scores).sum())
+    assert dropped > 0  # plans were dropped, so the comparison tested the bound
+
+
+
+class RisingGoalModel(CounterModel):
+    """z counts steps; every step is afforded with a probability set by theta_1 (0.5 to
+    0.998) and the goal from two steps on, more surely the later: the best candidate often
+    ends late, and plans whose bound is close to the best so far still win."""
+
+    def affordance_logits(
+        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
+    ) -> torch.Tensor:
+        goal = torch.where(z[:, 0] >= 2, 3.0 * (z[:, 0] - 2.0), torch.full_like(z[:, 0], -BIG))
+        return torch.where(skill == self.goal, goal, 3.0 + 3.0 * params[:, 0])
+
+
+@pytest.mark.parametrize("penalty", [0.0, 0.02, 0.3])
+def test_branch_and_bound_keeps_plans_that_win_late(penalty: float) -> None:
+    # a bound tighter than the true one by 0.1 (log space) changes 12 and 9 of these 12
+    # decisions at penalties 0 and 0.02 (checked)
+    env = _env()
+    lib = env.library
+    goal = lib.goal_skill("chain")
+    model = RisingGoalModel(lib, goal)
+    cfg = PlannerConfig(num_samples=256, horizon=6, length_penalty=penalty)
+    bounded = ShootingPlanner(model, lib, cfg)
+    full = ShootingPlanner(model, lib, replace(cfg, bound=False))
+    for seed in range(12):
+        obs, _ = env.reset(seed=seed)
+        g1, g2 = torch.Generator().manual_seed(seed), torch.Generator().manual_seed(seed)
+        a, b = bounded.plan(obs["state"], goal, g1), full.plan(obs["state"], goal, g2)
+        _assert_same_plan(a, b)
+        assert torch.equal(g1.get_state(), g2.get_state())
+
+
+def test_branch_and_bound_with_a_model_that_expands_the_first_state() -> None:
+    # the oracle's certain affordances bound every plan before H (the early exit)
+    env = _env()
+    lib = env.library
+    cfg = PlannerConfig(num_samples=128, horizon=5)
+    goal = lib.goal_skill("chain")
+    for seed in range(4):
+        obs, _ = env.reset(seed=seed)
+        g1, g2 = torch.Generator().manual_seed(seed), torch.Generator().manual_seed(seed)
+        a = ShootingPlanner(ChainOracleModel(env), lib, cfg).plan(obs["state"], goal, g1)
+        b = ShootingPlanner(ChainOracleModel(env), lib, replace(cfg, bound=False)).plan(
+            obs["state"], goal, g2)
+        _assert_same_plan(a, b)
+        assert torch.equal(g1.get_state(), g2.get_state())

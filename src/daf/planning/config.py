@@ -82,6 +82,19 @@ class PlannerConfig:
     stay live: a model updated in place is planned with as updated. Measured by
     ``benchmarks/bench_planner.py``."""
 
+    bound: bool = True
+    """Branch and bound (beyond the paper; exact): :meth:`ShootingPlanner.plan` stops
+    rolling a plan forward once none of its later candidates can outrank the best candidate
+    found so far. log C never rises along a plan and the length penalty only grows, so after
+    position i every later candidate of plan n ranks at most log prod_{j<=i} a_j -
+    length_penalty (i + 2); a plan whose bound is below the best ranked candidate is dropped
+    from the batch. The random draws are those of the full rollout, so the chosen plan is
+    the same (up to the float rounding of smaller matrix products) at a fraction of the
+    rows: on the shipped Tool-Use model about a third, on a 1500-episode stack model about
+    half (``benchmarks/bench_planner.py``). Used with ``selection = "best"``, no refinement,
+    no first-step filter and no compilation (each of those needs every plan's scores or
+    fixed shapes); the plan-score figures always roll out every plan."""
+
     def validate(self) -> None:
         """Raise :class:`PlannerConfigError` naming the first bad field."""
         for name in ("num_samples", "horizon"):
@@ -109,6 +122,8 @@ class PlannerConfig:
                                      f"got {self.precision!r}")
         if not self.refine_std > 0.0:
             raise PlannerConfigError(f"planner.refine_std must be > 0, got {self.refine_std!r}")
+        if not isinstance(self.bound, bool):
+            raise PlannerConfigError(f"planner.bound must be true or false, got {self.bound!r}")
         if not isinstance(self.goal_skills_inside, bool):
             raise PlannerConfigError(f"planner.goal_skills_inside must be true or false, "
                                      f"got {self.goal_skills_inside!r}")

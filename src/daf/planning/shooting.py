@@ -109,14 +109,17 @@ class SkillSampler:
         return (2.0 * u - 1.0) * self.param_mask[skills]  # (..., P)
 
     def _sample_skills(
-        self, z: torch.Tensor, n: int, generator: torch.Generator
+        self, z: torch.Tensor, n: int, generator: torch.Generator,
+        rows: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """pi ~ (1 - eps) f_pi(z) + eps * uniform: ``(N or 1, D) -> (N,)``.
 
         A single row of z (the shared z_1) is evaluated once and sampled N times. Sampling
         is by inverse CDF (one uniform number per plan against the cumulative
         probabilities), the same distribution as ``torch.multinomial`` at a fraction of its
-        cost on N rows of a few skills (it took 15% of a decision).
+        cost on N rows of a few skills (it took 15% of a decision). With ``rows`` ``(R,)``
+        z holds only those plans' latents ``(R, D)``: N uniform numbers are drawn all the
+        same (the generator advances as for N plans) and the R plans' skills returned.
         """
         with self._arithmetic():
             logits = self.model.proposal_logits(z).float()  # (N or 1, S)
@@ -128,11 +131,14 @@ class SkillSampler:
         probs = (1.0 - eps) * probs + eps / self.num_skills
         if not self.cfg.goal_skills_inside:  # renormalising is left to the inverse CDF
             probs = probs * self.inside
-        cdf = probs.cumsum(dim=-1)  # (N or 1, S)
-        u = torch.rand(n, 1, generator=generator) * cdf[:, -1:]  # (N, 1), in [0, total)
+        cdf = probs.cumsum(dim=-1)  # (N or R or 1, S)
+        u = torch.rand(n, 1, generator=generator)
+        if rows is not None:
+            u = u[rows]
+        u = u * cdf[:, -1:]  # (N or R, 1), in [0, total)
         # the first skill whose cumulative probability exceeds u: skills of probability 0
         # are never drawn; the clamp guards against rounding at the top end
-        index = torch.searchsorted(cdf.expand(n, -1).contiguous(), u, right=True)
+        index = torch.searchsorted(cdf.expand(u.shape[0], -1).contiguous(), u, right=True)
         return index.squeeze(-1).clamp(max=self.num_skills - 1)
 
 
@@ -154,11 +160,18 @@ class ShootingPlanner(SkillSampler):
         generator: torch.Generator,
         first_skill: torch.Tensor | None = None,
         first_params: torch.Tensor | None = None,
+        bound: bool = False,
     ) -> PlanSamples:
         """Sample and score N goal-directed plans from one observation ``obs`` (1, *obs).
 
         ``first_skill`` ``(N,)`` and ``first_params`` ``(N, P)``, if given, replace the
         sampled pi_1, theta_1 of every plan (N is then their length).
+
+        With ``bound`` (branch and bound, :attr:`PlannerConfig.bound`) a plan is dropped
+        from the batch after position i once log prod_{j<=i} a_j - length_penalty (i + 2),
+        the most any of its later candidates can rank, is below the best ranked candidate
+        so far; its later log C are -inf and its later skills and parameters are
+        placeholders (skill 0). The random numbers drawn are those of the full rollout.
         """
         n = self.cfg.num_samples if first_skill is None else int(first_skill.shape[0])
         h = self.cfg.horizon
@@ -167,19 +180,39 @@ class ShootingPlanner(SkillSampler):
             torch.full((n, h), goal, dtype=torch.long), generator
         )  # (N, H, P)
         log_done = torch.zeros(n)  # log prod_{j<i} a_j, (N,), float32 whatever the precision
-        log_scores = torch.empty(h, n)
+        log_scores = torch.full((h, n), -torch.inf) if bound else torch.empty(h, n)
+        # what a candidate ending at position i loses to the length penalty, as _ranked
+        penalty = self.cfg.length_penalty * torch.arange(1, h + 2, dtype=torch.float32)
+        best = torch.tensor(-torch.inf)  # the best ranked candidate so far (bound only)
+        rows: torch.Tensor | None = None  # the plans still rolled forward (None: all N)
         skills, params = [], []
         with self._arithmetic():
             z1 = self.model.encode(obs)  # (1, D)
             s = self._initial(z1, n)  # (N or 1, S_dyn)
         for i in range(h):
-            z = self.model.latent(s)  # (N, D); (1, D) at i = 0 from a shared state
-            if i == h - 1:
-                with self._arithmetic():
-                    g = self.model.affordance_logits(z, goal_skill, goal_params[:, i])
-                log_scores[i] = log_done + F.logsigmoid(g.float())
+            if rows is not None and rows.numel() == 0:  # every plan is bounded
+                for _ in range(i, h - 1):  # the draws of the full rollout
+                    torch.rand(n, 1, generator=generator)
+                    skills.append(torch.zeros(n, dtype=torch.long))
+                    params.append(self._uniform_params(skills[-1], generator))
                 break
-            pi = self._sample_skills(z1 if i == 0 else z, n, generator)  # (N,)
+            z = self.model.latent(s)  # (N or R, D); (1, D) at i = 0 from a shared state
+            if i == h - 1:
+                goal_i = goal_params[:, i] if rows is None else goal_params[rows, i]
+                with self._arithmetic():
+                    g = self.model.affordance_logits(
+                        z, goal_skill[: goal_i.shape[0]], goal_i)
+                last = log_done + F.logsigmoid(g.float())
+                if rows is None:
+                    log_scores[i] = last
+                else:
+                    log_scores[i, rows] = last
+                break
+            if rows is None:
+                pi = self._sample_skills(z1 if i == 0 else z, n, generator)  # (N,)
+            else:
+                pi = torch.zeros(n, dtype=torch.long)
+                pi[rows] = self._sample_skills(z, n, generator, rows)
             theta = self._uniform_params(pi, generator)  # (N, P)
             if i == 0 and first_skill is not None:
                 pi = first_skill
@@ -187,10 +220,24 @@ class ShootingPlanner(SkillSampler):
                     theta = first_params * self.param_mask[pi]
                 else:
                     theta = self._uniform_params(pi, generator)
-            s, log_done, log_scores[i] = self._step(
-                s, z, pi, theta, goal_skill, goal_params[:, i], log_done)
             skills.append(pi)
             params.append(theta)
+            if rows is None:
+                s, log_done, log_scores[i] = self._step(
+                    s, z, pi, theta, goal_skill, goal_params[:, i], log_done)
+                score = log_scores[i]
+            else:
+                s, log_done, score = self._step(
+                    s, z, pi[rows], theta[rows], goal_skill[: rows.shape[0]],
+                    goal_params[rows, i], log_done)
+                log_scores[i, rows] = score
+            if bound:
+                best = torch.maximum(best, (score - penalty[i]).max())
+                keep = (log_done - penalty[i + 1]) >= best  # (N or R,)
+                if not bool(keep.all()):
+                    kept = keep.nonzero().squeeze(1)
+                    s, log_done = s[kept], log_done[kept]
+                    rows = kept if rows is None else rows[kept]
         empty = torch.empty(n, 0, dtype=torch.long)
         return PlanSamples(
             skills=torch.stack(skills, dim=1) if skills else empty,
@@ -346,7 +393,10 @@ class ShootingPlanner(SkillSampler):
     def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
         """The best goal-directed plan from observation ``obs`` for goal skill ``goal``."""
         x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
-        samples = self.sample(x, goal, generator)
+        cfg = self.cfg
+        bound = (cfg.bound and cfg.selection == "best" and cfg.refine_iters == 0
+                 and cfg.first_step_gain == 0 and not cfg.compile)
+        samples = self.sample(x, goal, generator, bound=bound)
         if self.cfg.refine_iters > 0 and self.cfg.horizon > 1:
             samples = self._refine(x, goal, samples, generator)
         n = samples.log_scores.shape[1]

@@ -1,0 +1,90 @@
+"""Where the learned planner's held-out get-coffee episodes end: the furthest stage reached.
+
+Runs greedy MPC (the checkpoint's own planner config and env, no exploration) on the
+evaluation seeds 1000000.. of the checkpoint's task, follows the Kitchen exploration cell
+after every step and classes each episode by the furthest stage of the coffee chain it
+reached: success; coffee-not-fetched (coffee in the mug, goal not tried or not afforded);
+no-coffee (5 or more beans in the hopper, never coffee in the mug); hopper-not-filled
+(5 or more beans in the mug, never 5 in the hopper); mug-not-filled (the mug was held,
+never 5 beans in it); mug-not-held. Prints, per episode, the class, the steps used and the
+skills executed (infeasible attempts marked), then the counts.
+
+    python scripts/probe_kitchen_failures.py \
+        runs/kitchen-transfer/finetune-archive-goals-seed0/checkpoints/model_000300.pt
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections import Counter
+from pathlib import Path
+
+import torch
+
+from daf.planning.methods import make_planner
+from daf.planning.policy import PlannerPolicy
+from daf.training.checkpoint import load_policy
+from daf.training.envs import make_env
+from daf.training.evaluate import load_model
+
+# positions in KitchenEnv.exploration_cell
+HAND, BEANS_IN_MUG, HOPPER, COFFEE = 1, 4, 5, 6
+
+
+def classify(cells: list[tuple[int, ...]], success: bool) -> str:
+    if success:
+        return "success"
+    if any(c[COFFEE] >= 1 for c in cells):
+        return "coffee-not-fetched"
+    if any(c[HOPPER] == 2 for c in cells):
+        return "no-coffee"
+    if any(c[BEANS_IN_MUG] == 2 for c in cells):
+        return "hopper-not-filled"
+    if any(c[HAND] != 0 for c in cells):
+        return "mug-not-filled"
+    return "mug-not-held"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("model", type=Path)
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=1_000_000)
+    ap.add_argument("--out", type=Path, help="also write the classes and traces as JSON")
+    args = ap.parse_args()
+    torch.set_num_threads(1)
+    policy = load_policy(args.model)
+    env = make_env(policy.config.env)
+    lib = env.library
+    planner = make_planner(policy.config.method, load_model(policy), lib, policy.config.planner)
+    act = PlannerPolicy(planner, lib, torch.Generator().manual_seed(args.seed))
+    classes: Counter[str] = Counter()
+    episodes = []
+    for j in range(args.episodes):
+        obs, info = env.reset(seed=args.seed + j)
+        cells, names, done = [env.exploration_cell()], [], False  # type: ignore[attr-defined]
+        while not done:
+            action = act(obs)
+            obs, _, terminated, truncated, info = env.step(
+                {"skill": action["skill"], "params": action["params"]})
+            done = terminated or truncated
+            cells.append(env.exploration_cell())  # type: ignore[attr-defined]
+            names.append(lib.skills[int(action["skill"])].name
+                         + ("" if info["feasible"] else "(x)"))
+        kind = classify(cells, bool(info["success"]))
+        classes[kind] += 1
+        episodes.append({"seed": args.seed + j, "class": kind, "steps": len(names),
+                         "skills": names, "cells": [list(c) for c in cells]})
+        print(f"episode {j}: {kind}, {len(names)} steps: {' '.join(names)}", flush=True)
+    print(f"{args.model}: {args.episodes} episodes: "
+          + ", ".join(f"{k} {v}" for k, v in classes.most_common()))
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps({"model": str(args.model), "classes": dict(classes),
+                                        "episodes": episodes}, indent=1) + "\n")
+    env.close()
+
+
+if __name__ == "__main__":
+    main()
