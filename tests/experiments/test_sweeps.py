@@ -75,6 +75,7 @@ def test_every_experiment_names_known_presets_and_sources() -> None:
         assert set(exp.sources.values()) <= set(exp.methods), exp.name
         assert set(exp.budgets) <= set(exp.methods), exp.name
     transfer = sweeps.EXPERIMENTS["kitchen-transfer"]
-    ft, src = PRESETS[transfer.methods["finetune"]], PRESETS[transfer.methods["get-tea"]]
-    assert ft.model == src.model and ft.env.domain == src.env.domain  # weights can carry over
+    for method, source in transfer.sources.items():  # weights can carry over
+        ft, src = PRESETS[transfer.methods[method]], PRESETS[transfer.methods[source]]
+        assert ft.model == src.model and ft.env.domain == src.env.domain, method
     assert transfer.budget("finetune") == 300

@@ -31,6 +31,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "scratch-archive": "DAF from scratch + archive starts",
                 "finetune-archive": "DAF fine-tuned from get-tea + archive starts",
                 "finetune-archive-goals": "DAF fine-tuned + archive starts + step goal labels",
+                "finetune-archive-goals-decoder": "the same + observation decoder",
+                "get-tea-decoder": "DAF + observation decoder on get-tea (its source)",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

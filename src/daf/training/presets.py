@@ -104,12 +104,20 @@ def _mlp(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, dynamics="mlp"))
 
 
-def _decoder(cfg: RunConfig) -> RunConfig:
+def _decoder(cfg: RunConfig, weight: float = 1.0) -> RunConfig:
     """Beyond the paper: the run with an observation decoder (the state reconstructed from
     every latent of the rollout), so that f_trans learns from the state itself what a skill
-    did (after a grasp of the hook: whether it holds it)."""
+    did (after a grasp of the hook: whether it holds it; in Kitchen: how many beans a
+    placement under the tap put in the mug, and a pour in the hopper)."""
     return replace(cfg, model=replace(cfg.model, obs_decoder=True),
-                   optim=replace(cfg.optim, reconstruction_weight=1.0))
+                   optim=replace(cfg.optim, reconstruction_weight=weight))
+
+
+# The Kitchen features hold bead counts (0-10 per kind and object): their variance over a
+# fine-tuning run's buffer sums to 51 against 1.7 for the 16 pose numbers, so the summed
+# squared error starts near 50 where f_A's BCE is near 0.01; the Kitchen decoder runs weigh
+# it by 0.05 (a choice, not tuned).
+KITCHEN_RECONSTRUCTION_WEIGHT = 0.05
 
 
 def _step_goals(cfg: RunConfig) -> RunConfig:
@@ -226,6 +234,9 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-coffee-features-archive": _archive(_KITCHEN_COFFEE),
     "kitchen-coffee-finetune-archive": _archive(_KITCHEN_COFFEE_FINETUNE),
     "kitchen-coffee-finetune-archive-goals": _archive(_step_goals(_KITCHEN_COFFEE_FINETUNE)),
+    "kitchen-tea-features-decoder": _decoder(_KITCHEN_TEA, KITCHEN_RECONSTRUCTION_WEIGHT),
+    "kitchen-coffee-finetune-archive-goals-decoder": _archive(_step_goals(
+        _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT))),
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
     "kitchen-pixels-gcplanet": _gc_planet(_KITCHEN_PIXELS),
     "synthetic-gcplanet": _gc_planet(
