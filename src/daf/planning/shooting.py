@@ -21,6 +21,11 @@ With ``PlannerConfig.selection = "medoid"`` (beyond the paper) the plan executed
 the medoid of the plans that open with the best plan's first skill and score within
 ``selection_min_ratio`` of it (:meth:`_medoid`).
 All N plans are evaluated as batched tensor operations; the only Python loop is over H.
+With ``PlannerConfig.bound`` (the default; beyond the paper, exact) :meth:`ShootingPlanner.plan`
+drops a plan from the batch once none of its later candidates can outrank the best one
+found so far (branch and bound: log C never rises along a plan), so the later positions
+run on fewer rows; the plan chosen and the random numbers drawn are those of the full
+rollout.
 
 For analysis (the plan-score heatmaps) :meth:`ShootingPlanner.sample` can force the first
 step of every plan to a given skill and parameters; the rest is sampled as usual.
