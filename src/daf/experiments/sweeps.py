@@ -119,6 +119,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                              "scratch": "kitchen-coffee-features",
                              "finetune": "kitchen-coffee-finetune",
                              "scratch-archive": "kitchen-coffee-features-archive",
+                             "scratch-archive-goals": "kitchen-coffee-features-archive-goals",
                              "finetune-archive": "kitchen-coffee-finetune-archive",
                              "finetune-archive-goals": "kitchen-coffee-finetune-archive-goals",
                              "get-tea-decoder": "kitchen-tea-features-decoder",

@@ -233,6 +233,7 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-coffee-finetune": _KITCHEN_COFFEE_FINETUNE,
     "kitchen-coffee-features-archive": _archive(_KITCHEN_COFFEE),
     "kitchen-coffee-finetune-archive": _archive(_KITCHEN_COFFEE_FINETUNE),
+    "kitchen-coffee-features-archive-goals": _archive(_step_goals(_KITCHEN_COFFEE)),
     "kitchen-coffee-finetune-archive-goals": _archive(_step_goals(_KITCHEN_COFFEE_FINETUNE)),
     "kitchen-tea-features-decoder": _decoder(_KITCHEN_TEA, KITCHEN_RECONSTRUCTION_WEIGHT),
     "kitchen-coffee-finetune-archive-goals-decoder": _archive(_step_goals(
