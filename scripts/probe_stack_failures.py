@@ -16,17 +16,12 @@ class, the steps used and the skills executed (infeasible attempts marked), then
 from __future__ import annotations
 
 import argparse
-import json
-from collections import Counter
 from pathlib import Path
 
 import torch
 
-from daf.envs.tool_use import HELD_ORDER, ToolUseEnv
-from daf.planning.methods import make_planner
-from daf.planning.policy import PlannerPolicy
-from daf.training.checkpoint import load_policy
-from daf.training.evaluate import load_model
+from daf.envs.tool_use import HELD_ORDER
+from daf.training.evaluate import trace_episodes, write_classes
 
 BLUE_HELD = HELD_ORDER.index("cube2")
 
@@ -54,36 +49,8 @@ def main() -> None:
     ap.add_argument("--out", type=Path, help="also write the classes and traces as JSON")
     args = ap.parse_args()
     torch.set_num_threads(1)
-    policy = load_policy(args.model)
-    env = ToolUseEnv(task="stack", render_mode=None)
-    lib = env.library
-    planner = make_planner(policy.config.method, load_model(policy), lib, policy.config.planner)
-    act = PlannerPolicy(planner, lib, torch.Generator().manual_seed(args.seed))
-    classes: Counter[str] = Counter()
-    episodes = []
-    for j in range(args.episodes):
-        obs, info = env.reset(seed=args.seed + j)
-        cells, names, done = [env.exploration_cell()], [], False
-        while not done:
-            action = act(obs)
-            obs, _, terminated, truncated, info = env.step(
-                {"skill": action["skill"], "params": action["params"]})
-            done = terminated or truncated
-            cells.append(env.exploration_cell())
-            names.append(lib.skills[int(action["skill"])].name
-                         + ("" if info["feasible"] else "(x)"))
-        kind = classify(cells, bool(info["success"]))
-        classes[kind] += 1
-        episodes.append({"seed": args.seed + j, "class": kind, "steps": len(names),
-                         "skills": names})
-        print(f"episode {j}: {kind}, {len(names)} steps: {' '.join(names)}", flush=True)
-    print(f"{args.model}: {args.episodes} stack episodes: "
-          + ", ".join(f"{k} {v}" for k, v in classes.most_common()))
-    if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps({"model": str(args.model), "classes": dict(classes),
-                                        "episodes": episodes}, indent=1) + "\n")
-    env.close()
+    traces = trace_episodes(args.model, args.episodes, args.seed, task="stack")
+    write_classes(args.model, traces, classify, args.out)
 
 
 if __name__ == "__main__":

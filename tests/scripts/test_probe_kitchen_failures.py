@@ -4,11 +4,7 @@ mug coffee) and on prefixes of them."""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-from types import ModuleType
-
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "probe_kitchen_failures.py"
+from script_loader import load_script
 
 # a get-coffee episode: drawer opened, mug taken, re-grasped, filled with beans, poured into
 # the hopper, placed on the machine's platform where coffee falls in
@@ -17,16 +13,8 @@ CHAIN = [(0, 0, 1, 0, 0, 0, 0), (2, 0, 1, 0, 0, 0, 0), (2, 1, 0, 0, 0, 0, 0),
          (2, 2, 0, 0, 2, 0, 0), (2, 2, 0, 0, 0, 2, 0), (2, 0, 5, 0, 0, 2, 2)]
 
 
-def _load_script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("probe_kitchen_failures", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_each_prefix_of_the_coffee_chain_is_classed_by_its_furthest_stage() -> None:
-    classify = _load_script().classify
+    classify = load_script("probe_kitchen_failures").classify
     assert classify(CHAIN, True) == "success"
     assert classify(CHAIN, False) == "coffee-not-fetched"
     assert classify(CHAIN[:8], False) == "no-coffee"
@@ -36,7 +24,7 @@ def test_each_prefix_of_the_coffee_chain_is_classed_by_its_furthest_stage() -> N
 
 
 def test_a_few_beans_in_the_mug_are_not_enough() -> None:
-    classify = _load_script().classify
+    classify = load_script("probe_kitchen_failures").classify
     # the mug under the bean tap got 1-4 beans (bucket 1), then was poured
     cells = [*CHAIN[:5], (2, 0, 4, 0, 1, 0, 0), (2, 2, 0, 0, 1, 0, 0), (2, 2, 0, 0, 0, 1, 0)]
     assert classify(cells, False) == "mug-not-filled"

@@ -3,24 +3,11 @@ episode passes through and on prefixes of them (how far a failed episode got).""
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-from types import ModuleType
-
 import pytest
+from script_loader import load_script
 
 from daf.agents.oracle import ToolUseOracle
 from daf.envs.tool_use import ToolUseEnv
-
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "probe_stack_failures.py"
-
-
-def _load_script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("probe_stack_failures", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +29,7 @@ def oracle_cells() -> tuple[list[tuple[int, ...]], bool]:
 def test_each_prefix_of_an_oracle_stack_episode_is_classed_by_its_furthest_stage(
     oracle_cells: tuple[list[tuple[int, ...]], bool],
 ) -> None:
-    classify = _load_script().classify
+    classify = load_script("probe_stack_failures").classify
     cells, success = oracle_cells
     assert success and classify(cells, True) == "success"
     red_on = next(k for k, c in enumerate(cells) if c[1] == 2)
@@ -59,7 +46,7 @@ def test_each_prefix_of_an_oracle_stack_episode_is_classed_by_its_furthest_stage
 
 
 def test_blue_held_before_red_reached_the_target_does_not_count() -> None:
-    classify = _load_script().classify
+    classify = load_script("probe_stack_failures").classify
     # blue poked out and held first, then dropped; red reaches the target afterwards and
     # blue is not held again
     cells = [(0, 0, 0), (1, 0, 0), (1, 0, 1), (3, 0, 1), (0, 0, 1), (1, 1, 1), (0, 2, 1)]

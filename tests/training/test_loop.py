@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from daf.training import (
     train,
 )
 from daf.training.config import LoopConfig, OptimConfig
+from daf.training.evaluate import trace_episodes, write_classes
 from daf.training.logger import read_csv
 
 
@@ -54,6 +56,16 @@ def test_run_folder_holds_logs_checkpoint_and_config(tmp_path: Path) -> None:
     assert ckpt.counters["episodes"] == 30 and ckpt.config == tiny()
     result = evaluate_checkpoint(run / "checkpoints" / "latest.pt", episodes=3, seed=1_000_000)
     assert result.success["chain"] == pytest.approx(float(eval_rows[-1]["success/chain"]))
+    # the failure probes' traces are the evaluation's episodes, step by step
+    traces = trace_episodes(run / "checkpoints" / "latest.pt", episodes=3, seed=1_000_000)
+    assert [e.seed for e in traces] == [1_000_000, 1_000_001, 1_000_002]
+    assert sum(e.success for e in traces) / 3 == pytest.approx(result.success["chain"])
+    for e in traces:
+        assert e.task == "chain" and len(e.cells) == len(e.skills) + 1 == len(e.feasible) + 1
+    out = tmp_path / "classes.json"
+    classes = write_classes(run, traces, lambda cells, ok: "success" if ok else "not", out)
+    assert classes["success"] == sum(e.success for e in traces)
+    assert json.loads(out.read_text())["classes"] == dict(classes)
     with pytest.raises(Exception, match="already holds a run"):
         train(tiny(), run)
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import json
+from collections import Counter
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -121,6 +123,86 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
         return evaluate_planner(planner, env, run_tasks, episodes, seed)
     finally:
         env.close()
+
+
+@dataclass(frozen=True)
+class EpisodeTrace:
+    """One greedy MPC episode, step by step (what the failure probes class)."""
+
+    seed: int
+    task: str
+    skills: tuple[str, ...]
+    """The executed skills' names, e.g. ``grasp(mug)``."""
+    feasible: tuple[bool, ...]
+    cells: tuple[tuple[int, ...], ...]
+    """The env's exploration cell before the first step and after every step (one more
+    than ``skills``); empty where the env defines no cells."""
+    success: bool
+
+    def skill_line(self) -> str:
+        """The skills executed, infeasible attempts marked ``(x)``."""
+        return " ".join(s + ("" if ok else "(x)") for s, ok in zip(self.skills, self.feasible,
+                                                                   strict=True))
+
+
+def trace_episodes(path: Path, episodes: int, seed: int = 1_000_000,
+                   task: str | None = None) -> list[EpisodeTrace]:
+    """Greedy MPC episodes of the model in ``path`` with its own planner and env, on seeds
+    ``seed..seed+episodes-1`` of ``task`` (default: the run's task or mixture), one planner
+    generator seeded with ``seed`` for them all, as :func:`evaluate_planner` runs a task."""
+    from daf.planning.methods import make_planner
+
+    ckpt = load_policy(path)
+    env = make_env(ckpt.config.env)
+    try:
+        lib = env.library
+        planner = make_planner(ckpt.config.method, load_model(ckpt), lib, ckpt.config.planner)
+        policy = PlannerPolicy(planner, lib, torch.Generator().manual_seed(seed))
+        out = []
+        for j in range(episodes):
+            obs, info = env.reset(seed=seed + j, options={"task": task} if task else None)
+            cell = env.exploration_cell()
+            cells = [] if cell is None else [cell]
+            skills, feasible, done = [], [], False
+            while not done:
+                action = policy(obs)
+                obs, _, terminated, truncated, info = env.step(
+                    {"skill": action["skill"], "params": action["params"]})
+                done = terminated or truncated
+                skills.append(lib.skills[int(action["skill"])].name)
+                feasible.append(bool(info["feasible"]))
+                cell = env.exploration_cell()
+                if cell is not None:
+                    cells.append(cell)
+            out.append(EpisodeTrace(seed + j, env.task, tuple(skills), tuple(feasible),
+                                    tuple(cells), bool(info["success"])))
+        return out
+    finally:
+        env.close()
+
+
+def write_classes(
+    model: Path, traces: Sequence[EpisodeTrace],
+    classify: Callable[[list[tuple[int, ...]], bool], str], out: Path | None = None,
+) -> Counter[str]:
+    """Class each traced episode by ``classify(cells, success)`` (a failure probe's stages),
+    print one line per episode (class, steps, skills) and the counts, and write them with
+    the traces as JSON to ``out`` if given."""
+    classes: Counter[str] = Counter()
+    rows = []
+    for j, e in enumerate(traces):
+        kind = classify(list(e.cells), e.success)
+        classes[kind] += 1
+        rows.append({"seed": e.seed, "class": kind, "steps": len(e.skills),
+                     "skills": e.skill_line().split(), "cells": [list(c) for c in e.cells]})
+        print(f"episode {j}: {kind}, {len(e.skills)} steps: {e.skill_line()}", flush=True)
+    print(f"{model}: {len(traces)} episodes: "
+          + ", ".join(f"{k} {v}" for k, v in classes.most_common()))
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps({"model": str(model), "classes": dict(classes),
+                                   "episodes": rows}, indent=1) + "\n")
+    return classes
 
 
 def load_model(source: Path | PolicyFile) -> DAFModel | DAFEnsemble:
