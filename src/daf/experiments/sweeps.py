@@ -110,10 +110,12 @@ EXPERIMENTS: dict[str, Experiment] = {
         description="the stack runs as first measured: goal step of the own task only, "
                     "no stepping stones in front of plannable tasks"),
     "kitchen-pixels": Experiment(
-        "kitchen-pixels", {"daf": "kitchen-pixels-rnn", "gc-planet": "kitchen-pixels-gcplanet"},
+        "kitchen-pixels", {"daf": "kitchen-pixels-rnn", "gc-planet": "kitchen-pixels-gcplanet",
+                           "daf-archive-goals": "kitchen-pixels-rnn-archive-goals"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="get-tea and get-coffee learned jointly from 128 x 128 RGB frames "
-                    "(the paper's Fig. 5)"),
+                    "(the paper's Fig. 5); daf-archive-goals adds archive starts and the "
+                    "goal labels of every step (beyond the paper)"),
     "kitchen-transfer": Experiment(
         "kitchen-transfer", {"get-tea": "kitchen-tea-features",
                              "scratch": "kitchen-coffee-features",
