@@ -33,8 +33,9 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "scratch-archive-goals": "DAF from scratch + archive starts + step goal labels",
                 "finetune-archive": "DAF fine-tuned from get-tea + archive starts",
                 "finetune-archive-goals": "DAF fine-tuned + archive starts + step goal labels",
-                "finetune-archive-goals-decoder": "the same + observation decoder",
-                "get-tea-decoder": "DAF + observation decoder on get-tea (its source)",
+                "finetune-archive-goals-decoder":
+                    "DAF fine-tuned + archive starts + step goal labels + obs. decoder",
+                "get-tea-decoder": "DAF + obs. decoder on get-tea (the decoder runs' source)",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}
