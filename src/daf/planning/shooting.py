@@ -185,11 +185,13 @@ class ShootingPlanner(SkillSampler):
             torch.full((n, h), goal, dtype=torch.long), generator
         )  # (N, H, P)
         log_done = torch.zeros(n)  # log prod_{j<i} a_j, (N,), float32 whatever the precision
-        log_scores = torch.full((h, n), -torch.inf) if bound else torch.empty(h, n)
-        # what a candidate ending at position i loses to the length penalty, as _ranked
-        penalty = self.cfg.length_penalty * torch.arange(1, h + 2, dtype=torch.float32)
-        best = torch.tensor(-torch.inf)  # the best ranked candidate so far (bound only)
+        log_scores = torch.empty(h, n)
         rows: torch.Tensor | None = None  # the plans still rolled forward (None: all N)
+        if bound:
+            log_scores.fill_(-torch.inf)
+            # what a candidate ending at position i loses to the length penalty, as _ranked
+            penalty = self.cfg.length_penalty * torch.arange(1, h + 2, dtype=torch.float32)
+            best = torch.tensor(-torch.inf)  # the best ranked candidate so far
         skills, params = [], []
         with self._arithmetic():
             z1 = self.model.encode(obs)  # (1, D)

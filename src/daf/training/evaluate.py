@@ -139,10 +139,10 @@ class EpisodeTrace:
     than ``skills``); empty where the env defines no cells."""
     success: bool
 
-    def skill_line(self) -> str:
+    def marked_skills(self) -> list[str]:
         """The skills executed, infeasible attempts marked ``(x)``."""
-        return " ".join(s + ("" if ok else "(x)") for s, ok in zip(self.skills, self.feasible,
-                                                                   strict=True))
+        return [s + ("" if ok else "(x)") for s, ok in zip(self.skills, self.feasible,
+                                                           strict=True)]
 
 
 def trace_episodes(path: Path, episodes: int, seed: int = 1_000_000,
@@ -193,9 +193,10 @@ def write_classes(
     for j, e in enumerate(traces):
         kind = classify(list(e.cells), e.success)
         classes[kind] += 1
-        rows.append({"seed": e.seed, "class": kind, "steps": len(e.skills),
-                     "skills": e.skill_line().split(), "cells": [list(c) for c in e.cells]})
-        print(f"episode {j}: {kind}, {len(e.skills)} steps: {e.skill_line()}", flush=True)
+        marked = e.marked_skills()
+        rows.append({"seed": e.seed, "class": kind, "steps": len(e.skills), "skills": marked,
+                     "cells": [list(c) for c in e.cells]})
+        print(f"episode {j}: {kind}, {len(e.skills)} steps: {' '.join(marked)}", flush=True)
     print(f"{model}: {len(traces)} episodes: "
           + ", ".join(f"{k} {v}" for k, v in classes.most_common()))
     if out is not None:
