@@ -35,6 +35,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "finetune-archive-goals": "DAF fine-tuned + archive starts + step goal labels",
                 "finetune-archive-goals-decoder":
                     "DAF fine-tuned + archive starts + step goal labels + obs. decoder",
+                "scratch-archive-goals-decoder":
+                    "DAF from scratch + archive starts + step goal labels + obs. decoder",
                 "get-tea-decoder": "DAF + obs. decoder on get-tea (the decoder runs' source)",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",

@@ -126,7 +126,9 @@ EXPERIMENTS: dict[str, Experiment] = {
                              "finetune-archive-goals": "kitchen-coffee-finetune-archive-goals",
                              "get-tea-decoder": "kitchen-tea-features-decoder",
                              "finetune-archive-goals-decoder":
-                                 "kitchen-coffee-finetune-archive-goals-decoder"},
+                                 "kitchen-coffee-finetune-archive-goals-decoder",
+                             "scratch-archive-goals-decoder":
+                                 "kitchen-coffee-features-archive-goals-decoder"},
         episodes=900, budgets={"get-tea": 600, "finetune": 300, "finetune-archive": 300,
                                "finetune-archive-goals": 300, "get-tea-decoder": 600,
                                "finetune-archive-goals-decoder": 300},

@@ -238,6 +238,8 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-tea-features-decoder": _decoder(_KITCHEN_TEA, KITCHEN_RECONSTRUCTION_WEIGHT),
     "kitchen-coffee-finetune-archive-goals-decoder": _archive(_step_goals(
         _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT))),
+    "kitchen-coffee-features-archive-goals-decoder": _archive(_step_goals(
+        _decoder(_KITCHEN_COFFEE, KITCHEN_RECONSTRUCTION_WEIGHT))),
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
     "kitchen-pixels-gcplanet": _gc_planet(_KITCHEN_PIXELS),
     "kitchen-pixels-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS)),
