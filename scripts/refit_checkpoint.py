@@ -39,7 +39,7 @@ def main() -> None:
         k = ckpt.config.optim.updates_per_iter
         start = time.perf_counter()
         for done in range(0, args.updates, k):
-            parts = trainer._update()  # K updates of the run's own loss
+            parts = trainer.update()  # K updates of the run's own loss
             print(f"{done + k} updates, {time.perf_counter() - start:.0f} s: "
                   + ", ".join(f"{key} {value:.4f}" for key, value in sorted(parts.items())),
                   flush=True)

@@ -265,9 +265,12 @@ class Trainer:
         self.counters["episodes"] += len(episodes)
         return episodes
 
-    def _update(self) -> dict[str, float]:
-        """K model updates; an ensemble's members each get their own minibatch per update
-        and their losses are summed (the logged scalars are the members' means)."""
+    def update(self) -> dict[str, float]:
+        """K (``optim.updates_per_iter``) model updates on minibatches from the replay buffer,
+        drawn with the trainer's generator; returns the mean of each logged loss term. An
+        ensemble's members each get their own minibatch per update and their losses are
+        summed (the logged scalars are the members' means). Public so that a script can
+        refit a restored run without collecting (``scripts/refit_checkpoint.py``)."""
         o = self.cfg.optim
         sums: dict[str, float] = {}
         members = (self.model.member_models() if isinstance(self.model, DAFEnsemble)
@@ -354,7 +357,7 @@ class Trainer:
             while c["episodes"] < loop.total_episodes and (
                     stop_after is None or c["episodes"] < stop_after):
                 start = time.perf_counter()
-                stats = self._update()
+                stats = self.update()
                 n = min(loop.rollouts_per_iter, loop.total_episodes - c["episodes"])
                 episodes = self._collect(n, random_only=False)
                 c["iterations"] += 1
