@@ -35,6 +35,9 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "finetune-archive-goals": "DAF fine-tuned + archive starts + step goal labels",
                 "finetune-archive-goals-decoder":
                     "DAF fine-tuned + archive starts + step goal labels + obs. decoder",
+                "finetune-archive-goals-decoder-unsure":
+                    "DAF fine-tuned + archive starts + step goal labels + obs. decoder "
+                    "+ unsure exploration",
                 "scratch-archive-goals-decoder":
                     "DAF from scratch + archive starts + step goal labels + obs. decoder",
                 "get-tea-decoder": "DAF + obs. decoder on get-tea (the decoder runs' source)",

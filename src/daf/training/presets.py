@@ -131,7 +131,9 @@ def _unsure(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: unsure exploration, half of the steps whose chosen plan is predicted
     to complete with probability below 0.1 taken by the explorer (from the red-on-target
     states of stack, a goal-labelled model's chosen blue plans score 0.01 in the median,
-    ``scripts/probe_blue_after_red.py``)."""
+    ``scripts/probe_blue_after_red.py``; a Kitchen get-coffee fine-tuning that never made
+    coffee chose plans predicted at 0.000 at nearly every step and, led by the get-tea
+    source, filled the mug with tea in 189 of its 300 episodes)."""
     return replace(cfg, loop=replace(cfg.loop, unsure_below=0.1, unsure_epsilon=0.5))
 
 
@@ -238,6 +240,8 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-tea-features-decoder": _decoder(_KITCHEN_TEA, KITCHEN_RECONSTRUCTION_WEIGHT),
     "kitchen-coffee-finetune-archive-goals-decoder": _archive(_step_goals(
         _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT))),
+    "kitchen-coffee-finetune-archive-goals-decoder-unsure": _unsure(_archive(_step_goals(
+        _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT)))),
     "kitchen-coffee-features-archive-goals-decoder": _archive(_step_goals(
         _decoder(_KITCHEN_COFFEE, KITCHEN_RECONSTRUCTION_WEIGHT))),
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
