@@ -18,7 +18,7 @@ from daf.training import (
     resume,
     train,
 )
-from daf.training.config import LoopConfig, OptimConfig
+from daf.training.config import ConfigError, LoopConfig, OptimConfig
 from daf.training.evaluate import trace_episodes, write_classes
 from daf.training.logger import read_csv
 
@@ -161,6 +161,36 @@ def test_init_from_starts_from_the_source_weights(tmp_path: Path) -> None:
     assert summary.episodes == 30
     assert load_checkpoint(tmp_path / "ft" / "checkpoints" / "latest.pt").config.init_from \
         == str(src)
+
+
+def test_init_fresh_keeps_the_named_parts_at_their_fresh_weights(tmp_path: Path) -> None:
+    from daf.training.checkpoint import load_policy
+    from daf.training.loop import Trainer
+
+    src = tmp_path / "src"
+    train(tiny(), src)
+    snap = load_policy(src / "checkpoints" / "model_000030.pt")
+    trainer = Trainer(replace(tiny(), init_from=str(src), init_fresh=("proposal",), seed=5),
+                      tmp_path / "ft")
+    fresh = {k: v.clone() for k, v in trainer.model.state_dict().items()}
+    trainer.init_weights(src)
+    loaded = trainer.model.state_dict()
+    proposal = [k for k in snap.model if k.startswith("proposal.")]
+    others = [k for k in snap.model if not k.startswith("proposal.")]
+    assert proposal and others
+    assert all(torch.equal(loaded[k], fresh[k]) for k in proposal)
+    assert not any(torch.equal(loaded[k], snap.model[k]) for k in proposal)
+    assert all(torch.equal(loaded[k], snap.model[k]) for k in others)
+
+
+def test_init_fresh_rejects_unknown_parts(tmp_path: Path) -> None:
+    from daf.training.config import config_from_dict, config_to_dict
+
+    with pytest.raises(ConfigError, match="unknown model parts .'policy'.; allowed: encoder"):
+        train(replace(tiny(), init_from="x", init_fresh=("policy",)), tmp_path / "a")
+    assert not (tmp_path / "a").exists()
+    cfg = replace(tiny(), init_from="x", init_fresh=("proposal", "affordance"))
+    assert config_from_dict(config_to_dict(cfg)) == cfg  # the JSON list comes back a tuple
 
 
 def test_init_from_rejects_missing_and_mismatched_sources(tmp_path: Path) -> None:

@@ -38,6 +38,9 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "finetune-archive-goals-decoder-unsure":
                     "DAF fine-tuned + archive starts + step goal labels + obs. decoder "
                     "+ unsure exploration",
+                "finetune-archive-goals-decoder-fresh-pi":
+                    "DAF fine-tuned + archive starts + step goal labels + obs. decoder, "
+                    "fresh f_pi",
                 "scratch-archive-goals-decoder":
                     "DAF from scratch + archive starts + step goal labels + obs. decoder",
                 "get-tea-decoder": "DAF + obs. decoder on get-tea (the decoder runs' source)",

@@ -129,22 +129,27 @@ EXPERIMENTS: dict[str, Experiment] = {
                                  "kitchen-coffee-finetune-archive-goals-decoder",
                              "finetune-archive-goals-decoder-unsure":
                                  "kitchen-coffee-finetune-archive-goals-decoder-unsure",
+                             "finetune-archive-goals-decoder-fresh-pi":
+                                 "kitchen-coffee-finetune-archive-goals-decoder-fresh-pi",
                              "scratch-archive-goals-decoder":
                                  "kitchen-coffee-features-archive-goals-decoder"},
         episodes=900, budgets={"get-tea": 600, "finetune": 300, "finetune-archive": 300,
                                "finetune-archive-goals": 300, "get-tea-decoder": 600,
                                "finetune-archive-goals-decoder": 300,
-                               "finetune-archive-goals-decoder-unsure": 300},
+                               "finetune-archive-goals-decoder-unsure": 300,
+                               "finetune-archive-goals-decoder-fresh-pi": 300},
         sources={"finetune": "get-tea", "finetune-archive": "get-tea",
                  "finetune-archive-goals": "get-tea",
                  "finetune-archive-goals-decoder": "get-tea-decoder",
-                 "finetune-archive-goals-decoder-unsure": "get-tea-decoder"},
+                 "finetune-archive-goals-decoder-unsure": "get-tea-decoder",
+                 "finetune-archive-goals-decoder-fresh-pi": "get-tea-decoder"},
         snapshot_episodes=(300, 600, 900),
         description="get-coffee from scratch vs fine-tuned from get-tea, on the hand-defined "
                     "features (the paper's Fig. 6); the *-archive methods add archive starts "
                     "(beyond the paper), finetune-archive-goals also the goal labels of "
                     "every step, *-decoder an observation decoder (source and fine-tuning), "
-                    "*-unsure unsure exploration"),
+                    "*-unsure unsure exploration, *-fresh-pi f_pi not taken from the "
+                    "source"),
     "synthetic": Experiment(
         "synthetic", {"daf": "synthetic-fast"}, seeds=(0, 1), episodes=200,
         description="the lock-chain env; a smoke test of the sweep machinery"),

@@ -164,6 +164,12 @@ class RunConfig:
     policy) or a run folder (its latest model snapshot) whose weights initialise the model
     before the seed episodes; the library, observation shape and model config must match.
     The optimizer, replay buffer and counters start fresh."""
+    init_fresh: tuple[str, ...] = ()
+    """Fine-tuning, beyond the paper: parts of the model left at their fresh initialisation
+    instead of taken from ``init_from`` (any of :data:`MODEL_PARTS`; an ensemble's members
+    alike; without ``init_from`` every part is fresh anyway). ``("proposal",)`` drops the
+    source task's f_pi, whose skill choices otherwise lead the new task's exploration back
+    to the source's skeleton."""
     method: Literal["daf", "gc-planet"] = "daf"
     """What is learned and planned with: "daf" (f_A trained on affordance labels, plans
     scored by predicted completion probability) or "gc-planet" (the paper's baseline: a
@@ -172,6 +178,9 @@ class RunConfig:
 
 
 METHODS = ("daf", "gc-planet")
+MODEL_PARTS = ("encoder", "dynamics", "affordance", "proposal", "reward", "decoder")
+"""The model's parts by name (f_enc, f_trans, f_A, f_pi, GC-PlaNet's reward head, the
+observation decoder): what ``RunConfig.init_fresh`` may name."""
 
 
 SEED_LIMIT = 2**32
@@ -252,6 +261,10 @@ def validate(cfg: RunConfig) -> None:
                           f"got {cfg.loop.probe_follow_ups!r}")
     if not 0.0 <= cfg.loop.explore_epsilon <= 1.0:
         raise ConfigError(f"loop.explore_epsilon must be in [0, 1], got {cfg.loop.explore_epsilon}")
+    unknown_parts = [p for p in cfg.init_fresh if p not in MODEL_PARTS]
+    if unknown_parts:
+        raise ConfigError(f"init_fresh names unknown model parts {unknown_parts}; "
+                          f"allowed: {', '.join(MODEL_PARTS)}")
     if cfg.method not in METHODS:
         raise ConfigError(f"method must be one of {', '.join(METHODS)}, got {cfg.method!r}")
     if cfg.method == "gc-planet":
@@ -298,6 +311,8 @@ def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
             kwargs[key] = str(value)
         elif key == "init_from":
             kwargs[key] = None if value is None else str(value)
+        elif key == "init_fresh":
+            kwargs[key] = tuple(str(v) for v in value)
         elif key in sections:
             cls = sections[key]
             allowed = {f.name for f in dataclasses.fields(cls)}
@@ -309,6 +324,6 @@ def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
             kwargs[key] = cls(**{k: tuple(v) if isinstance(v, list) else v
                                  for k, v in value.items()})
         else:
-            raise ConfigError(f"unknown config section {key!r}; allowed: "
-                              f"{', '.join([*sections, 'seed', 'init_from', 'method'])}")
+            top = [*sections, "seed", "init_from", "init_fresh", "method"]
+            raise ConfigError(f"unknown config section {key!r}; allowed: {', '.join(top)}")
     return RunConfig(**kwargs)

@@ -166,7 +166,8 @@ class Trainer:
         return CellArchive(self.cfg.loop.archive_prob)
 
     def init_weights(self, path: Path) -> None:
-        """Fine-tuning: start from the weights of another run's model (``cfg.init_from``)."""
+        """Fine-tuning: start from the weights of another run's model (``cfg.init_from``),
+        all but the parts named in ``cfg.init_fresh``, which keep their fresh weights."""
         source = model_source(path)
         policy = load_policy(source)
         if policy.library.describe() != self.library.describe():
@@ -177,7 +178,11 @@ class Trainer:
         if policy.config.model != self.cfg.model:
             raise ConfigError(f"init_from {source} has a different model config; "
                               "fine-tuning needs the same model section")
-        self.model.load_state_dict(policy.model)
+        fresh = set(self.cfg.init_fresh)
+        # a key's module path ("proposal.net.0.weight", "members.1.proposal.net.0.weight")
+        # names the part it belongs to
+        kept = {k: v for k, v in policy.model.items() if not fresh & set(k.split(".")[:-1])}
+        self.model.load_state_dict({**self.model.state_dict(), **kept})
 
     # ------------------------------------------------------------ checkpoints
     @property

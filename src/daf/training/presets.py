@@ -171,6 +171,15 @@ def _archive(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, archive_prob=0.5))
 
 
+def _fresh_proposal(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: a fine-tuning that takes everything from its source but f_pi
+    (``RunConfig.init_fresh``). Fine-tuned from get-tea, get-coffee chose plans predicted
+    at 0.000 at nearly every step until it had made coffee; which of them it ran was up to
+    the candidates, which the source's f_pi draws along the tea skeleton (tea in the mug
+    in 165 and 189 of 300 episodes for the two seeds that failed)."""
+    return replace(cfg, init_fresh=("proposal",))
+
+
 def _gc_planet(cfg: RunConfig) -> RunConfig:
     """The GC-PlaNet baseline on the same data budget, exploration, sampler, N and H (and
     its sparse reward from the goal step: it learns no affordances to label)."""
@@ -242,6 +251,8 @@ PRESETS: dict[str, RunConfig] = {
         _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT))),
     "kitchen-coffee-finetune-archive-goals-decoder-unsure": _unsure(_archive(_step_goals(
         _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT)))),
+    "kitchen-coffee-finetune-archive-goals-decoder-fresh-pi": _fresh_proposal(_archive(
+        _step_goals(_decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT)))),
     "kitchen-coffee-features-archive-goals-decoder": _archive(_step_goals(
         _decoder(_KITCHEN_COFFEE, KITCHEN_RECONSTRUCTION_WEIGHT))),
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
