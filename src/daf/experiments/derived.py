@@ -47,8 +47,9 @@ def atomic_write(path: Path, data: bytes | str) -> None:
 
 
 def save_figure(fig: Any, path: Path, dpi: int) -> Path:
-    """Save a matplotlib figure as PNG atomically (an interrupted plot keeps the old PNG)."""
+    """Save a matplotlib figure as PNG atomically (an interrupted plot keeps the old PNG),
+    cropped to what is drawn, legends outside the axes included."""
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")  # legends outside the axes
     atomic_write(path, buf.getvalue())
     return path

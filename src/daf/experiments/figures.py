@@ -115,8 +115,9 @@ def learning_curves(
         ax.set_ylabel("success rate")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), frameon=False)
-    fig.tight_layout()
+    fig.tight_layout()  # before the legends below the axes, which would squash them
+    for ax in axes[0]:
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), frameon=False)
     out = out or folder / "learning_curves.png"
     save_figure(fig, out, dpi=120)
     plt.close(fig)
