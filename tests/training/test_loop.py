@@ -183,6 +183,29 @@ def test_init_fresh_keeps_the_named_parts_at_their_fresh_weights(tmp_path: Path)
     assert all(torch.equal(loaded[k], snap.model[k]) for k in others)
 
 
+def test_init_fresh_decoder_is_the_observation_decoder_not_the_dynamics_one(
+        tmp_path: Path) -> None:
+    from daf.training.checkpoint import load_policy
+    from daf.training.loop import Trainer
+
+    base = replace(tiny(), model=replace(tiny().model, obs_decoder=True),
+                   optim=replace(tiny().optim, reconstruction_weight=0.05))
+    assert base.model.dynamics == "recurrent"  # f_trans has a "decoder" of its own
+    src = tmp_path / "src"
+    train(base, src)
+    snap = load_policy(src / "checkpoints" / "model_000030.pt")
+    trainer = Trainer(replace(base, init_from=str(src), init_fresh=("decoder",), seed=5),
+                      tmp_path / "ft")
+    fresh = {k: v.clone() for k, v in trainer.model.state_dict().items()}
+    trainer.init_weights(src)
+    loaded = trainer.model.state_dict()
+    observation = [k for k in snap.model if k.startswith("decoder.")]
+    dynamics = [k for k in snap.model if k.startswith("dynamics.decoder.")]
+    assert observation and dynamics
+    assert all(torch.equal(loaded[k], fresh[k]) for k in observation)
+    assert all(torch.equal(loaded[k], snap.model[k]) for k in dynamics)
+
+
 def test_init_fresh_rejects_unknown_parts(tmp_path: Path) -> None:
     from daf.training.config import config_from_dict, config_to_dict
 

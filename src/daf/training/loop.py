@@ -178,10 +178,16 @@ class Trainer:
         if policy.config.model != self.cfg.model:
             raise ConfigError(f"init_from {source} has a different model config; "
                               "fine-tuning needs the same model section")
-        fresh = set(self.cfg.init_fresh)
-        # a key's module path ("proposal.net.0.weight", "members.1.proposal.net.0.weight")
-        # names the part it belongs to
-        kept = {k: v for k, v in policy.model.items() if not fresh & set(k.split(".")[:-1])}
+        # the state-dict prefixes of the named parts of every member ("proposal.",
+        # "nets.1.proposal."): a part is a module of the model itself, not any submodule of
+        # that name (the recurrent f_trans has its own "decoder")
+        members = (self.model.member_models() if isinstance(self.model, DAFEnsemble)
+                   else [self.model])
+        parts = {id(getattr(m, name)) for m in members for name in self.cfg.init_fresh
+                 if getattr(m, name, None) is not None}
+        fresh = tuple(f"{name}." for name, module in self.model.named_modules()
+                      if id(module) in parts)
+        kept = {k: v for k, v in policy.model.items() if not k.startswith(fresh)}
         self.model.load_state_dict({**self.model.state_dict(), **kept})
 
     # ------------------------------------------------------------ checkpoints

@@ -133,7 +133,8 @@ def _unsure(cfg: RunConfig) -> RunConfig:
     states of stack, a goal-labelled model's chosen blue plans score 0.01 in the median,
     ``scripts/probe_blue_after_red.py``; a Kitchen get-coffee fine-tuning that never made
     coffee chose plans predicted at 0.000 at nearly every step and, led by the get-tea
-    source, filled the mug with tea in 189 of its 300 episodes)."""
+    source, filled the mug with tea in 189 of its 300 episodes; unsure exploration did not
+    raise its 3-seed mean, ``docs/results.md``)."""
     return replace(cfg, loop=replace(cfg.loop, unsure_below=0.1, unsure_epsilon=0.5))
 
 
@@ -211,6 +212,11 @@ SYNTHETIC_FAST = RunConfig(
     ),
 )
 
+# The get-coffee fine-tuning with archive starts, step goal labels and the decoder: the base
+# of the fine-tuning variants measured in results/kitchen-transfer/.
+_KITCHEN_COFFEE_FINETUNE_DECODER = _archive(_step_goals(
+    _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT)))
+
 PRESETS: dict[str, RunConfig] = {
     "synthetic-fast": SYNTHETIC_FAST,
     "tool-use-rnn": _TOOL_USE,
@@ -247,12 +253,11 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-coffee-features-archive-goals": _archive(_step_goals(_KITCHEN_COFFEE)),
     "kitchen-coffee-finetune-archive-goals": _archive(_step_goals(_KITCHEN_COFFEE_FINETUNE)),
     "kitchen-tea-features-decoder": _decoder(_KITCHEN_TEA, KITCHEN_RECONSTRUCTION_WEIGHT),
-    "kitchen-coffee-finetune-archive-goals-decoder": _archive(_step_goals(
-        _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT))),
-    "kitchen-coffee-finetune-archive-goals-decoder-unsure": _unsure(_archive(_step_goals(
-        _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT)))),
-    "kitchen-coffee-finetune-archive-goals-decoder-fresh-pi": _fresh_proposal(_archive(
-        _step_goals(_decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT)))),
+    "kitchen-coffee-finetune-archive-goals-decoder": _KITCHEN_COFFEE_FINETUNE_DECODER,
+    "kitchen-coffee-finetune-archive-goals-decoder-unsure":
+        _unsure(_KITCHEN_COFFEE_FINETUNE_DECODER),
+    "kitchen-coffee-finetune-archive-goals-decoder-fresh-pi":
+        _fresh_proposal(_KITCHEN_COFFEE_FINETUNE_DECODER),
     "kitchen-coffee-features-archive-goals-decoder": _archive(_step_goals(
         _decoder(_KITCHEN_COFFEE, KITCHEN_RECONSTRUCTION_WEIGHT))),
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
