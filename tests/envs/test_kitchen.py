@@ -12,7 +12,8 @@ from gymnasium.utils.env_checker import check_env
 
 import daf
 from daf.envs import kitchen_scene as S
-from daf.envs.kitchen import KitchenEnv
+from daf.envs.kitchen import CAMERAS, KitchenEnv
+from daf.sim.camera import render
 from daf.skills.library import InvalidActionError
 
 OPEN = [0.0, 0.0, 0.03, 0.2]
@@ -130,6 +131,51 @@ def test_beans_poured_into_the_machine_yield_coffee(env: KitchenEnv) -> None:
     assert not env.goal_reached("get-coffee")
     _, reward, term, _, _ = env.step(act(env, "place(machine_platform)", [0.0, 0.0]))
     assert env.bead_counts()["mug"]["coffee"] >= 3 and reward == 1.0 and term
+
+
+def bead_pixels(env: KitchenEnv, camera: str) -> int:
+    """Pixels of a 128 x 128 frame from ``camera`` that change when the beads are hidden."""
+    cam = CAMERAS[camera]
+    ids = [b for kind in env.beads.values() for b in kind]
+    colours = {b: p.getVisualShapeData(b, physicsClientId=env.client)[0][7] for b in ids}
+    shown = render(env.client, cam, 128, 128).astype(int)
+    for b in ids:
+        p.changeVisualShape(b, -1, rgbaColor=[0, 0, 0, 0], physicsClientId=env.client)
+    hidden = render(env.client, cam, 128, 128).astype(int)
+    for b in ids:
+        p.changeVisualShape(b, -1, rgbaColor=colours[b], physicsClientId=env.client)
+    return int((np.abs(shown - hidden).sum(-1) > 30).sum())
+
+
+def test_high_camera_shows_more_of_the_beads(env: KitchenEnv) -> None:
+    env.reset(seed=0, options={"task": "get-coffee"})
+    assert bead_pixels(env, "front") == bead_pixels(env, "high") == 0  # all parked, hidden
+    counts = []
+    for step in [*FETCH, ("place(bean_tap)", [0.0, 0.0]), ("grasp(mug)", FRONT),
+                 ("pour(coffee_machine)", POUR), ("place(machine_platform)", [0.0, 0.0])]:
+        run(env, [step])
+        counts.append((bead_pixels(env, "front"), bead_pixels(env, "high")))
+    assert counts[:4] == [(0, 0)] * 4  # no bead released before the bean tap
+    # beans in the mug under the tap: both see them, the high camera no fewer pixels
+    assert 0 < counts[4][0] <= counts[4][1], counts
+    # the mug re-grasped, the beans poured into the hopper, coffee in the mug: at least
+    # twice as many bead pixels from the high camera
+    for front, high in counts[5:]:
+        assert 0 < front and high >= 2 * front, counts
+    assert env.bead_counts()["mug"]["coffee"] >= 3
+
+
+def test_camera_is_named_and_checked() -> None:
+    e = daf.make("kitchen", task="get-tea", obs="image", camera="high")
+    assert isinstance(e, KitchenEnv) and e.camera == CAMERAS["high"]
+    high = e.reset(seed=0)[0]["image"]
+    e.close()
+    e = daf.make("kitchen", task="get-tea", obs="image")
+    assert isinstance(e, KitchenEnv) and e.camera == CAMERAS["front"]  # the default
+    assert not np.array_equal(high, e.reset(seed=0)[0]["image"])
+    e.close()
+    with pytest.raises(InvalidActionError, match="unknown camera 'top'; allowed: front, high"):
+        daf.make("kitchen", camera="top")
 
 
 def test_machine_without_beans_makes_no_coffee(env: KitchenEnv) -> None:

@@ -20,7 +20,8 @@ the drawer's opening (1); the gripper's position (3), (sin, cos) of its yaw (2) 
 mode (1: side); a one-hot of what is held (nothing, mug); and for each of mug, coffee
 machine, tea dispenser, bean dispenser the number of coffee, bean and tea beads it contains
 (12; a dispenser contains its unreleased beads, the machine its hopper and its unreleased
-coffee). Image observation: RGB from a fixed camera.
+coffee). Image observation: RGB from a fixed camera, one of :data:`CAMERAS` (the
+``camera`` argument).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
 from daf.sim.transforms import Transform, compose, invert, quat_yaw
 from daf.skills import kitchen as K
-from daf.skills.library import SkillLibrary, SkillSpec
+from daf.skills.library import InvalidActionError, SkillLibrary, SkillSpec
 from daf.skills.motions import Move, Release, Settle
 
 DT = 1.0 / 240.0
@@ -54,7 +55,20 @@ PLACED: dict[str, tuple[BodySpec, tuple[float, float, float]]] = {
     "coffee_machine": (S.MACHINE, (*S.MACHINE_CENTER, 0.0)),
 }
 """The static bodies: spec and base position."""
-CAMERA = Camera(eye=(0.9, 0.0, 0.95), target=(-0.1, 0.0, 0.1), fov=60.0)
+CAMERAS: dict[str, Camera] = {
+    "front": Camera(eye=(0.9, 0.0, 0.95), target=(-0.1, 0.0, 0.1), fov=60.0),
+    "high": Camera(eye=(0.8, 0.0, 1.45), target=(-0.1, 0.0, 0.15), fov=45.0),
+}
+"""The fixed cameras an image observation may come from. "front" (the default, and the
+camera of every pixel run committed before cameras had names) looks from low over the
+table's front edge; "high" looks down more steeply (about 55 degrees) and from nearer, so
+the objects fill more of the frame and the beads in the mug are seen from above, with the
+drawer, the taps and the mug held above the machine for a pour all inside it. In 128 x 128
+frames of the scripted get-coffee chain of the tests (seed 0) the beads cover 4, 8, 2 and 2
+pixels with "front" and 5, 20, 9 and 14 with "high" (beans in the mug under the tap, the
+mug re-grasped, beans poured into the machine, coffee in the mug on its platform;
+``tests/envs/test_kitchen.py::test_high_camera_shows_more_of_the_beads``)."""
+CAMERA = CAMERAS["front"]
 MOTION = MotionConfig(low=(-0.55, -0.55, 0.0), high=(0.5, 0.55, 0.65), transit_z=S.SAFE_Z)
 COUNTED = ("mug", "coffee_machine", "tea_dispenser", "bean_dispenser")
 TAPS = {"tea": (S.TEA_CENTER, 0.02), "bean": (S.BEAN_CENTER, 0.04),
@@ -86,7 +100,11 @@ class KitchenEnv(PhysicalSkillEnv):
     def __init__(self, task: str = "kitchen", obs: str = "state",
                  step_budget: int | None = None, image_size: int = 128,
                  render_mode: str | None = "rgb_array",
-                 motion: MotionConfig | None = None) -> None:
+                 motion: MotionConfig | None = None, camera: str = "front") -> None:
+        if camera not in CAMERAS:
+            raise InvalidActionError(
+                f"unknown camera {camera!r}; allowed: {', '.join(CAMERAS)}")
+        self.camera = CAMERAS[camera]
         super().__init__(task, obs, step_budget, image_size, render_mode)
         self._init_physics()
         specs = {n: spec for n, (spec, _) in PLACED.items()}
@@ -316,7 +334,7 @@ class KitchenEnv(PhysicalSkillEnv):
 
     # ------------------------------------------------------------- rendering
     def _render_rgb(self, width: int, height: int) -> np.ndarray:
-        return render(self.client, CAMERA, width, height)
+        return render(self.client, self.camera, width, height)
 
     # ------------------------------------------------------ privileged access
     def save_state(self) -> Snapshot:

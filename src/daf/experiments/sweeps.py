@@ -111,11 +111,20 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "no stepping stones in front of plannable tasks"),
     "kitchen-pixels": Experiment(
         "kitchen-pixels", {"daf": "kitchen-pixels-rnn", "gc-planet": "kitchen-pixels-gcplanet",
-                           "daf-archive-goals": "kitchen-pixels-rnn-archive-goals"},
+                           "daf-archive-goals": "kitchen-pixels-rnn-archive-goals",
+                           "features-archive-goals": "kitchen-features-rnn-archive-goals"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="get-tea and get-coffee learned jointly from 128 x 128 RGB frames "
                     "(the paper's Fig. 5); daf-archive-goals adds archive starts and the "
-                    "goal labels of every step (beyond the paper)"),
+                    "goal labels of every step (beyond the paper), features-archive-goals "
+                    "is the same on the hand-defined features (a control)"),
+    "kitchen-pixels-high": Experiment(
+        "kitchen-pixels-high", {"daf": "kitchen-pixels-high-rnn",
+                                "gc-planet": "kitchen-pixels-high-gcplanet",
+                                "daf-archive-goals": "kitchen-pixels-high-rnn-archive-goals"},
+        episodes=1500, snapshot_episodes=(300, 900, 1500),
+        description="kitchen-pixels with the frames from the high camera, which shows the "
+                    "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS)"),
     "kitchen-transfer": Experiment(
         "kitchen-transfer", {"get-tea": "kitchen-tea-features",
                              "scratch": "kitchen-coffee-features",

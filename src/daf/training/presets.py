@@ -84,6 +84,17 @@ _KITCHEN_PIXELS = replace(
     model=replace(_TOOL_USE.model, encoder="resnet"),
     loop=replace(_KITCHEN_LOOP, total_episodes=1500, buffer_capacity=100_000),
 )
+# The joint setting on the hand-defined features instead of pixels (a control: which of the
+# two, the joint setting or the pixels, stands in get-coffee's way).
+_KITCHEN_JOINT_FEATURES = replace(
+    _KITCHEN_PIXELS, env=EnvConfig(domain="kitchen", task="kitchen"), model=_TOOL_USE.model)
+# The same from the "high" camera (daf.envs.kitchen.CAMERAS): steeper and nearer, so the
+# beads in the mug, a few pixels from the "front" camera above, cover two to six times as
+# many.
+_KITCHEN_PIXELS_HIGH = replace(
+    _KITCHEN_PIXELS,
+    env=replace(_KITCHEN_PIXELS.env, kwargs={"obs": "image", "camera": "high"}),
+)
 
 
 # Beyond the paper: the tool-use run with the latent consistency term (rolled-out z_t pulled
@@ -263,6 +274,10 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
     "kitchen-pixels-gcplanet": _gc_planet(_KITCHEN_PIXELS),
     "kitchen-pixels-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS)),
+    "kitchen-features-rnn-archive-goals": _archive(_step_goals(_KITCHEN_JOINT_FEATURES)),
+    "kitchen-pixels-high-rnn": _KITCHEN_PIXELS_HIGH,
+    "kitchen-pixels-high-gcplanet": _gc_planet(_KITCHEN_PIXELS_HIGH),
+    "kitchen-pixels-high-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS_HIGH)),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
