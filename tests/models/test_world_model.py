@@ -191,3 +191,22 @@ def test_observation_decoder_is_built_on_request_for_state_vectors_only() -> Non
 def test_mlp_encoder_rejects_images() -> None:
     with pytest.raises(ModelConfigError, match="state vector"):
         DAFModel(LIB, (16, 16, 3), ModelConfig())
+
+
+def test_task_conditioned_proposal_needs_and_reads_the_task() -> None:
+    env = daf.make("tool-use")
+    lib, shape = env.library, obs_shape(env)
+    env.close()
+    torch.manual_seed(0)
+    model = DAFModel(lib, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32,
+                                             task_proposal=True))
+    assert model.task_proposal and not DAFModel(lib, shape, ModelConfig()).task_proposal
+    z = torch.randn(5, 16)
+    with pytest.raises(ValueError, match="needs task"):
+        model.proposal_logits(z)
+    one = model.proposal_logits(z, torch.tensor([1]))  # one task for every row
+    assert one.shape == (5, lib.num_skills)
+    assert torch.allclose(one, model.proposal_logits(z, torch.ones(5, dtype=torch.long)))
+    assert not torch.allclose(one, model.proposal_logits(z, torch.tensor([0])))
+    with pytest.raises(ModelConfigError, match="task_proposal"):
+        ModelConfig(task_proposal=1).validate()  # type: ignore[arg-type]

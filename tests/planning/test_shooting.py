@@ -491,3 +491,31 @@ def test_branch_and_bound_with_a_model_that_expands_the_first_state() -> None:
             obs["state"], goal, g2)
         _assert_same_plan(a, b)
         assert torch.equal(g1.get_state(), g2.get_state())
+
+
+def test_planner_gives_a_task_conditioned_proposal_the_task_it_plans_for() -> None:
+    from daf.models import DAFModel, ModelConfig
+
+    env = daf.make("tool-use")
+    lib, shape = env.library, obs_shape(env)
+    obs = torch.as_tensor(env.reset(seed=0)[0]["state"])[None]
+    env.close()
+    seen: dict[bool, list[object]] = {}
+    for conditioned in (False, True):
+        torch.manual_seed(0)
+        model = DAFModel(lib, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32,
+                                                 task_proposal=conditioned))
+        calls: list[object] = []
+        inner = model.proposal_logits
+
+        def record(z: torch.Tensor, *task: torch.Tensor, inner=inner, calls=calls):  # type: ignore[no-untyped-def]
+            calls.append(task[0].tolist() if task else None)
+            return inner(z, *task)
+
+        model.proposal_logits = record  # type: ignore[method-assign,assignment]
+        planner = ShootingPlanner(model, lib, PlannerConfig(num_samples=16, horizon=4))
+        planner.sample(obs, lib.goal_skill("blue"), torch.Generator().manual_seed(0))
+        seen[conditioned] = calls
+    blue = list(lib.tasks).index("blue")
+    assert seen[False] and all(c is None for c in seen[False])  # f_pi(z): never given a task
+    assert seen[True] and all(c == [blue] for c in seen[True])

@@ -241,3 +241,32 @@ def test_goal_label_term_trains_goal_skills_at_every_rollout_position() -> None:
     assert imagined_error(trained) < 0.5 * imagined_error(untrained)
     assert imagined_error(trained) < 0.2
     assert float(overshooting_loss(trained, batch).affordance) < 0.5 * float(off.affordance)
+
+
+def test_task_conditioned_proposal_learns_what_each_task_executes() -> None:
+    """One observation, two tasks that execute different skills from it: f_pi(z, g) learns
+    each task's skill; f_pi(z), the paper's, can only split its mass between them."""
+    env = daf.make("tool-use")
+    lib, shape = env.library, obs_shape(env)
+    env.close()
+    b, first, second = 32, 1, 2
+    obs = torch.randn(1, *shape).expand(b, *shape).contiguous()
+    task = torch.arange(b) % 2  # windows of task 0 and task 1 alternate
+    skills = torch.where(task == 0, first, second)[:, None]  # (B, 1)
+    batch = TensorBatch(obs, skills, torch.zeros(b, 1, lib.max_params), torch.ones(b, 1),
+                        torch.ones(b, 1), task=task)
+    probs = {}
+    for conditioned in (False, True):
+        torch.manual_seed(0)
+        model = DAFModel(lib, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32,
+                                                 task_proposal=conditioned))
+        fitted = _fit(model, batch, 200)
+        with torch.no_grad():
+            z = fitted.encode(obs[:2])
+            logits = (fitted.proposal_logits(z, task[:2]) if conditioned
+                      else fitted.proposal_logits(z))
+        probs[conditioned] = torch.softmax(logits, dim=-1)
+    assert probs[True][0, first] > 0.95 and probs[True][1, second] > 0.95
+    for row in probs[False]:
+        assert row[first] < 0.6 and row[second] < 0.6
+        assert row[first] + row[second] > 0.95

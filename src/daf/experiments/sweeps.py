@@ -112,12 +112,15 @@ EXPERIMENTS: dict[str, Experiment] = {
     "kitchen-pixels": Experiment(
         "kitchen-pixels", {"daf": "kitchen-pixels-rnn", "gc-planet": "kitchen-pixels-gcplanet",
                            "daf-archive-goals": "kitchen-pixels-rnn-archive-goals",
-                           "features-archive-goals": "kitchen-features-rnn-archive-goals"},
+                           "features-archive-goals": "kitchen-features-rnn-archive-goals",
+                           "features-archive-goals-task-pi":
+                               "kitchen-features-rnn-archive-goals-task-pi"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="get-tea and get-coffee learned jointly from 128 x 128 RGB frames "
                     "(the paper's Fig. 5); daf-archive-goals adds archive starts and the "
                     "goal labels of every step (beyond the paper), features-archive-goals "
-                    "is the same on the hand-defined features (a control)"),
+                    "is the same on the hand-defined features (a control), "
+                    "features-archive-goals-task-pi that with f_pi conditioned on the task"),
     "kitchen-pixels-high": Experiment(
         "kitchen-pixels-high", {"daf": "kitchen-pixels-high-rnn",
                                 "gc-planet": "kitchen-pixels-high-gcplanet",

@@ -54,6 +54,13 @@ class ModelConfig:
     ``OptimConfig.reconstruction_weight``). It gives f_trans a dense target at every imagined
     step, the observed state itself, where DAF alone has only the affordance labels of later
     steps."""
+    task_proposal: bool = False
+    """Condition f_pi on the task as well, f_pi(pi | z, g) with a one-hot of the library task
+    g beside z (beyond the paper, whose f_pi reads z alone; False = the paper's). Trained on
+    the skills each episode of task g executed; the planner reads the task whose goal it
+    plans for. Aimed at task mixtures whose tasks share their first skills (Kitchen: get-tea
+    and get-coffee), where one f_pi(z) learns the continuation of the task solved first
+    and draws the other task's candidate plans along it."""
     ensemble_size: int = 1
     """Members M of an ensemble of independently initialised models trained side by side
     on the same replay buffer, each on its own minibatches (beyond the paper; 1 = one model,
@@ -95,7 +102,7 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.dynamics={self.dynamics!r} is unknown; allowed: {', '.join(DYNAMICS)}"
             )
-        for name in ("reward_head", "obs_decoder"):
+        for name in ("reward_head", "obs_decoder", "task_proposal"):
             if not isinstance(getattr(self, name), bool):
                 raise ModelConfigError(
                     f"model.{name} must be true or false, got {getattr(self, name)!r}")

@@ -46,6 +46,7 @@ class EnsembleModel:
         self.combine = combine
         self.num_skills = members[0].num_skills
         self.shares_first_state = all(getattr(m, "shares_first_state", False) for m in members)
+        self.task_proposal = all(getattr(m, "task_proposal", False) for m in members)
         self._latent_sizes: list[int] = []
         self._state_sizes: list[int] = []
 
@@ -93,11 +94,13 @@ class EnsembleModel:
         # logit(p) = log p - log(1 - p); clamp keeps p = 1 finite
         return log_p - torch.log(-torch.expm1(log_p.clamp(max=-1e-7)))
 
-    def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
+    def proposal_logits(self, z: torch.Tensor, task: torch.Tensor | None = None) -> torch.Tensor:
         """log of the mixture of the members' f_pi (equal weights)."""
         parts = self._split(z, self._latent_sizes)
-        logs = torch.stack([F.log_softmax(m.proposal_logits(zm).float(), dim=-1)
-                            for m, zm in zip(self.members, parts, strict=True)])  # (M, B, S)
+        logs = torch.stack([
+            F.log_softmax((m.proposal_logits(zm) if task is None else
+                           m.proposal_logits(zm, task)).float(), dim=-1)  # type: ignore[call-arg]
+            for m, zm in zip(self.members, parts, strict=True)])  # (M, B, S)
         return torch.logsumexp(logs, dim=0) - math.log(len(self.members))
 
 

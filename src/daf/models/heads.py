@@ -35,14 +35,25 @@ class AffordanceHead(nn.Module):
 
 
 class SkillProposal(nn.Module):
-    """f_pi: logits of a categorical distribution over the discrete skills pi given z."""
+    """f_pi: logits of a categorical distribution over the discrete skills pi given z, or
+    given z and the task g (``num_tasks > 0``: f_pi(pi | z, g), a one-hot of g beside z;
+    ``ModelConfig.task_proposal``)."""
 
-    def __init__(self, cfg: ModelConfig, num_skills: int) -> None:
+    def __init__(self, cfg: ModelConfig, num_skills: int, num_tasks: int = 0) -> None:
         super().__init__()
-        self.net = mlp(cfg.latent_dim, cfg.hidden_dim, num_skills, cfg.num_layers)
+        self.num_tasks = num_tasks
+        self.net = mlp(cfg.latent_dim + num_tasks, cfg.hidden_dim, num_skills, cfg.num_layers)
 
-    def forward(self, z: torch.Tensor) -> torch.Tensor:
-        return self.net(z)  # type: ignore[no-any-return]  # (B, S)
+    def forward(self, z: torch.Tensor, task: torch.Tensor | None = None) -> torch.Tensor:
+        """Logits ``(B, S)`` for z ``(B, D)``; a task-conditioned f_pi needs ``task``, task
+        indices ``(B,)``, or ``(1,)`` for one task shared by every row (ignored otherwise)."""
+        if self.num_tasks == 0:
+            return self.net(z)  # type: ignore[no-any-return]
+        if task is None:
+            raise ValueError("this f_pi is conditioned on the task (model.task_proposal); "
+                             "proposal_logits needs task")
+        g = nn.functional.one_hot(task, self.num_tasks).to(z.dtype).expand(z.shape[0], -1)
+        return self.net(torch.cat([z, g], dim=-1))  # type: ignore[no-any-return]
 
 
 class RewardHead(nn.Module):

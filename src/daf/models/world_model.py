@@ -57,7 +57,9 @@ class LatentModel(Protocol):
         ...
 
     def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
-        """f_pi logits ``(B, S)`` over the discrete skills."""
+        """f_pi logits ``(B, S)`` over the discrete skills. A model whose f_pi also reads
+        the task sets ``task_proposal = True`` and takes ``proposal_logits(z, task)``, task
+        indices ``(B,)`` or ``(1,)``; planner and loss then pass it."""
         ...
 
 
@@ -83,6 +85,10 @@ class RewardModel(LatentModel, Protocol):
 class DAFModel(nn.Module):
     """The learned model of Deep Affordance Foresight for one skill library."""
 
+    task_proposal: bool
+    """Whether f_pi reads the task (``ModelConfig.task_proposal``): ``proposal_logits(z,
+    task)``."""
+
     shares_first_state = True
     """``transition`` and ``affordance_logits`` accept one shared state or latent row
     against B skills (what every plan of a decision starts from) and compute its share once,
@@ -96,6 +102,7 @@ class DAFModel(nn.Module):
         super().__init__()
         cfg.validate()
         self.cfg = cfg
+        self.task_proposal = cfg.task_proposal
         self.num_skills = library.num_skills
         self.max_params = library.max_params
         skill_dim = self.num_skills + self.max_params * (1 + 2 * cfg.param_octaves)
@@ -107,7 +114,8 @@ class DAFModel(nn.Module):
         self.encoder = build_encoder(obs_shape, cfg)
         self.dynamics = build_dynamics(cfg, skill_dim)
         self.affordance = AffordanceHead(cfg, skill_dim)
-        self.proposal = SkillProposal(cfg, self.num_skills)
+        self.proposal = SkillProposal(cfg, self.num_skills,
+                                      len(library.tasks) if cfg.task_proposal else 0)
         self.reward = RewardHead(cfg, len(library.tasks)) if cfg.reward_head else None
         self.decoder = (mlp(cfg.latent_dim, cfg.hidden_dim, int(np.prod(obs_shape)),
                             cfg.num_layers) if cfg.obs_decoder else None)
@@ -148,8 +156,8 @@ class DAFModel(nn.Module):
     ) -> torch.Tensor:
         return self.affordance(z, self.skill_vector(skill, params))  # type: ignore[no-any-return]
 
-    def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
-        return self.proposal(z)  # type: ignore[no-any-return]
+    def proposal_logits(self, z: torch.Tensor, task: torch.Tensor | None = None) -> torch.Tensor:
+        return self.proposal(z, task)  # type: ignore[no-any-return]
 
     # ------------------------------------------------------- ObservationModel
     def decode_obs(self, z: torch.Tensor) -> torch.Tensor:

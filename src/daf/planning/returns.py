@@ -79,7 +79,8 @@ class ReturnPlanner(SkillSampler):
         skills, params, rewards = [], [], []
         for i in range(h):
             z = self.model.latent(s)  # (N, D)
-            pi = self._sample_skills(z1 if i == 0 else z, n, generator)  # (N,)
+            pi = self._sample_skills(z1 if i == 0 else z, n, generator,
+                                     task=tasks[:1] if self.task_proposal else None)  # (N,)
             theta = self._uniform_params(pi, generator)  # (N, P)
             if i == 0 and first_skill is not None:
                 pi = first_skill

@@ -93,6 +93,9 @@ class SkillSampler:
         self.num_skills = library.num_skills
         self.max_params = library.max_params
         self.param_mask = torch.from_numpy(library.param_mask())  # (S, P)
+        # goal skill -> the index of its task, what a task-conditioned f_pi reads
+        self.goal_task = {library.goal_skill(t): i for i, t in enumerate(library.tasks)}
+        self.task_proposal = bool(getattr(model, "task_proposal", False))
         # (S,): 1 where a skill may be sampled inside a plan
         self.inside = torch.tensor([0.0 if s.is_goal and not cfg.goal_skills_inside else 1.0
                                     for s in library.skills])
@@ -115,7 +118,7 @@ class SkillSampler:
 
     def _sample_skills(
         self, z: torch.Tensor, n: int, generator: torch.Generator,
-        rows: torch.Tensor | None = None,
+        rows: torch.Tensor | None = None, task: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """pi ~ (1 - eps) f_pi(z) + eps * uniform: ``(N or 1, D) -> (N,)``.
 
@@ -125,9 +128,11 @@ class SkillSampler:
         cost on N rows of a few skills (it took 15% of a decision). With ``rows`` ``(R,)``
         z holds only those plans' latents ``(R, D)``: N uniform numbers are drawn all the
         same (the generator advances as for N plans) and the R plans' skills returned.
+        ``task`` ``(1,)``: the task planned for (what a task-conditioned f_pi reads).
         """
         with self._arithmetic():
-            logits = self.model.proposal_logits(z).float()  # (N or 1, S)
+            logits = (self.model.proposal_logits(z) if task is None else
+                      self.model.proposal_logits(z, task)).float()  # type: ignore[call-arg]
         # softmax written out: F.softmax over a last dimension of a dozen skills cost
         # several times these three operations on N rows
         probs = (logits - logits.amax(dim=-1, keepdim=True)).exp_()
@@ -181,6 +186,8 @@ class ShootingPlanner(SkillSampler):
         n = self.cfg.num_samples if first_skill is None else int(first_skill.shape[0])
         h = self.cfg.horizon
         goal_skill = torch.full((n,), goal, dtype=torch.long)
+        task = (torch.tensor([self.goal_task[goal]])
+                if self.task_proposal and goal in self.goal_task else None)
         goal_params = self._uniform_params(
             torch.full((n, h), goal, dtype=torch.long), generator
         )  # (N, H, P)
@@ -216,10 +223,11 @@ class ShootingPlanner(SkillSampler):
                     log_scores[i, rows] = last
                 break
             if rows is None:
-                pi = self._sample_skills(z1 if i == 0 else z, n, generator)  # (N,)
+                pi = self._sample_skills(z1 if i == 0 else z, n, generator,
+                                         task=task)  # (N,)
             else:
                 pi = torch.zeros(n, dtype=torch.long)
-                pi[rows] = self._sample_skills(z, n, generator, rows)
+                pi[rows] = self._sample_skills(z, n, generator, rows, task)
             theta = self._uniform_params(pi, generator)  # (N, P)
             if i == 0 and first_skill is not None:
                 pi = first_skill

@@ -178,6 +178,19 @@ def goal_label_loss(
     return (bce * valid).sum() / valid.sum().clamp(min=1.0)
 
 
+def proposal_logits(model: LatentModel, flat_z: torch.Tensor, batch: TensorBatch,
+                    h: int) -> torch.Tensor:
+    """f_pi logits ``(B * H, S)`` of the rolled-out latents; a task-conditioned f_pi
+    (``model.task_proposal``) reads the task of each window's episode (windows of an
+    unknown task, -1 in old buffers, read as task 0)."""
+    if not getattr(model, "task_proposal", False):
+        return model.proposal_logits(flat_z)
+    if batch.task is None:
+        raise ValueError("a task-conditioned f_pi needs the task of every window")
+    task = batch.task.clamp(min=0)[:, None].expand(-1, h).reshape(-1)  # (B * H,)
+    return model.proposal_logits(flat_z, task)  # type: ignore[call-arg]
+
+
 def overshooting_loss(
     model: LatentModel, batch: TensorBatch, proposal_weight: float = 1.0,
     consistency_weight: float = 0.0, reconstruction_weight: float = 0.0,
@@ -200,7 +213,7 @@ def overshooting_loss(
     accuracy = (((logits > 0).float() == batch.feasible).float() * mask).sum() / n_valid
     target = mask * batch.feasible  # (B, H): executed skills only
     nll = F.cross_entropy(
-        model.proposal_logits(flat_z), batch.skills.reshape(-1), reduction="none"
+        proposal_logits(model, flat_z, batch, h), batch.skills.reshape(-1), reduction="none"
     ).reshape(b, h)
     proposal = (nll * target).sum() / target.sum().clamp(min=1.0)
     total = affordance + proposal_weight * proposal
@@ -273,7 +286,7 @@ def gc_planet_loss(
     pos, neg = valid * target, valid * (1.0 - target)
     executed = batch.mask * batch.feasible  # (B, H)
     nll = F.cross_entropy(
-        model.proposal_logits(flat_z), batch.skills.reshape(-1), reduction="none"
+        proposal_logits(model, flat_z, batch, h), batch.skills.reshape(-1), reduction="none"
     ).reshape(b, h)
     proposal = (nll * executed).sum() / executed.sum().clamp(min=1.0)
     return RewardLossTerms(

@@ -183,6 +183,13 @@ def _archive(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, archive_prob=0.5))
 
 
+def _task_proposal(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: f_pi conditioned on the task, f_pi(pi | z, g), so in a task mixture
+    each task's skill proposals are learned from its own episodes (``ModelConfig
+    .task_proposal``)."""
+    return replace(cfg, model=replace(cfg.model, task_proposal=True))
+
+
 def _fresh_proposal(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: a fine-tuning that takes everything from its source but f_pi
     (``RunConfig.init_fresh``). Fine-tuned from get-tea, get-coffee chose plans predicted
@@ -275,6 +282,8 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-pixels-gcplanet": _gc_planet(_KITCHEN_PIXELS),
     "kitchen-pixels-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS)),
     "kitchen-features-rnn-archive-goals": _archive(_step_goals(_KITCHEN_JOINT_FEATURES)),
+    "kitchen-features-rnn-archive-goals-task-pi":
+        _task_proposal(_archive(_step_goals(_KITCHEN_JOINT_FEATURES))),
     "kitchen-pixels-high-rnn": _KITCHEN_PIXELS_HIGH,
     "kitchen-pixels-high-gcplanet": _gc_planet(_KITCHEN_PIXELS_HIGH),
     "kitchen-pixels-high-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS_HIGH)),
