@@ -284,6 +284,8 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-features-rnn-archive-goals": _archive(_step_goals(_KITCHEN_JOINT_FEATURES)),
     "kitchen-features-rnn-archive-goals-task-pi":
         _task_proposal(_archive(_step_goals(_KITCHEN_JOINT_FEATURES))),
+    "kitchen-features-rnn-archive-goals-task-pi-unsure":
+        _unsure(_task_proposal(_archive(_step_goals(_KITCHEN_JOINT_FEATURES)))),
     "kitchen-pixels-high-rnn": _KITCHEN_PIXELS_HIGH,
     "kitchen-pixels-high-gcplanet": _gc_planet(_KITCHEN_PIXELS_HIGH),
     "kitchen-pixels-high-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS_HIGH)),
