@@ -44,6 +44,11 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "scratch-archive-goals-decoder":
                     "DAF from scratch + archive starts + step goal labels + obs. decoder",
                 "get-tea-decoder": "DAF + obs. decoder on get-tea (the decoder runs' source)",
+                "features-archive-goals": "on the features: DAF + archive + step goals",
+                "features-archive-goals-task-pi":
+                    "on the features: DAF + archive + step goals + f_pi(z, g)",
+                "features-archive-goals-task-pi-unsure":
+                    "on the features: ... + f_pi(z, g) + unsure expl.",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}
