@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from daf.training.buffer import step_goal_labels
 from daf.training.checkpoint import load_checkpoint
-from daf.training.envs import make_env
 
 
 def main() -> None:
@@ -28,13 +28,12 @@ def main() -> None:
     args = ap.parse_args()
     ckpt = load_checkpoint(args.checkpoint)
     b = ckpt.buffer
-    if "goals" not in b or b["goals"].ndim != 2 or b["goals"].shape[1] == 0:
+    goals = step_goal_labels(b)
+    if goals is None:
         raise SystemExit(f"{args.checkpoint} holds no goal labels of every step "
                          "(loop.goal_labels='every-step')")
-    env = make_env(ckpt.config.env)
-    tasks = list(env.library.tasks)
-    env.close()
-    goals, episode, task = b["goals"], b["episode"], b["task"]
+    tasks = list(ckpt.library.tasks)
+    episode, task = b["episode"], b["task"]
     print(f"{args.checkpoint}: {len(np.unique(episode))} episodes, {len(episode)} rows")
     for t in np.unique(task):
         rows = task == t

@@ -19,8 +19,8 @@ import numpy as np
 import torch
 
 from daf.models.world_model import obs_tensor
+from daf.training.buffer import step_goal_labels
 from daf.training.checkpoint import load_checkpoint
-from daf.training.envs import make_env
 from daf.training.evaluate import load_model
 
 
@@ -32,15 +32,13 @@ def main() -> None:
     torch.set_num_threads(1)
     ckpt = load_checkpoint(args.checkpoint)
     b = ckpt.buffer
-    if "goals" not in b or b["goals"].ndim != 2 or b["goals"].shape[1] == 0:
+    goals = step_goal_labels(b)
+    if goals is None:
         raise SystemExit(f"{args.checkpoint} holds no goal labels of every step "
                          "(loop.goal_labels='every-step')")
-    env = make_env(ckpt.config.env)
-    lib = env.library
-    env.close()
+    lib = ckpt.library
     model = load_model(args.checkpoint)
     tasks = list(lib.tasks)
-    goals = b["goals"]
     frames = b["frames"] if "frames" in b else b["obs"]
     index = b["frame_index"] if "frames" in b else np.arange(len(goals))
     groups = {f"{t} goal held": goals[:, i] == 1 for i, t in enumerate(tasks)}

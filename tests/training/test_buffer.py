@@ -8,7 +8,7 @@ import torch
 
 import daf
 from daf.planning import RandomSkillPolicy
-from daf.training.buffer import Batch, Episode, ReplayBuffer
+from daf.training.buffer import Batch, Episode, ReplayBuffer, step_goal_labels
 from daf.training.collector import SerialCollector
 
 
@@ -369,3 +369,15 @@ def test_goal_labels_are_sampled_with_their_rows() -> None:
         plain.add([_with_goals(_episode(1, 3))])
     with pytest.raises(ValueError, match="buffer array 'goals' has shape"):
         plain.load_arrays(buf.state_arrays())
+
+
+def test_step_goal_labels_of_saved_arrays() -> None:
+    buf = ReplayBuffer((3,), 2, capacity=1000, num_tasks=2)
+    buf.add([_with_goals(_episode(0, 5))])
+    labels = step_goal_labels(buf.state_arrays())
+    assert labels is not None
+    np.testing.assert_array_equal(labels, buf.goals)
+    plain = ReplayBuffer((3,), 2, capacity=100)  # recorded without goal labels: (rows, 0)
+    plain.add([_episode(0, 3)])
+    assert step_goal_labels(plain.state_arrays()) is None
+    assert step_goal_labels({k: v for k, v in buf.state_arrays().items() if k != "goals"}) is None

@@ -117,6 +117,16 @@ def storage_dtype(obs: np.ndarray) -> np.dtype:
     return np.dtype(np.uint8) if obs.dtype == np.uint8 else np.dtype(np.float32)
 
 
+def step_goal_labels(arrays: dict[str, np.ndarray]) -> np.ndarray | None:
+    """The goal labels of every step ``(rows, G)`` of a buffer's saved arrays
+    (:meth:`ReplayBuffer.state_arrays`, a checkpoint's ``buffer``), or None for a buffer
+    recorded without them (``loop.goal_labels`` other than "every-step")."""
+    goals = arrays.get("goals")
+    if goals is None or goals.ndim != 2 or goals.shape[1] == 0:
+        return None
+    return goals
+
+
 def new_frames(obs: np.ndarray, episode: np.ndarray | None = None) -> np.ndarray:
     """``(T,)`` bool: which rows of ``obs`` need a frame of their own.
 

@@ -93,7 +93,7 @@ _KITCHEN_JOINT_FEATURES = replace(
 # many.
 _KITCHEN_PIXELS_HIGH = replace(
     _KITCHEN_PIXELS,
-    env=replace(_KITCHEN_PIXELS.env, kwargs={"obs": "image", "camera": "high"}),
+    env=replace(_KITCHEN_PIXELS.env, kwargs={**_KITCHEN_PIXELS.env.kwargs, "camera": "high"}),
 )
 
 
@@ -234,6 +234,9 @@ SYNTHETIC_FAST = RunConfig(
 # of the fine-tuning variants measured in results/kitchen-transfer/.
 _KITCHEN_COFFEE_FINETUNE_DECODER = _archive(_step_goals(
     _decoder(_KITCHEN_COFFEE_FINETUNE, KITCHEN_RECONSTRUCTION_WEIGHT)))
+# The joint-setting control on the features with archive starts and step goal labels: the
+# base of the variants measured in results/kitchen-pixels/.
+_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_JOINT_FEATURES))
 
 PRESETS: dict[str, RunConfig] = {
     "synthetic-fast": SYNTHETIC_FAST,
@@ -281,11 +284,11 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
     "kitchen-pixels-gcplanet": _gc_planet(_KITCHEN_PIXELS),
     "kitchen-pixels-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS)),
-    "kitchen-features-rnn-archive-goals": _archive(_step_goals(_KITCHEN_JOINT_FEATURES)),
+    "kitchen-features-rnn-archive-goals": _KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS,
     "kitchen-features-rnn-archive-goals-task-pi":
-        _task_proposal(_archive(_step_goals(_KITCHEN_JOINT_FEATURES))),
+        _task_proposal(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS),
     "kitchen-features-rnn-archive-goals-task-pi-unsure":
-        _unsure(_task_proposal(_archive(_step_goals(_KITCHEN_JOINT_FEATURES)))),
+        _unsure(_task_proposal(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS)),
     "kitchen-pixels-high-rnn": _KITCHEN_PIXELS_HIGH,
     "kitchen-pixels-high-gcplanet": _gc_planet(_KITCHEN_PIXELS_HIGH),
     "kitchen-pixels-high-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS_HIGH)),
