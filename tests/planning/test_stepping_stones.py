@@ -211,3 +211,30 @@ def test_without_unsure_exploration_the_draws_are_plain_epsilon() -> None:
 
     assert skills() == skills(unsure_below=0.0, unsure_epsilon=0.9)
     assert skills() != skills(unsure_below=0.1, unsure_epsilon=0.9)
+
+
+def test_unsure_steps_can_go_to_their_own_explorer() -> None:
+    # epsilon steps to explorer 1, unsure steps to explorer 2, planned steps stay 0
+    policy = EpsilonExplore(Unsure(0.05, 0), Unsure(1.0, 1), 0.5, np.random.default_rng(0),
+                            unsure_below=0.1, unsure_epsilon=1.0,
+                            unsure_explore=Unsure(1.0, 2))
+    skills = [policy({"task": 0})["skill"] for _ in range(200)]
+    assert set(skills) == {1, 2} and policy.unsure_steps == skills.count(2)
+    sure = EpsilonExplore(Unsure(0.5, 0), Unsure(1.0, 1), 0.5, np.random.default_rng(0),
+                          unsure_below=0.1, unsure_epsilon=1.0, unsure_explore=Unsure(1.0, 2))
+    assert {sure({"task": 0})["skill"] for _ in range(200)} == {0, 1}
+
+
+@pytest.mark.parametrize("method, explorer, message", [
+    ("daf", "random", "loop.unsure_explorer must be one of"),
+    ("gc-planet", "affordance", "loop.unsure_explorer='affordance' uses"),
+])
+def test_unsure_explorer_is_checked(method: str, explorer: str, message: str) -> None:
+    from dataclasses import replace
+
+    from daf.training.presets import preset
+
+    base = preset("synthetic-gcplanet" if method == "gc-planet" else "synthetic-fast")
+    cfg = replace(base, loop=replace(base.loop, unsure_explorer=explorer))
+    with pytest.raises(ConfigError, match=message):
+        validate(cfg)

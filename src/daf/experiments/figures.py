@@ -49,6 +49,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                     "on the features: DAF + archive + step goals + f_pi(z, g)",
                 "features-archive-goals-task-pi-unsure":
                     "on the features: ... + f_pi(z, g) + unsure expl.",
+                "features-archive-goals-hopeless-explore":
+                    "on the features: DAF + archive + step goals + hopeless steps explored",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

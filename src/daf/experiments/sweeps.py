@@ -116,14 +116,18 @@ EXPERIMENTS: dict[str, Experiment] = {
                            "features-archive-goals-task-pi":
                                "kitchen-features-rnn-archive-goals-task-pi",
                            "features-archive-goals-task-pi-unsure":
-                               "kitchen-features-rnn-archive-goals-task-pi-unsure"},
+                               "kitchen-features-rnn-archive-goals-task-pi-unsure",
+                           "features-archive-goals-hopeless-explore":
+                               "kitchen-features-rnn-archive-goals-hopeless-explore"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="get-tea and get-coffee learned jointly from 128 x 128 RGB frames "
                     "(the paper's Fig. 5); daf-archive-goals adds archive starts and the "
                     "goal labels of every step (beyond the paper), features-archive-goals "
                     "is the same on the hand-defined features (a control), "
                     "features-archive-goals-task-pi that with f_pi conditioned on the task, "
-                    "features-archive-goals-task-pi-unsure also with unsure exploration"),
+                    "features-archive-goals-task-pi-unsure also with unsure exploration, "
+                    "features-archive-goals-hopeless-explore with the hopeless steps "
+                    "explored"),
     "kitchen-pixels-high": Experiment(
         "kitchen-pixels-high", {"daf": "kitchen-pixels-high-rnn",
                                 "gc-planet": "kitchen-pixels-high-gcplanet",

@@ -93,9 +93,9 @@ class EpsilonExplore:
     Unsure exploration (``unsure_below`` > 0, beyond the paper): otherwise, if the plan the
     policy chose is predicted to reach the goal with probability below ``unsure_below``
     (its ``last_confidence``, which :class:`PlannerPolicy` and
-    :class:`~daf.planning.explore.SteppingStones` keep), ``explore`` takes the step instead
-    with probability ``unsure_epsilon``. With ``unsure_below = 0`` the random draws are
-    exactly those of plain epsilon exploration.
+    :class:`~daf.planning.explore.SteppingStones` keep), ``unsure_explore`` (by default
+    ``explore``) takes the step instead with probability ``unsure_epsilon``. With
+    ``unsure_below = 0`` the random draws are exactly those of plain epsilon exploration.
     """
 
     def __init__(
@@ -106,9 +106,11 @@ class EpsilonExplore:
         rng: np.random.Generator,
         unsure_below: float = 0.0,
         unsure_epsilon: float = 0.0,
+        unsure_explore: Policy | None = None,
     ) -> None:
         self.policy = policy
         self.explore = explore
+        self.unsure_explore = explore if unsure_explore is None else unsure_explore
         self.epsilon = epsilon
         self.rng = rng
         self.unsure_below = unsure_below
@@ -119,6 +121,8 @@ class EpsilonExplore:
     def begin_episode(self, obs: Mapping[str, Any]) -> None:
         begin_episode(self.policy, obs)
         begin_episode(self.explore, obs)
+        if self.unsure_explore is not self.explore:
+            begin_episode(self.unsure_explore, obs)
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         if self.epsilon > 0.0 and self.rng.random() < self.epsilon:
@@ -128,5 +132,5 @@ class EpsilonExplore:
                 and getattr(self.policy, "last_confidence", 1.0) < self.unsure_below
                 and self.rng.random() < self.unsure_epsilon):
             self.unsure_steps += 1
-            return self.explore(obs)
+            return self.unsure_explore(obs)
         return action

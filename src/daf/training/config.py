@@ -81,6 +81,9 @@ class LoopConfig:
     pipe with red on the target) are explored where the planner's choice is arbitrary."""
     unsure_epsilon: float = 0.5
     """Probability of exploring at an unsure step (``unsure_below``)."""
+    unsure_explorer: str = ""
+    """Who takes the unsure steps: "" (the same as ``explorer``), "affordance" or
+    "feasible-walk"; the epsilon steps stay with ``explorer``."""
     explorer: str = "affordance"
     """Exploratory step: "affordance" (a random skill, the parameters f_A likes best) or
     "feasible-walk" (random skills checked with the env's feasibility checker, the first
@@ -236,6 +239,7 @@ def validate(cfg: RunConfig) -> None:
     if cfg.loop.seed_episodes == 0:
         raise ConfigError("loop.seed_episodes must be >= 1: the first updates need data")
     for name, allowed in (("explorer", ("affordance", "feasible-walk")),
+                          ("unsure_explorer", ("", "affordance", "feasible-walk")),
                           ("seed_policy", ("random", "feasible-walk"))):
         if getattr(cfg.loop, name) not in allowed:
             raise ConfigError(f"loop.{name} must be one of {', '.join(allowed)}, "
@@ -274,9 +278,10 @@ def validate(cfg: RunConfig) -> None:
         if cfg.loop.goal_labels != "own":
             raise ConfigError("method='gc-planet' reads its sparse reward off the goal step "
                               "alone; use loop.goal_labels='own'")
-        if cfg.loop.explorer == "affordance":
-            raise ConfigError("method='gc-planet' does not train f_A, which "
-                              "loop.explorer='affordance' uses; use loop.explorer='feasible-walk'")
+        for name in ("explorer", "unsure_explorer"):
+            if getattr(cfg.loop, name) == "affordance":
+                raise ConfigError(f"method='gc-planet' does not train f_A, which "
+                                  f"loop.{name}='affordance' uses; use 'feasible-walk'")
         if cfg.model.ensemble_size > 1:
             raise ConfigError("method='gc-planet' plans with one model's reward head; "
                               "model.ensemble_size must be 1")

@@ -9,8 +9,8 @@ choice: a random skill with the parameters f_A likes best
 random skills or feasible walks (``loop.seed_policy``). The planner itself also mixes
 ``uniform_mix`` uniform mass into f_pi when sampling skills. With ``loop.unsure_below`` > 0
 (beyond the paper) a step whose chosen plan is predicted to complete with probability below
-it goes to the explorer with probability ``loop.unsure_epsilon``
-(:class:`~daf.planning.policy.EpsilonExplore`).
+it goes to the explorer (``loop.unsure_explorer``, by default ``loop.explorer``) with
+probability ``loop.unsure_epsilon`` (:class:`~daf.planning.policy.EpsilonExplore`).
 Every E episodes the greedy planner is evaluated on fixed held-out seeds, per task.
 
 Method switch (``RunConfig.method``): "daf" fits the overshooting affordance objective and
@@ -245,6 +245,12 @@ class Trainer:
         return FeasibleWalk(self.library, self.rng, self.collector.is_feasible,
                             tries=self.cfg.loop.walk_tries)
 
+    def _explorer(self, name: str) -> Policy:
+        """The exploratory policy ``name`` ("feasible-walk" or "affordance")."""
+        if name == "feasible-walk":
+            return self._walk()
+        return AffordanceExplorer(self.model, self.library, self.planner_gen)
+
     def _collect(self, n: int, random_only: bool) -> list[Episode]:
         loop = self.cfg.loop
         policy: Policy
@@ -255,9 +261,9 @@ class Trainer:
             policy = (self._walk() if loop.seed_policy == "feasible-walk"
                       else RandomSkillPolicy(self.library, self.rng))
         else:
-            explore: Policy = (
-                self._walk() if loop.explorer == "feasible-walk"
-                else AffordanceExplorer(self.model, self.library, self.planner_gen))
+            explore = self._explorer(loop.explorer)
+            unsure_explore = (explore if loop.unsure_explorer in ("", loop.explorer)
+                              else self._explorer(loop.unsure_explorer))
             act: Policy = PlannerPolicy(self.planner, self.library, self.planner_gen,
                                         follow_up=loop.probe_follow_ups)
             if (loop.chain_prob > 0 or loop.lead_prob > 0) and len(self.tasks) > 1:
@@ -266,7 +272,8 @@ class Trainer:
                     self.planner_gen, self.rng, loop.chain_prob, loop.chain_below,
                     loop.lead_prob, follow_up=loop.probe_follow_ups)
             policy = unsure = EpsilonExplore(act, explore, loop.explore_epsilon, self.rng,
-                                             loop.unsure_below, loop.unsure_epsilon)
+                                             loop.unsure_below, loop.unsure_epsilon,
+                                             unsure_explore)
         episodes = self.collector.collect(policy, self._train_seeds(n), task=self.cfg.env.task)
         if stones is not None:
             self.chained, self.led = stones.chained_episodes, stones.led_episodes

@@ -149,6 +149,17 @@ def _unsure(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, unsure_below=0.1, unsure_epsilon=0.5))
 
 
+def _hopeless_explore(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: every step whose chosen plan is predicted to complete below 0.01
+    taken by the affordance explorer (a uniformly random skill with the parameters f_A
+    likes best), the epsilon steps left to the run's own explorer. Aimed at the joint
+    Kitchen setting, where until coffee has been made once the hopeless get-coffee plans
+    are ranked by f_A values near 1e-14, which favour the mug filled with tea
+    (``scripts/probe_goal_affordances.py``)."""
+    return replace(cfg, loop=replace(cfg.loop, unsure_below=0.01, unsure_epsilon=1.0,
+                                     unsure_explorer="affordance"))
+
+
 def _relative(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: the run on the Tool-Use state with object-relative features
     appended (poses in the gripper's, the tool's and the target's frames,
@@ -289,6 +300,8 @@ PRESETS: dict[str, RunConfig] = {
         _task_proposal(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS),
     "kitchen-features-rnn-archive-goals-task-pi-unsure":
         _unsure(_task_proposal(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS)),
+    "kitchen-features-rnn-archive-goals-hopeless-explore":
+        _hopeless_explore(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS),
     "kitchen-pixels-high-rnn": _KITCHEN_PIXELS_HIGH,
     "kitchen-pixels-high-gcplanet": _gc_planet(_KITCHEN_PIXELS_HIGH),
     "kitchen-pixels-high-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS_HIGH)),
