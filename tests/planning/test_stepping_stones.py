@@ -204,9 +204,9 @@ def test_unsure_steps_go_to_the_explorer(confidence: float, explored: bool) -> N
 
 
 def test_without_unsure_exploration_the_draws_are_plain_epsilon() -> None:
-    def skills(**unsure: float) -> list[int]:
+    def skills(unsure_below: float = 0.0, unsure_epsilon: float = 0.0) -> list[int]:
         policy = EpsilonExplore(Unsure(0.0, 0), Unsure(1.0, 1), 0.3,
-                                np.random.default_rng(5), **unsure)
+                                np.random.default_rng(5), unsure_below, unsure_epsilon)
         return [policy({"task": 0})["skill"] for _ in range(50)]
 
     assert skills() == skills(unsure_below=0.0, unsure_epsilon=0.9)
