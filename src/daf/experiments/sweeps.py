@@ -118,7 +118,9 @@ EXPERIMENTS: dict[str, Experiment] = {
                            "features-archive-goals-task-pi-unsure":
                                "kitchen-features-rnn-archive-goals-task-pi-unsure",
                            "features-archive-goals-hopeless-explore":
-                               "kitchen-features-rnn-archive-goals-hopeless-explore"},
+                               "kitchen-features-rnn-archive-goals-hopeless-explore",
+                           "daf-archive-goals-hopeless-explore":
+                               "kitchen-pixels-rnn-archive-goals-hopeless-explore"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="get-tea and get-coffee learned jointly from 128 x 128 RGB frames "
                     "(the paper's Fig. 5); daf-archive-goals adds archive starts and the "
@@ -127,11 +129,13 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "features-archive-goals-task-pi that with f_pi conditioned on the task, "
                     "features-archive-goals-task-pi-unsure also with unsure exploration, "
                     "features-archive-goals-hopeless-explore with the hopeless steps "
-                    "explored"),
+                    "explored, daf-archive-goals-hopeless-explore the same from pixels"),
     "kitchen-pixels-high": Experiment(
         "kitchen-pixels-high", {"daf": "kitchen-pixels-high-rnn",
                                 "gc-planet": "kitchen-pixels-high-gcplanet",
-                                "daf-archive-goals": "kitchen-pixels-high-rnn-archive-goals"},
+                                "daf-archive-goals": "kitchen-pixels-high-rnn-archive-goals",
+                                "daf-archive-goals-hopeless-explore":
+                                    "kitchen-pixels-high-rnn-archive-goals-hopeless-explore"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="kitchen-pixels with the frames from the high camera, which shows the "
                     "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS)"),

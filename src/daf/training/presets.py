@@ -305,6 +305,10 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-pixels-high-rnn": _KITCHEN_PIXELS_HIGH,
     "kitchen-pixels-high-gcplanet": _gc_planet(_KITCHEN_PIXELS_HIGH),
     "kitchen-pixels-high-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS_HIGH)),
+    "kitchen-pixels-rnn-archive-goals-hopeless-explore":
+        _hopeless_explore(_archive(_step_goals(_KITCHEN_PIXELS))),
+    "kitchen-pixels-high-rnn-archive-goals-hopeless-explore":
+        _hopeless_explore(_archive(_step_goals(_KITCHEN_PIXELS_HIGH))),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
