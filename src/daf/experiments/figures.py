@@ -51,6 +51,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                     "on the features: ... + f_pi(z, g) + unsure expl.",
                 "features-archive-goals-hopeless-explore":
                     "on the features: DAF + archive + step goals + hopeless steps explored",
+                "features-archive-goals-decoder-hopeless-explore":
+                    "on the features: ... + obs. decoder + hopeless steps explored",
                 "daf-archive-goals-hopeless-explore":
                     "DAF + archive + step goals + hopeless steps explored",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",

@@ -119,6 +119,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                                "kitchen-features-rnn-archive-goals-task-pi-unsure",
                            "features-archive-goals-hopeless-explore":
                                "kitchen-features-rnn-archive-goals-hopeless-explore",
+                           "features-archive-goals-decoder-hopeless-explore":
+                               "kitchen-features-rnn-archive-goals-decoder-hopeless-explore",
                            "daf-archive-goals-hopeless-explore":
                                "kitchen-pixels-rnn-archive-goals-hopeless-explore"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
@@ -129,7 +131,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "features-archive-goals-task-pi that with f_pi conditioned on the task, "
                     "features-archive-goals-task-pi-unsure also with unsure exploration, "
                     "features-archive-goals-hopeless-explore with the hopeless steps "
-                    "explored, daf-archive-goals-hopeless-explore the same from pixels"),
+                    "explored (-decoder-: with the observation decoder too), "
+                    "daf-archive-goals-hopeless-explore the same from pixels"),
     "kitchen-pixels-high": Experiment(
         "kitchen-pixels-high", {"daf": "kitchen-pixels-high-rnn",
                                 "gc-planet": "kitchen-pixels-high-gcplanet",

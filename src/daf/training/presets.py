@@ -302,6 +302,8 @@ PRESETS: dict[str, RunConfig] = {
         _unsure(_task_proposal(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS)),
     "kitchen-features-rnn-archive-goals-hopeless-explore":
         _hopeless_explore(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS),
+    "kitchen-features-rnn-archive-goals-decoder-hopeless-explore": _hopeless_explore(
+        _decoder(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT)),
     "kitchen-pixels-high-rnn": _KITCHEN_PIXELS_HIGH,
     "kitchen-pixels-high-gcplanet": _gc_planet(_KITCHEN_PIXELS_HIGH),
     "kitchen-pixels-high-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS_HIGH)),
