@@ -248,6 +248,9 @@ _KITCHEN_COFFEE_FINETUNE_DECODER = _archive(_step_goals(
 # The joint-setting control on the features with archive starts and step goal labels: the
 # base of the variants measured in results/kitchen-pixels/.
 _KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_JOINT_FEATURES))
+# The same from pixels (front and high camera): the bases of the pixel variants.
+_KITCHEN_PIXELS_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_PIXELS))
+_KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_PIXELS_HIGH))
 
 PRESETS: dict[str, RunConfig] = {
     "synthetic-fast": SYNTHETIC_FAST,
@@ -294,7 +297,7 @@ PRESETS: dict[str, RunConfig] = {
         _decoder(_KITCHEN_COFFEE, KITCHEN_RECONSTRUCTION_WEIGHT))),
     "kitchen-pixels-rnn": _KITCHEN_PIXELS,
     "kitchen-pixels-gcplanet": _gc_planet(_KITCHEN_PIXELS),
-    "kitchen-pixels-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS)),
+    "kitchen-pixels-rnn-archive-goals": _KITCHEN_PIXELS_ARCHIVE_GOALS,
     "kitchen-features-rnn-archive-goals": _KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS,
     "kitchen-features-rnn-archive-goals-task-pi":
         _task_proposal(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS),
@@ -306,11 +309,11 @@ PRESETS: dict[str, RunConfig] = {
         _decoder(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT)),
     "kitchen-pixels-high-rnn": _KITCHEN_PIXELS_HIGH,
     "kitchen-pixels-high-gcplanet": _gc_planet(_KITCHEN_PIXELS_HIGH),
-    "kitchen-pixels-high-rnn-archive-goals": _archive(_step_goals(_KITCHEN_PIXELS_HIGH)),
+    "kitchen-pixels-high-rnn-archive-goals": _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS,
     "kitchen-pixels-rnn-archive-goals-hopeless-explore":
-        _hopeless_explore(_archive(_step_goals(_KITCHEN_PIXELS))),
+        _hopeless_explore(_KITCHEN_PIXELS_ARCHIVE_GOALS),
     "kitchen-pixels-high-rnn-archive-goals-hopeless-explore":
-        _hopeless_explore(_archive(_step_goals(_KITCHEN_PIXELS_HIGH))),
+        _hopeless_explore(_KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
