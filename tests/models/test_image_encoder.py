@@ -3,6 +3,7 @@ from __future__ import annotations
 import dataclasses
 import json
 from collections.abc import Iterator
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,7 +16,7 @@ from daf.models.world_model import obs_tensor
 from daf.planning import PlannerConfig, RandomSkillPolicy, ShootingPlanner
 from daf.training.buffer import ReplayBuffer
 from daf.training.collector import SerialCollector
-from daf.training.overshooting import TensorBatch, overshooting_loss
+from daf.training.overshooting import TensorBatch, overshooting_loss, rollout_latents
 
 LIB = daf.make("synthetic").library
 #: a small ResNet so the tests stay fast; the defaults are exercised by the shape tests
@@ -177,3 +178,47 @@ def test_planners_get_uint8_frames_and_state_vectors_float32() -> None:
     planner = ShootingPlanner(model, LIB, PlannerConfig(num_samples=16, horizon=3))
     plan = planner.plan(frame, LIB.goal_skill("chain"), torch.Generator().manual_seed(0))
     assert seen == [torch.uint8] and 0 <= plan.skill < LIB.num_skills
+
+
+def test_state_decoder_from_pixels_learns_the_recorded_states() -> None:
+    """decoder_target="state": an image model decodes the env's state vector, recorded on
+    every row by the collector, and the reconstruction term fits it from pixels."""
+    env = daf.make("synthetic", num_locks=3, obs="image", image_size=32)
+    episodes = SerialCollector(env, record_states=True).collect(
+        RandomSkillPolicy(env.library, np.random.default_rng(0)), list(range(6)))
+    assert all(e.states is not None and e.states.shape == (len(e), env.state_dim)
+               for e in episodes)
+    buf = ReplayBuffer((32, 32, 3), env.library.max_params, capacity=1000,
+                       state_dim=env.state_dim)
+    buf.add(episodes)
+    b = buf.sample(16, 4, np.random.default_rng(0))
+    assert b.states is not None and b.window_obs is None  # no frames of every step
+    states = torch.from_numpy(b.states)
+    batch = TensorBatch(torch.from_numpy(b.obs), torch.from_numpy(b.skills),
+                        torch.from_numpy(b.params), torch.from_numpy(b.feasible),
+                        torch.from_numpy(b.mask), window_states=states)
+    cfg = replace(SMALL, obs_decoder=True, decoder_target="state")
+    with pytest.raises(ModelConfigError, match="state_dim"):
+        DAFModel(env.library, (32, 32, 3), cfg)
+    torch.manual_seed(0)
+    model = DAFModel(env.library, (32, 32, 3), cfg, state_dim=env.state_dim)
+    assert model.decode_obs(torch.zeros(2, cfg.latent_dim)).shape == (2, env.state_dim)
+    with pytest.raises(ValueError, match="window_states"):
+        overshooting_loss(model, replace(batch, window_states=None), reconstruction_weight=1.0)
+    first = overshooting_loss(model, batch, reconstruction_weight=1.0).reconstruction
+    with torch.no_grad():  # the term is g(z_h) against the recorded state of every step
+        z = rollout_latents(model, batch)
+        sq = ((model.decode_obs(z.reshape(-1, cfg.latent_dim)).reshape(16, 4, -1)
+               - states) ** 2).sum(-1)
+    assert first is not None
+    torch.testing.assert_close(first.detach(), (sq * batch.mask).sum() / batch.mask.sum())
+    valid = states[batch.mask.bool()]
+    constant = float(((valid - valid.mean(0)) ** 2).sum(-1).mean())  # the best constant's
+    opt = torch.optim.Adam(model.parameters(), lr=3e-3)
+    for _ in range(100):
+        terms = overshooting_loss(model, batch, reconstruction_weight=1.0)
+        opt.zero_grad()
+        terms.total.backward()
+        opt.step()
+    last = overshooting_loss(model, batch, reconstruction_weight=1.0).reconstruction
+    assert last is not None and float(last.detach()) < 0.9 * constant

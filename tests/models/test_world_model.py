@@ -182,10 +182,13 @@ def test_observation_decoder_is_built_on_request_for_state_vectors_only() -> Non
         DAFModel(LIB, OBS, ModelConfig(hidden_dim=8)).decode_obs(torch.zeros(2, 64))
     model = DAFModel(LIB, OBS, ModelConfig(latent_dim=4, hidden_dim=8, obs_decoder=True))
     assert model.decode_obs(torch.zeros(3, 4)).shape == (3, *OBS)
-    with pytest.raises(ModelConfigError, match="model.obs_decoder decodes state vectors only"):
+    with pytest.raises(ModelConfigError,
+                       match="model.decoder_target=.obs. decodes state vectors only"):
         DAFModel(LIB, (16, 16, 3), ModelConfig(encoder="resnet", obs_decoder=True))
     with pytest.raises(ModelConfigError, match="model.obs_decoder must be true or false"):
         DAFModel(LIB, OBS, ModelConfig(obs_decoder=1))  # type: ignore[arg-type]
+    with pytest.raises(ModelConfigError, match="model.decoder_target='pixels' is unknown"):
+        DAFModel(LIB, OBS, ModelConfig(decoder_target="pixels"))  # type: ignore[arg-type]
 
 
 def test_mlp_encoder_rejects_images() -> None:

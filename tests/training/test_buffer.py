@@ -381,3 +381,43 @@ def test_step_goal_labels_of_saved_arrays() -> None:
     plain.add([_episode(0, 3)])
     assert step_goal_labels(plain.state_arrays()) is None
     assert step_goal_labels({k: v for k, v in buf.state_arrays().items() if k != "goals"}) is None
+
+
+def test_state_vectors_are_kept_per_row_sampled_and_restored() -> None:
+    env = daf.make("synthetic", num_locks=3, obs="image", image_size=16)
+    policy = RandomSkillPolicy(env.library, np.random.default_rng(0))
+    episodes = SerialCollector(env, record_states=True).collect(policy, [0, 1, 2])
+    plain = SerialCollector(env).collect(policy, [3])
+    assert plain[0].states is None
+    buf = ReplayBuffer((16, 16, 3), env.library.max_params, capacity=30,
+                       state_dim=env.state_dim)
+    with pytest.raises(ValueError, match="without them"):
+        buf.add(plain)
+    buf.add(episodes)
+    rows = np.concatenate([e.states for e in episodes if e.states is not None])[-len(buf):]
+    np.testing.assert_array_equal(buf.states, rows)  # evicted with their rows
+    b = buf.sample(8, 3, np.random.default_rng(1))
+    assert b.states is not None and b.states.shape == (8, 3, env.state_dim)
+    back = ReplayBuffer((16, 16, 3), env.library.max_params, capacity=30,
+                        state_dim=env.state_dim)
+    back.load_arrays({k: np.array(v) for k, v in buf.state_arrays().items()})
+    np.testing.assert_array_equal(back.states, buf.states)
+    arrays = {k: v for k, v in buf.state_arrays().items() if k != "states"}
+    with pytest.raises(ValueError, match="'states' is missing"):
+        back.load_arrays(arrays)
+    # a buffer without state vectors reads arrays saved before they existed
+    none = ReplayBuffer((16, 16, 3), env.library.max_params, capacity=30)
+    none.load_arrays(arrays)
+    assert none.states.shape == (len(buf), 0)
+
+
+def test_recorded_states_are_the_state_before_each_attempt() -> None:
+    env = daf.make("synthetic", num_locks=3, obs="image", image_size=16)
+    twin = daf.make("synthetic", num_locks=3)  # the same world, observed as a state
+    (ep,) = SerialCollector(env, record_states=True).collect(
+        RandomSkillPolicy(env.library, np.random.default_rng(0)), [7])
+    (ref,) = SerialCollector(twin).collect(
+        RandomSkillPolicy(twin.library, np.random.default_rng(0)), [7])
+    np.testing.assert_array_equal(ep.skills, ref.skills)
+    assert ep.states is not None
+    np.testing.assert_array_equal(ep.states, ref.obs)

@@ -308,3 +308,33 @@ def test_an_ensemble_run_trains_every_member_and_resumes_as_if_uninterrupted(
     result = evaluate_checkpoint(full / "checkpoints" / "latest.pt", episodes=3, seed=1_000_000)
     assert result.success["chain"] == pytest.approx(
         float(read_csv(full / "eval.csv")[-1]["success/chain"]))
+
+
+def test_an_image_run_with_a_state_decoder_records_states_and_resumes(tmp_path: Path) -> None:
+    """model.decoder_target="state": the image run's rows carry the env's state vector, the
+    decoder's target, through checkpoints; the model files keep its size for planning."""
+    from daf.models import ModelConfig, ModelConfigError
+
+    cfg = tiny()
+    cfg = replace(
+        cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs, "obs": "image", "image_size": 32}),
+        model=ModelConfig(encoder="resnet", latent_dim=16, hidden_dim=32, rnn_dim=32,
+                          conv_channels=(8, 16), conv_strides=(2, 1), obs_decoder=True,
+                          decoder_target="state"),
+        optim=replace(cfg.optim, reconstruction_weight=0.5))
+    run = tmp_path / "run"
+    train(cfg, run, stop_after=14)
+    ckpt = load_checkpoint(run / "checkpoints" / "latest.pt")
+    states = ckpt.buffer["states"]
+    assert ckpt.state_dim == states.shape[1] and states.shape[0] == len(ckpt.buffer["skills"])
+    assert ckpt.buffer["frames"].dtype.name == "uint8"
+    resume(run)
+    rows = read_csv(run / "train.csv")
+    assert [int(r["episodes"]) for r in rows] == [14, 18, 22, 26, 30]
+    assert all(float(r["loss_reconstruction"]) > 0 for r in rows)
+    result = evaluate_checkpoint(run / "checkpoints" / "model_000030.pt", episodes=2,
+                                 seed=1_000_000)
+    assert set(result.success) == {"chain"}
+    # the decoder of the observation still decodes state vectors only
+    with pytest.raises(ModelConfigError, match="decoder_target='obs'"):
+        train(replace(cfg, model=replace(cfg.model, decoder_target="obs")), tmp_path / "bad")

@@ -167,6 +167,18 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         g = self.library.goal_skill(task)
         return self._feasible(g, np.zeros(self.library.skills[g].dim))
 
+    @property
+    def state_dim(self) -> int:
+        """Length of :meth:`state_vector` (the ``"state"`` observation's, whatever the mode)."""
+        return self._state_dim()
+
+    def state_vector(self) -> np.ndarray:
+        """The low-dimensional state ``(state_dim,)`` float32 of the current world, whatever
+        the observation mode: the ``"state"`` observation itself, and in an image run
+        privileged (the decoder's training target with ``model.decoder_target="state"``,
+        never an input of the planner)."""
+        return self._state().astype(np.float32)
+
     def exploration_cell(self) -> tuple[int, ...] | None:
         """A coarse discrete description of the current state for archive starts
         (:mod:`daf.training.archive`; domain knowledge, beyond the paper), or None if the
@@ -177,7 +189,7 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     def _observe(self) -> dict[str, Any]:
         out: dict[str, Any] = {"task": self.library.task_index(self.task)}
         if self.obs_mode == "state":
-            out["state"] = self._state().astype(np.float32)
+            out["state"] = self.state_vector()
         else:
             out["image"] = self.render()
         return out

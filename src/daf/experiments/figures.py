@@ -55,6 +55,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                     "on the features: ... + obs. decoder + hopeless steps explored",
                 "daf-archive-goals-hopeless-explore":
                     "DAF + archive + step goals + hopeless steps explored",
+                "daf-archive-goals-state-decoder-hopeless-explore":
+                    "DAF + ... + state decoder (privileged) + hopeless steps explored",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

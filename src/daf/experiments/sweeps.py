@@ -122,7 +122,9 @@ EXPERIMENTS: dict[str, Experiment] = {
                            "features-archive-goals-decoder-hopeless-explore":
                                "kitchen-features-rnn-archive-goals-decoder-hopeless-explore",
                            "daf-archive-goals-hopeless-explore":
-                               "kitchen-pixels-rnn-archive-goals-hopeless-explore"},
+                               "kitchen-pixels-rnn-archive-goals-hopeless-explore",
+                           "daf-archive-goals-state-decoder-hopeless-explore":
+                               "kitchen-pixels-rnn-archive-goals-state-decoder-hopeless-explore"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="get-tea and get-coffee learned jointly from 128 x 128 RGB frames "
                     "(the paper's Fig. 5); daf-archive-goals adds archive starts and the "
@@ -132,13 +134,18 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "features-archive-goals-task-pi-unsure also with unsure exploration, "
                     "features-archive-goals-hopeless-explore with the hopeless steps "
                     "explored (-decoder-: with the observation decoder too), "
-                    "daf-archive-goals-hopeless-explore the same from pixels"),
+                    "daf-archive-goals-hopeless-explore the same from pixels, and "
+                    "daf-archive-goals-state-decoder-hopeless-explore with a decoder of the "
+                    "env's state (a privileged training target)"),
     "kitchen-pixels-high": Experiment(
         "kitchen-pixels-high", {"daf": "kitchen-pixels-high-rnn",
                                 "gc-planet": "kitchen-pixels-high-gcplanet",
                                 "daf-archive-goals": "kitchen-pixels-high-rnn-archive-goals",
                                 "daf-archive-goals-hopeless-explore":
-                                    "kitchen-pixels-high-rnn-archive-goals-hopeless-explore"},
+                                    "kitchen-pixels-high-rnn-archive-goals-hopeless-explore",
+                                "daf-archive-goals-state-decoder-hopeless-explore":
+                                    "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
+                                    "hopeless-explore"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="kitchen-pixels with the frames from the high camera, which shows the "
                     "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS)"),

@@ -10,6 +10,7 @@ from daf.models.errors import ModelConfigError
 ENCODERS = ("mlp", "resnet")
 DYNAMICS = ("recurrent", "mlp")
 ENSEMBLE_COMBINES = ("mean", "min")
+DECODER_TARGETS = ("obs", "state")
 CONV_STRIDES = (1, 2)
 
 
@@ -54,6 +55,14 @@ class ModelConfig:
     ``OptimConfig.reconstruction_weight``). It gives f_trans a dense target at every imagined
     step, the observed state itself, where DAF alone has only the affordance labels of later
     steps."""
+    decoder_target: Literal["obs", "state"] = "obs"
+    """What the decoder g(z) predicts (with ``obs_decoder``): "obs", the observation (state
+    vectors only); "state", the env's low-dimensional state (``SkillEnv.state_vector``),
+    which the collector then records on every row. For image observations "state" is an
+    asymmetric, privileged training target (beyond the paper): the planner and f_enc still
+    read pixels only, but training is told the simulator's state, so it is no longer a run
+    from pixels alone (Kitchen: the bead counts of the features, a few pixels of the
+    frame)."""
     task_proposal: bool = False
     """Condition f_pi on the task as well, f_pi(pi | z, g) with a one-hot of the library task
     g beside z (beyond the paper, whose f_pi reads z alone; False = the paper's). Trained on
@@ -106,6 +115,10 @@ class ModelConfig:
             if not isinstance(getattr(self, name), bool):
                 raise ModelConfigError(
                     f"model.{name} must be true or false, got {getattr(self, name)!r}")
+        if self.decoder_target not in DECODER_TARGETS:
+            raise ModelConfigError(
+                f"model.decoder_target={self.decoder_target!r} is unknown; allowed: "
+                f"{', '.join(DECODER_TARGETS)}")
         size = self.ensemble_size
         if not _positive_int(size) or size > 16:
             raise ModelConfigError(f"model.ensemble_size must be an int in 1..16, got {size!r}")
@@ -156,10 +169,11 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.encoder='mlp' needs a state vector observation, got shape {shape}; "
                 f"use model.encoder='resnet' for images")
-        if self.encoder == "resnet" and self.obs_decoder:
+        if len(shape) != 1 and self.obs_decoder and self.decoder_target == "obs":
             raise ModelConfigError(
-                "model.obs_decoder decodes state vectors only; image observations "
-                "(model.encoder='resnet') need model.obs_decoder=False")
+                f"model.decoder_target='obs' decodes state vectors only, got observations "
+                f"of shape {shape}; use model.decoder_target='state' or "
+                f"model.obs_decoder=False")
         if self.encoder == "resnet":
             if len(shape) != 3 or shape[-1] != 3:
                 raise ModelConfigError(

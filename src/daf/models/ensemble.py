@@ -114,13 +114,14 @@ class DAFEnsemble(nn.Module, EnsembleModel):
     """
 
     def __init__(
-        self, library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig
+        self, library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig,
+        state_dim: int = 0,
     ) -> None:
         nn.Module.__init__(self)
         cfg.validate()
         self.cfg = cfg
         self.nets = nn.ModuleList(
-            [DAFModel(library, obs_shape, cfg) for _ in range(cfg.ensemble_size)])
+            [DAFModel(library, obs_shape, cfg, state_dim) for _ in range(cfg.ensemble_size)])
         EnsembleModel.__init__(self, list(self.nets), cfg.ensemble_combine)  # type: ignore[arg-type]
         self.goal_skills = self.nets[0].goal_skills
 
@@ -130,10 +131,11 @@ class DAFEnsemble(nn.Module, EnsembleModel):
 
 
 def build_model(
-    library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig
+    library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig, state_dim: int = 0
 ) -> DAFModel | DAFEnsemble:
     """The model a config asks for: one :class:`DAFModel`, or a :class:`DAFEnsemble` of
-    ``cfg.ensemble_size`` members."""
+    ``cfg.ensemble_size`` members (``state_dim``: the env's state size, for a decoder of
+    the state)."""
     if cfg.ensemble_size == 1:
-        return DAFModel(library, obs_shape, cfg)
-    return DAFEnsemble(library, obs_shape, cfg)
+        return DAFModel(library, obs_shape, cfg, state_dim)
+    return DAFEnsemble(library, obs_shape, cfg, state_dim)

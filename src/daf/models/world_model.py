@@ -22,6 +22,7 @@ from torch import nn
 from daf.models.config import ModelConfig
 from daf.models.dynamics import build_dynamics
 from daf.models.encoder import build_encoder
+from daf.models.errors import ModelConfigError
 from daf.models.heads import AffordanceHead, RewardHead, SkillProposal
 from daf.models.mlp import mlp
 from daf.skills.library import SkillLibrary
@@ -66,8 +67,12 @@ class LatentModel(Protocol):
 class ObservationModel(LatentModel, Protocol):
     """A latent model with an observation decoder (what the reconstruction term trains)."""
 
+    decoder_target: str
+    """What g predicts: "obs" (the observation) or "state" (the env's state vector)."""
+
     def decode_obs(self, z: torch.Tensor) -> torch.Tensor:
-        """o_hat = g(z): ``(B, D) -> (B, *obs_shape)``."""
+        """o_hat = g(z): ``(B, D) -> (B, *obs_shape)``, or ``(B, state_dim)`` for a decoder
+        of the state."""
         ...
 
 
@@ -97,8 +102,11 @@ class DAFModel(nn.Module):
     uses this where a model sets it (a :class:`LatentModel` need not)."""
 
     def __init__(
-        self, library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig
+        self, library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig,
+        state_dim: int = 0,
     ) -> None:
+        """``state_dim``: length of the env's state vector, what a decoder with
+        ``cfg.decoder_target="state"`` predicts (unused otherwise)."""
         super().__init__()
         cfg.validate()
         self.cfg = cfg
@@ -117,11 +125,23 @@ class DAFModel(nn.Module):
         self.proposal = SkillProposal(cfg, self.num_skills,
                                       len(library.tasks) if cfg.task_proposal else 0)
         self.reward = RewardHead(cfg, len(library.tasks)) if cfg.reward_head else None
-        self.decoder = (mlp(cfg.latent_dim, cfg.hidden_dim, int(np.prod(obs_shape)),
-                            cfg.num_layers) if cfg.obs_decoder else None)
         self.obs_shape = tuple(obs_shape)
+        self.decoder_target = cfg.decoder_target
+        self.decode_shape = self._decode_shape(cfg, state_dim)
+        self.decoder = (mlp(cfg.latent_dim, cfg.hidden_dim, int(np.prod(self.decode_shape)),
+                            cfg.num_layers) if cfg.obs_decoder else None)
         # not a registered buffer: state dicts of models saved before it existed still load
         self.goal_skills = torch.tensor([library.goal_skill(t) for t in library.tasks])  # (G,)
+
+    def _decode_shape(self, cfg: ModelConfig, state_dim: int) -> tuple[int, ...]:
+        if cfg.decoder_target == "obs":
+            return self.obs_shape
+        if cfg.obs_decoder and (isinstance(state_dim, bool) or not isinstance(state_dim, int)
+                                or state_dim < 1):
+            raise ModelConfigError(
+                f"model.decoder_target='state' needs the env's state size, a positive int; "
+                f"got state_dim={state_dim!r}")
+        return (state_dim,)
 
     def skill_vector(self, skill: torch.Tensor, params: torch.Tensor) -> torch.Tensor:
         """u = [one_hot(pi), theta * mask(pi), Fourier features]: ``(B,), (B, P) ->
@@ -161,12 +181,13 @@ class DAFModel(nn.Module):
 
     # ------------------------------------------------------- ObservationModel
     def decode_obs(self, z: torch.Tensor) -> torch.Tensor:
-        """o_hat = g(z) ``(B, *obs_shape)``; only for models built with ``obs_decoder=True``."""
+        """o_hat = g(z) ``(B, *decode_shape)`` (the observation's shape, or ``(state_dim,)``
+        with ``decoder_target="state"``); only for models built with ``obs_decoder=True``."""
         if self.decoder is None:
             raise RuntimeError("this model has no observation decoder "
                                "(ModelConfig.obs_decoder=False)")
         out: torch.Tensor = self.decoder(z)
-        return out.reshape(z.shape[0], *self.obs_shape)
+        return out.reshape(z.shape[0], *self.decode_shape)
 
     # ------------------------------------------------------------ RewardModel
     def reward_logits(self, z: torch.Tensor, task: torch.Tensor) -> torch.Tensor:

@@ -77,6 +77,10 @@ class Episode:
     goals: np.ndarray | None = None
     """``(T, G)`` float32: whether the goal skill of each library task was afforded at o_t
     (the goal labels of every step, beyond the paper); None where not recorded."""
+    states: np.ndarray | None = None
+    """``(T, S)`` float32: the env's state vector at o_t (``SkillEnv.state_vector``, the
+    target of a decoder of the state; privileged in an image run); None where not
+    recorded."""
 
     def __len__(self) -> int:
         return int(self.skills.shape[0])
@@ -104,9 +108,12 @@ class Batch:
     window_obs: np.ndarray | None = None
     """``(B, H, *obs_shape)`` o_1..o_H of each window, only if asked for (steps outside the
     window's episode hold whatever row lies there; ``mask`` is 0 for them)."""
+    states: np.ndarray | None = None
+    """``(B, H, S)`` float32 state vectors of every step, as ``window_obs``; None for a
+    buffer without them (``state_dim = 0``)."""
 
 
-_ROW_FIELDS = ("skills", "params", "feasible", "episode", "task", "goals")
+_ROW_FIELDS = ("skills", "params", "feasible", "episode", "task", "goals", "states")
 OBS_DTYPES = (np.dtype(np.uint8), np.dtype(np.float32))
 _MIN_ROOM = 16
 """Smallest allocation (rows or frames) of a non-empty store."""
@@ -204,15 +211,18 @@ class ReplayBuffer:
 
     ``obs_dtype`` (uint8 or float32) fixes how observations are stored; None (the default)
     takes it from the first episodes added or the arrays loaded. ``num_tasks`` is the
-    number G of goal labels per row (0: none kept).
+    number G of goal labels per row (0: none kept), ``state_dim`` the length S of the state
+    vector kept per row (0: none).
     """
 
     def __init__(self, obs_shape: tuple[int, ...], max_params: int, capacity: int,
-                 obs_dtype: DTypeLike | None = None, num_tasks: int = 0) -> None:
+                 obs_dtype: DTypeLike | None = None, num_tasks: int = 0,
+                 state_dim: int = 0) -> None:
         self.obs_shape = obs_shape
         self.max_params = max_params
         self.capacity = capacity
         self.num_tasks = num_tasks
+        self.state_dim = state_dim
         self._fixed_dtype = obs_dtype is not None
         dtype = np.dtype(np.float32 if obs_dtype is None else obs_dtype)
         if dtype not in OBS_DTYPES:
@@ -226,6 +236,7 @@ class ReplayBuffer:
             "episode": ((), np.dtype(np.int64)),
             "task": ((), np.dtype(np.int64)),
             "goals": ((num_tasks,), np.dtype(np.float32)),
+            "states": ((state_dim,), np.dtype(np.float32)),
         })
         # A row's "frame" is the frame's serial number (frames ever stored, from 0); the
         # frame sits at position frame - self._frame_base of the frame array.
@@ -282,6 +293,11 @@ class ReplayBuffer:
         return self._rows.view("goals")
 
     @property
+    def states(self) -> np.ndarray:
+        """``(rows, S)`` float32 state vectors (S = 0: none kept)."""
+        return self._rows.view("states")
+
+    @property
     def obs_dtype(self) -> np.dtype:
         """The dtype observations are stored (and sampled) in."""
         return self._frames.arrays["frames"].dtype
@@ -316,6 +332,11 @@ class ReplayBuffer:
                   ("feasible", np.asarray(e.feasible), (t,))]
         if e.goals is not None:
             checks.append(("goals", np.asarray(e.goals), (t, self.num_tasks)))
+        if self.state_dim:
+            if e.states is None:
+                raise ValueError(f"this replay buffer keeps state vectors of size "
+                                 f"{self.state_dim}; got an episode without them")
+            checks.append(("states", np.asarray(e.states), (t, self.state_dim)))
         for name, array, shape in checks:
             if tuple(array.shape) != shape:
                 raise ValueError(f"episode {name} has shape {array.shape}, expected {shape}")
@@ -349,6 +370,8 @@ class ReplayBuffer:
             rows.arrays["episode"][r] = self.num_episodes + i
             rows.arrays["task"][r] = e.task
             rows.arrays["goals"][r] = -1.0 if e.goals is None else e.goals
+            if self.state_dim:
+                rows.arrays["states"][r] = e.states
             rows.end += t
         self.num_episodes += len(episodes)
         self._evict()
@@ -398,6 +421,7 @@ class ReplayBuffer:
             mask=inside.astype(np.float32),
             task=self.task[start],
             goals=self.goals[idx] if self.num_tasks else None,
+            states=self.states[idx] if self.state_dim else None,
         )
 
     # --------------------------------------------------------------- checkpoint
@@ -426,6 +450,8 @@ class ReplayBuffer:
             arrays = {**arrays, "task": np.full(n, -1, dtype=np.int64)}
         if "goals" not in arrays:
             arrays = {**arrays, "goals": np.full((n, self.num_tasks), -1.0, dtype=np.float32)}
+        if "states" not in arrays and self.state_dim == 0:  # saved before states existed
+            arrays = {**arrays, "states": np.zeros((n, 0), dtype=np.float32)}
         flat = "frames" not in arrays
         obs_name = "obs" if flat else "frames"
         obs = np.asarray(arrays[obs_name])
@@ -436,6 +462,7 @@ class ReplayBuffer:
             "episode": (n,),
             "task": (n,),
             "goals": (n, self.num_tasks),
+            "states": (n, self.state_dim),
         }
         if flat:
             expected["obs"] = (n, *self.obs_shape)
@@ -443,6 +470,8 @@ class ReplayBuffer:
             expected["frames"] = (len(obs), *self.obs_shape)
             expected["frame_index"] = (n,)
         for name, shape in expected.items():
+            if name not in arrays:
+                raise ValueError(f"buffer array {name!r} is missing")
             if tuple(arrays[name].shape) != shape:
                 raise ValueError(f"buffer array {name!r} has shape {arrays[name].shape}, "
                                  f"expected {shape}")

@@ -78,6 +78,9 @@ class Checkpoint:
     counters: dict[str, int]
     archive: dict[str, Any] | None = None
     """The archive of archive starts (``daf.training.archive``), if the run keeps one."""
+    state_dim: int = 0
+    """The env's state size (``SkillEnv.state_dim``) a decoder of the state predicts; 0 in
+    files written before it was kept (none of which decoded the state)."""
 
 
 def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
@@ -98,6 +101,7 @@ def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
         },
         "counters": dict(ckpt.counters),
         "archive": "" if ckpt.archive is None else json.dumps(ckpt.archive),
+        "state_dim": int(ckpt.state_dim),
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -149,6 +153,7 @@ def load_checkpoint(path: Path) -> Checkpoint:
             ),
             counters={k: int(v) for k, v in raw["counters"].items()},
             archive=json.loads(raw["archive"]) if raw.get("archive") else None,
+            state_dim=int(raw.get("state_dim", 0)),
         )
     except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
         raise CheckpointError(f"corrupt checkpoint {path}: bad or missing field {err}") from None
@@ -180,6 +185,8 @@ class PolicyFile:
     model: dict[str, torch.Tensor]
     episodes: int
     """Collected episodes when the model was saved."""
+    state_dim: int = 0
+    """As :attr:`Checkpoint.state_dim`."""
 
 
 def save_policy(path: Path, policy: PolicyFile) -> None:
@@ -192,6 +199,7 @@ def save_policy(path: Path, policy: PolicyFile) -> None:
         "obs_shape": list(policy.obs_shape),
         "model": policy.model,
         "episodes": int(policy.episodes),
+        "state_dim": int(policy.state_dim),
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -211,6 +219,7 @@ def load_policy(path: Path) -> PolicyFile:
             obs_shape=tuple(int(x) for x in raw["obs_shape"]),
             model=raw["model"],
             episodes=episodes,
+            state_dim=int(raw.get("state_dim", 0)),
         )
     except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
         raise CheckpointError(f"corrupt checkpoint {path}: bad or missing field {err}") from None

@@ -98,7 +98,8 @@ class SerialCollector:
 
     def __init__(self, env: SkillEnv, record_goal_step: bool = True,
                  goal_labels: str = "own", probe_follow_ups: bool = False,
-                 start: ScriptedStart | None = None, archive: CellArchive | None = None) -> None:
+                 start: ScriptedStart | None = None, archive: CellArchive | None = None,
+                 record_states: bool = False) -> None:
         if goal_labels not in GOAL_LABELS:
             raise ValueError(f"goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                              f"got {goal_labels!r}")
@@ -111,6 +112,9 @@ class SerialCollector:
         self.archive = archive
         """Archive starts of training episodes (None: off); every state the episodes pass
         through is offered to it (:mod:`daf.training.archive`)."""
+        self.record_states = record_states
+        """Record the env's state vector on every row (the target of a decoder of the
+        state, ``model.decoder_target="state"``)."""
         self.follow_ups = 0
         """Follow-up steps probed during the last :meth:`collect`."""
         self.refuted = 0
@@ -153,12 +157,13 @@ class SerialCollector:
             replayed = bool(replay)
             action: dict[str, Any] = replay.pop(0) if replayed else dict(policy(obs))
             goals = self._goal_labels_now()  # of the state before the step, as the obs
+            state = self._state_now()
             for probe in action.pop("rejected", ()):
-                rows.add(obs_array(obs), probe, 0.0, goals)
+                rows.add(obs_array(obs), probe, 0.0, goals, state)
             follow_up = action.pop("then", None)
             before = obs_array(obs)  # taken before the step: an env may reuse its arrays
             obs, _, terminated, truncated, info = env.step(action)
-            rows.add(before, action, float(info["feasible"]), goals)
+            rows.add(before, action, float(info["feasible"]), goals, state)
             success = bool(info["success"])
             done = terminated or truncated
             if info["feasible"]:
@@ -176,15 +181,16 @@ class SerialCollector:
                 self.follow_ups += 1
                 if not env.is_feasible(follow_up):
                     self.refuted += 1
-                    rows.add(obs_array(obs), follow_up, 0.0, self._goal_labels_now())
+                    rows.add(obs_array(obs), follow_up, 0.0, self._goal_labels_now(),
+                             self._state_now())
         env_steps = env.steps
         if self.record_goal_step:
             rng, mask = np.random.default_rng(seed), lib.param_mask()
-            goals = self._goal_labels_now()
+            goals, state = self._goal_labels_now(), self._state_now()
             for goal in self._goal_steps(success):
                 theta = (rng.uniform(-1.0, 1.0, lib.max_params) * mask[goal]).astype(np.float32)
                 step = {"skill": goal, "params": theta}
-                rows.add(obs_array(obs), step, float(env.is_feasible(step)), goals)
+                rows.add(obs_array(obs), step, float(env.is_feasible(step)), goals, state)
         return Episode(
             obs=_stack_obs(rows.obs),
             skills=np.asarray(rows.skills, dtype=np.int64),
@@ -194,6 +200,8 @@ class SerialCollector:
             success=success,
             env_steps=env_steps,
             goals=np.asarray(rows.goals, dtype=np.float32) if self.every_step else None,
+            states=(np.stack([s for s in rows.states if s is not None]).astype(np.float32)
+                    if self.record_states else None),
         )
 
     def _offer(self, seed: int, task: str | None, path: list[tuple[int, list[float]]]) -> None:
@@ -220,6 +228,10 @@ class SerialCollector:
         env = self.env
         return np.array([env.goal_reached(t) for t in env.library.tasks], dtype=np.float32)
 
+    def _state_now(self) -> np.ndarray | None:
+        """``(S,)`` the env's state vector now (None unless ``record_states``)."""
+        return self.env.state_vector() if self.record_states else None
+
     def _goal_steps(self, success: bool) -> list[int]:
         """Goal skills attempted after the episode: the own one after a success, and with
         ``goal_labels="all"`` every other goal skill of the library too."""
@@ -240,16 +252,18 @@ class _Rows:
     params: list[np.ndarray] = field(default_factory=list)
     feasible: list[float] = field(default_factory=list)
     goals: list[np.ndarray | None] = field(default_factory=list)
+    states: list[np.ndarray | None] = field(default_factory=list)
 
     def add(self, obs: np.ndarray, step: Mapping[str, Any], feasible: float,
-            goals: np.ndarray | None = None) -> None:
+            goals: np.ndarray | None = None, state: np.ndarray | None = None) -> None:
         """Record the attempt of ``step`` (skill and params) at ``obs`` with label a_t (and
-        the goal labels of every task at ``obs``, if kept)."""
+        the goal labels of every task and the state vector at ``obs``, if kept)."""
         self.obs.append(obs)
         self.skills.append(int(step["skill"]))
         self.params.append(np.asarray(step["params"], dtype=np.float32))
         self.feasible.append(feasible)
         self.goals.append(goals)
+        self.states.append(state)
 
 
 def _stack_obs(rows: list[np.ndarray]) -> np.ndarray:

@@ -210,7 +210,7 @@ def load_model(source: Path | PolicyFile) -> DAFModel | DAFEnsemble:
     """The DAF model (or ensemble) stored in a checkpoint or policy file, in eval mode;
     ``source`` is its path or the file already read with :func:`load_policy`."""
     ckpt = source if isinstance(source, PolicyFile) else load_policy(source)
-    model = build_model(ckpt.library, ckpt.obs_shape, ckpt.config.model)
+    model = build_model(ckpt.library, ckpt.obs_shape, ckpt.config.model, ckpt.state_dim)
     model.load_state_dict(ckpt.model)
     model.eval()
     return model

@@ -113,13 +113,15 @@ class Trainer:
         self.tasks = task_members(self.env, cfg.env.task)
         self.library = self.env.library
         self.obs_shape = obs_shape(self.env)
+        self.state_dim = self.env.state_dim
         with torch.random.fork_rng():
             torch.manual_seed(cfg.seed)
-            self.model = build_model(self.library, self.obs_shape, cfg.model)
+            self.model = build_model(self.library, self.obs_shape, cfg.model, self.state_dim)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.optim.lr)
         self.buffer = ReplayBuffer(
             self.obs_shape, self.library.max_params, cfg.loop.buffer_capacity,
-            num_tasks=len(self.library.tasks) if cfg.loop.goal_labels == "every-step" else 0)
+            num_tasks=len(self.library.tasks) if cfg.loop.goal_labels == "every-step" else 0,
+            state_dim=self.state_dim if self.state_targets else 0)
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
         self.start = self._scripted_start()
@@ -127,7 +129,7 @@ class Trainer:
         self.collector = collector or SerialCollector(
             self.env, goal_labels=cfg.loop.goal_labels,
             probe_follow_ups=cfg.loop.probe_follow_ups, start=self.start,
-            archive=self.archive)
+            archive=self.archive, record_states=self.state_targets)
         self.planner = make_planner(cfg.method, self.model, self.library, cfg.planner)
         self.counters = _counters()
         self.chained = 0
@@ -164,6 +166,13 @@ class Trainer:
             raise ConfigError(f"loop.archive_prob > 0 needs exploration cells, which "
                               f"{type(self.env).__name__} does not define")
         return CellArchive(self.cfg.loop.archive_prob)
+
+    @property
+    def state_targets(self) -> bool:
+        """Whether the rows carry the env's state vector, the target of a decoder of the
+        state (``model.decoder_target="state"``)."""
+        m = self.cfg.model
+        return m.obs_decoder and m.decoder_target == "state"
 
     def init_weights(self, path: Path) -> None:
         """Fine-tuning: start from the weights of another run's model (``cfg.init_from``),
@@ -206,6 +215,7 @@ class Trainer:
             rng=capture_rng(self.rng, self.planner_gen),
             counters=self.counters,
             archive=None if self.archive is None else self.archive.state(),
+            state_dim=self.state_dim,
         ))
         self.save_model_snapshot()
         return self.checkpoint_path
@@ -215,7 +225,8 @@ class Trainer:
         learning-progress figures and for shipping a policy)."""
         path = self.run_dir / CHECKPOINT_DIR / f"model_{self.counters['episodes']:06d}.pt"
         save_policy(path, PolicyFile(self.cfg, self.library, self.obs_shape,
-                                     self.model.state_dict(), self.counters["episodes"]))
+                                     self.model.state_dict(), self.counters["episodes"],
+                                     self.state_dim))
         return path
 
     def restore(self, ckpt: Checkpoint, path: Path) -> None:
@@ -312,15 +323,17 @@ class Trainer:
 
     def _sample_batch(self) -> TensorBatch:
         o = self.cfg.optim
+        decode = o.reconstruction_weight > 0
         b = self.buffer.sample(o.batch_size, o.overshoot, self.rng,
                                window_obs=o.consistency_weight > 0
-                               or o.reconstruction_weight > 0)
+                               or (decode and not self.state_targets))
         tensor = torch.from_numpy
         return TensorBatch(
             obs=tensor(b.obs), skills=tensor(b.skills), params=tensor(b.params),
             feasible=tensor(b.feasible), mask=tensor(b.mask), task=tensor(b.task),
             window_obs=None if b.window_obs is None else tensor(b.window_obs),
-            goals=None if b.goals is None else tensor(b.goals))
+            goals=None if b.goals is None else tensor(b.goals),
+            window_states=tensor(b.states) if decode and self.state_targets else None)
 
     def _loss(
         self, model: DAFModel, batch: TensorBatch

@@ -29,6 +29,9 @@ affordance labels, the target here is the state: after a grasp of the hook the o
 what is held, and the tool's height, differ between a grasp that holds and one that misses,
 so f_trans is told at once which it was. The error is taken on the raw state entries, so
 entries on large scales (bead counts of the Kitchen features) weigh more than positions.
+With ``ModelConfig.decoder_target="state"`` the target is the env's state vector recorded
+on every row instead of the observation: in an image run an asymmetric, privileged target
+(the planner still reads pixels only), and the frames of every step are never gathered.
 
 Goal labels of every step (beyond the paper; ``loop.goal_labels="every-step"``). Where the
 windows carry, per step, whether each task's goal skill was afforded at that step's
@@ -92,6 +95,9 @@ class TensorBatch:
     goals: torch.Tensor | None = None
     """``(B, H, G)`` goal labels of every task at every step (-1: unknown); the goal-label
     term only."""
+    window_states: torch.Tensor | None = None
+    """``(B, H, S)`` the env's state vector at every step; the reconstruction term of a
+    decoder of the state only."""
 
 
 @dataclass(frozen=True)
@@ -143,12 +149,16 @@ def consistency_loss(model: LatentModel, z: torch.Tensor, batch: TensorBatch) ->
 def reconstruction_loss(
     model: ObservationModel, z: torch.Tensor, batch: TensorBatch
 ) -> torch.Tensor:
-    """Squared error of the decoded g(z_1..z_H) against o_1..o_H, summed over the state's
-    entries and averaged over valid steps."""
-    if batch.window_obs is None:
-        raise ValueError("the reconstruction term needs every window observation (window_obs)")
+    """Squared error of the decoded g(z_1..z_H) against o_1..o_H (or, for a decoder of the
+    state, ``model.decoder_target == "state"``, against the state vectors s_1..s_H),
+    summed over the entries and averaged over valid steps."""
+    of_state = model.decoder_target == "state"
+    window = batch.window_states if of_state else batch.window_obs
+    if window is None:
+        name = "state vector (window_states)" if of_state else "observation (window_obs)"
+        raise ValueError(f"the reconstruction term needs every window {name}")
     b, h, d = z.shape
-    target = batch.window_obs.reshape(b * h, -1).to(z.dtype)
+    target = window.reshape(b * h, -1).to(z.dtype)
     sq = (model.decode_obs(z.reshape(b * h, d)).reshape(b * h, -1) - target) ** 2
     per_step = sq.sum(dim=-1).reshape(b, h)
     return (per_step * batch.mask).sum() / batch.mask.sum().clamp(min=1.0)

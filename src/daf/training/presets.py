@@ -124,6 +124,17 @@ def _decoder(cfg: RunConfig, weight: float = 1.0) -> RunConfig:
                    optim=replace(cfg.optim, reconstruction_weight=weight))
 
 
+def _state_decoder(cfg: RunConfig, weight: float) -> RunConfig:
+    """Beyond the paper, privileged: the image run with a decoder of the env's state vector
+    (``model.decoder_target="state"``), the observation decoder of the runs on the features
+    carried over to pixels as an asymmetric training target. The planner and f_enc read
+    the frames only, but training is told the simulator's state (in Kitchen the bead counts,
+    which cover a few pixels of a frame), so such a run no longer learns from pixels
+    alone."""
+    return replace(cfg, model=replace(cfg.model, obs_decoder=True, decoder_target="state"),
+                   optim=replace(cfg.optim, reconstruction_weight=weight))
+
+
 # The Kitchen features hold bead counts (0-10 per kind and object): their variance over a
 # fine-tuning run's buffer sums to 51 against 1.7 for the 16 pose numbers, so the summed
 # squared error starts near 50 where f_A's BCE is near 0.01; the Kitchen decoder runs weigh
@@ -314,6 +325,10 @@ PRESETS: dict[str, RunConfig] = {
         _hopeless_explore(_KITCHEN_PIXELS_ARCHIVE_GOALS),
     "kitchen-pixels-high-rnn-archive-goals-hopeless-explore":
         _hopeless_explore(_KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS),
+    "kitchen-pixels-rnn-archive-goals-state-decoder-hopeless-explore": _hopeless_explore(
+        _state_decoder(_KITCHEN_PIXELS_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT)),
+    "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore": _hopeless_explore(
+        _state_decoder(_KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT)),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
