@@ -4,7 +4,10 @@ Counts the episodes in which, at some step, the mug held beans, the coffee machi
 held at least 5 beans (enough to brew), the mug held coffee, and the mug held tea (the
 bead counts of the hand-defined features, ``obs="state"``: 16 pose and gripper numbers,
 then coffee, bean and tea counts for the mug, the coffee machine, the tea and the bean
-dispensers).
+dispensers). A run from pixels whose rows carry the env's state vector
+(``model.decoder_target="state"``) is read from those. ``--before N`` counts only the
+first N episodes of the run (to compare runs at the same budget; episodes evicted from
+the buffer are not counted either way).
 
     python scripts/kitchen_exploration_stats.py \
         runs/kitchen-transfer/scratch-seed0/checkpoints/latest.pt
@@ -29,14 +32,22 @@ COUNTS = {"beans_in_mug": ("mug", "bean", 1), "beans_in_machine": ("coffee_machi
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("checkpoint", type=Path)
+    ap.add_argument("--before", type=int, default=None,
+                    help="count only the run's episodes numbered below this")
     args = ap.parse_args()
     ckpt = load_checkpoint(args.checkpoint)
     b = ckpt.buffer
-    # the flat layout of older checkpoints, or the frames and their per-row index
-    obs = b["obs"] if "obs" in b else b["frames"][b["frame_index"]]
+    if "states" in b and b["states"].ndim == 2 and b["states"].shape[1] > 0:
+        obs = b["states"]  # recorded beside the frames of a run with a decoder of the state
+    else:  # the flat layout of older checkpoints, or the frames and their per-row index
+        obs = b["obs"] if "obs" in b else b["frames"][b["frame_index"]]
     if obs.ndim != 2 or obs.shape[-1] != POSES + 3 * len(COUNTED):
-        raise SystemExit(f"{args.checkpoint} is not a Kitchen run on the features (obs='state')")
+        raise SystemExit(f"{args.checkpoint} is not a Kitchen run on the features (obs='state') "
+                         "nor one that records the state (model.decoder_target='state')")
     episode = b["episode"]
+    if args.before is not None:
+        keep = episode < args.before
+        obs, episode = obs[keep], episode[keep]
     counts = dict.fromkeys(COUNTS, 0)
     episodes = np.unique(episode)
     for e in episodes:
