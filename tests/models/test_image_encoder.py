@@ -196,15 +196,15 @@ def test_state_decoder_from_pixels_learns_the_recorded_states() -> None:
     states = torch.from_numpy(b.states)
     batch = TensorBatch(torch.from_numpy(b.obs), torch.from_numpy(b.skills),
                         torch.from_numpy(b.params), torch.from_numpy(b.feasible),
-                        torch.from_numpy(b.mask), window_states=states)
+                        torch.from_numpy(b.mask), states=states)
     cfg = replace(SMALL, obs_decoder=True, decoder_target="state")
     with pytest.raises(ModelConfigError, match="state_dim"):
         DAFModel(env.library, (32, 32, 3), cfg)
     torch.manual_seed(0)
     model = DAFModel(env.library, (32, 32, 3), cfg, state_dim=env.state_dim)
     assert model.decode_obs(torch.zeros(2, cfg.latent_dim)).shape == (2, env.state_dim)
-    with pytest.raises(ValueError, match="window_states"):
-        overshooting_loss(model, replace(batch, window_states=None), reconstruction_weight=1.0)
+    with pytest.raises(ValueError, match="states"):
+        overshooting_loss(model, replace(batch, states=None), reconstruction_weight=1.0)
     first = overshooting_loss(model, batch, reconstruction_weight=1.0).reconstruction
     with torch.no_grad():  # the term is g(z_h) against the recorded state of every step
         z = rollout_latents(model, batch)

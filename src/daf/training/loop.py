@@ -333,7 +333,7 @@ class Trainer:
             feasible=tensor(b.feasible), mask=tensor(b.mask), task=tensor(b.task),
             window_obs=None if b.window_obs is None else tensor(b.window_obs),
             goals=None if b.goals is None else tensor(b.goals),
-            window_states=tensor(b.states) if decode and self.state_targets else None)
+            states=tensor(b.states) if decode and self.state_targets else None)
 
     def _loss(
         self, model: DAFModel, batch: TensorBatch

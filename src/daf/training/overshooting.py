@@ -95,7 +95,7 @@ class TensorBatch:
     goals: torch.Tensor | None = None
     """``(B, H, G)`` goal labels of every task at every step (-1: unknown); the goal-label
     term only."""
-    window_states: torch.Tensor | None = None
+    states: torch.Tensor | None = None
     """``(B, H, S)`` the env's state vector at every step; the reconstruction term of a
     decoder of the state only."""
 
@@ -153,9 +153,9 @@ def reconstruction_loss(
     state, ``model.decoder_target == "state"``, against the state vectors s_1..s_H),
     summed over the entries and averaged over valid steps."""
     of_state = model.decoder_target == "state"
-    window = batch.window_states if of_state else batch.window_obs
+    window = batch.states if of_state else batch.window_obs
     if window is None:
-        name = "state vector (window_states)" if of_state else "observation (window_obs)"
+        name = "state vector (states)" if of_state else "observation (window_obs)"
         raise ValueError(f"the reconstruction term needs every window {name}")
     b, h, d = z.shape
     target = window.reshape(b * h, -1).to(z.dtype)
