@@ -20,11 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from daf.envs.kitchen import COUNTED
-from daf.envs.kitchen_scene import BEAD_KINDS
+from daf.envs.kitchen import STATE_DIM, count_column
 from daf.training.checkpoint import load_checkpoint
 
-POSES = 16
 COUNTS = {"beans_in_mug": ("mug", "bean", 1), "beans_in_machine": ("coffee_machine", "bean", 5),
           "coffee_in_mug": ("mug", "coffee", 1), "tea_in_mug": ("mug", "tea", 1)}
 
@@ -41,7 +39,7 @@ def main() -> None:
         obs = b["states"]  # recorded beside the frames of a run with a decoder of the state
     else:  # the flat layout of older checkpoints, or the frames and their per-row index
         obs = b["obs"] if "obs" in b else b["frames"][b["frame_index"]]
-    if obs.ndim != 2 or obs.shape[-1] != POSES + 3 * len(COUNTED):
+    if obs.ndim != 2 or obs.shape[-1] != STATE_DIM:
         raise SystemExit(f"{args.checkpoint} is not a Kitchen run on the features (obs='state') "
                          "nor one that records the state (model.decoder_target='state')")
     episode = b["episode"]
@@ -53,7 +51,7 @@ def main() -> None:
     for e in episodes:
         rows = obs[episode == e]
         for key, (obj, kind, least) in COUNTS.items():
-            column = POSES + 3 * COUNTED.index(obj) + BEAD_KINDS.index(kind)
+            column = count_column(obj, kind)
             counts[key] += bool((rows[:, column] >= least).any())
     print(f"{args.checkpoint}: {len(episodes)} episodes in the buffer; "
           + ", ".join(f"{k} {v}" for k, v in counts.items()))

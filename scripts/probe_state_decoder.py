@@ -19,12 +19,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from daf.envs.kitchen import COUNTED
+from daf.envs.kitchen import COUNTED, STATE_DIM, count_column
 from daf.envs.kitchen_scene import BEAD_KINDS
 from daf.training.checkpoint import load_checkpoint
 from daf.training.evaluate import load_model
-
-POSES = 16
 
 
 def main() -> None:
@@ -37,7 +35,7 @@ def main() -> None:
     torch.set_num_threads(1)
     b = load_checkpoint(args.checkpoint).buffer
     states = b.get("states")
-    if states is None or states.ndim != 2 or states.shape[1] != POSES + 3 * len(COUNTED):
+    if states is None or states.ndim != 2 or states.shape[1] != STATE_DIM:
         raise SystemExit(f"{args.checkpoint} records no Kitchen state vectors "
                          "(model.decoder_target='state')")
     model = load_model(args.model)
@@ -47,7 +45,7 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     for obj in COUNTED:
         for kind in BEAD_KINDS:
-            column = POSES + 3 * COUNTED.index(obj) + BEAD_KINDS.index(kind)
+            column = count_column(obj, kind)
             parts = []
             for name, rows in (("at least 3", np.flatnonzero(states[:, column] >= 3)),
                                ("none", np.flatnonzero(states[:, column] == 0))):

@@ -71,6 +71,16 @@ mug re-grasped, beans poured into the machine, coffee in the mug on its platform
 CAMERA = CAMERAS["front"]
 MOTION = MotionConfig(low=(-0.55, -0.55, 0.0), high=(0.5, 0.55, 0.65), transit_z=S.SAFE_Z)
 COUNTED = ("mug", "coffee_machine", "tea_dispenser", "bean_dispenser")
+POSE_FEATURES = 16
+"""Pose and gripper numbers at the start of the features, before the bead counts."""
+STATE_DIM = POSE_FEATURES + len(COUNTED) * len(S.BEAD_KINDS)
+
+
+def count_column(obj: str, kind: str) -> int:
+    """Index in the features (``obs="state"``, ``state_vector()``) of the number of ``kind``
+    beads (``kitchen_scene.BEAD_KINDS``) that ``obj`` (one of :data:`COUNTED`) contains."""
+    return POSE_FEATURES + len(S.BEAD_KINDS) * COUNTED.index(obj) + S.BEAD_KINDS.index(kind)
+
 TAPS = {"tea": (S.TEA_CENTER, 0.02), "bean": (S.BEAN_CENTER, 0.04),
         "coffee": (S.MACHINE_CENTER, 0.02)}
 """Each source's tap: pad centre (x, y) and pad top."""
@@ -190,7 +200,7 @@ class KitchenEnv(PhysicalSkillEnv):
         return out
 
     def _state_dim(self) -> int:
-        return 28
+        return STATE_DIM
 
     def _state(self) -> np.ndarray:
         pos, orn = self._pose("mug")

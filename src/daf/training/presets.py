@@ -9,6 +9,7 @@ planner); everything else, data budget and exploration included, is unchanged.
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import Literal
 
 from daf.models.config import ModelConfig
 from daf.planning.config import PlannerConfig
@@ -115,23 +116,19 @@ def _mlp(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, dynamics="mlp"))
 
 
-def _decoder(cfg: RunConfig, weight: float = 1.0) -> RunConfig:
+def _decoder(cfg: RunConfig, weight: float = 1.0,
+             target: Literal["obs", "state"] = "obs") -> RunConfig:
     """Beyond the paper: the run with an observation decoder (the state reconstructed from
     every latent of the rollout), so that f_trans learns from the state itself what a skill
     did (after a grasp of the hook: whether it holds it; in Kitchen: how many beans a
-    placement under the tap put in the mug, and a pour in the hopper)."""
-    return replace(cfg, model=replace(cfg.model, obs_decoder=True),
-                   optim=replace(cfg.optim, reconstruction_weight=weight))
+    placement under the tap put in the mug, and a pour in the hopper).
 
-
-def _state_decoder(cfg: RunConfig, weight: float) -> RunConfig:
-    """Beyond the paper, privileged: the image run with a decoder of the env's state vector
-    (``model.decoder_target="state"``), the observation decoder of the runs on the features
-    carried over to pixels as an asymmetric training target. The planner and f_enc read
-    the frames only, but training is told the simulator's state (in Kitchen the bead counts,
-    which cover a few pixels of a frame), so such a run no longer learns from pixels
-    alone."""
-    return replace(cfg, model=replace(cfg.model, obs_decoder=True, decoder_target="state"),
+    ``target="state"`` (privileged, for image runs): the decoder predicts the env's state
+    vector (``model.decoder_target="state"``) as an asymmetric training target. The planner
+    and f_enc read the frames only, but training is told the simulator's state (in Kitchen
+    the bead counts, which cover a few pixels of a frame), so such a run no longer learns
+    from pixels alone."""
+    return replace(cfg, model=replace(cfg.model, obs_decoder=True, decoder_target=target),
                    optim=replace(cfg.optim, reconstruction_weight=weight))
 
 
@@ -326,9 +323,10 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-pixels-high-rnn-archive-goals-hopeless-explore":
         _hopeless_explore(_KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS),
     "kitchen-pixels-rnn-archive-goals-state-decoder-hopeless-explore": _hopeless_explore(
-        _state_decoder(_KITCHEN_PIXELS_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT)),
+        _decoder(_KITCHEN_PIXELS_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")),
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore": _hopeless_explore(
-        _state_decoder(_KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT)),
+        _decoder(_KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT,
+                 "state")),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
