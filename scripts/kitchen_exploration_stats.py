@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from daf.envs.kitchen import STATE_DIM, count_column
+from daf.training.buffer import row_states
 from daf.training.checkpoint import load_checkpoint
 
 COUNTS = {"beans_in_mug": ("mug", "bean", 1), "beans_in_machine": ("coffee_machine", "bean", 5),
@@ -35,11 +36,8 @@ def main() -> None:
     args = ap.parse_args()
     ckpt = load_checkpoint(args.checkpoint)
     b = ckpt.buffer
-    if "states" in b and b["states"].ndim == 2 and b["states"].shape[1] > 0:
-        obs = b["states"]  # recorded beside the frames of a run with a decoder of the state
-    else:  # the flat layout of older checkpoints, or the frames and their per-row index
-        obs = b["obs"] if "obs" in b else b["frames"][b["frame_index"]]
-    if obs.ndim != 2 or obs.shape[-1] != STATE_DIM:
+    obs = row_states(b, STATE_DIM)
+    if obs is None:
         raise SystemExit(f"{args.checkpoint} is not a Kitchen run on the features (obs='state') "
                          "nor one that records the state (model.decoder_target='state')")
     episode = b["episode"]

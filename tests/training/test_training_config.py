@@ -155,3 +155,13 @@ def test_the_ensemble_preset_differs_in_the_ensemble_alone_and_gc_planet_refuses
     gc = preset("tool-use-gcplanet")
     with pytest.raises(ConfigError, match="model.ensemble_size must be 1"):
         validate(replace(gc, model=replace(gc.model, ensemble_size=2)))
+
+
+def test_afforded_explorer_presets_differ_from_their_base_in_that_field_alone() -> None:
+    for base in ("kitchen-features-rnn-archive-goals-decoder-hopeless-explore",
+                 "kitchen-pixels-rnn-archive-goals-state-decoder-hopeless-explore",
+                 "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore"):
+        cfg = preset(base)
+        assert cfg.loop.explore_params == "best"
+        assert preset(f"{base}-afforded") == replace(
+            cfg, loop=replace(cfg.loop, explore_params="afforded"))

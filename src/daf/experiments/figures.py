@@ -57,6 +57,10 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                     "DAF + archive + step goals + hopeless steps explored",
                 "daf-archive-goals-state-decoder-hopeless-explore":
                     "DAF + ... + state decoder (privileged) + hopeless steps explored",
+                "features-archive-goals-decoder-hopeless-explore-afforded":
+                    "on the features: ... + explorer's theta any afforded draw",
+                "daf-archive-goals-state-decoder-hopeless-explore-afforded":
+                    "DAF + ... + state decoder + explorer's theta any afforded draw",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

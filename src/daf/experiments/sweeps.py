@@ -124,7 +124,13 @@ EXPERIMENTS: dict[str, Experiment] = {
                            "daf-archive-goals-hopeless-explore":
                                "kitchen-pixels-rnn-archive-goals-hopeless-explore",
                            "daf-archive-goals-state-decoder-hopeless-explore":
-                               "kitchen-pixels-rnn-archive-goals-state-decoder-hopeless-explore"},
+                               "kitchen-pixels-rnn-archive-goals-state-decoder-hopeless-explore",
+                           "features-archive-goals-decoder-hopeless-explore-afforded":
+                               "kitchen-features-rnn-archive-goals-decoder-hopeless-explore-"
+                               "afforded",
+                           "daf-archive-goals-state-decoder-hopeless-explore-afforded":
+                               "kitchen-pixels-rnn-archive-goals-state-decoder-hopeless-"
+                               "explore-afforded"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="get-tea and get-coffee learned jointly from 128 x 128 RGB frames "
                     "(the paper's Fig. 5); daf-archive-goals adds archive starts and the "
@@ -136,7 +142,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "explored (-decoder-: with the observation decoder too), "
                     "daf-archive-goals-hopeless-explore the same from pixels, and "
                     "daf-archive-goals-state-decoder-hopeless-explore with a decoder of the "
-                    "env's state (a privileged training target)"),
+                    "env's state (a privileged training target); -afforded: the explorer "
+                    "executes a random afforded parameter draw, not f_A's best"),
     "kitchen-pixels-high": Experiment(
         "kitchen-pixels-high", {"daf": "kitchen-pixels-high-rnn",
                                 "gc-planet": "kitchen-pixels-high-gcplanet",
@@ -145,7 +152,10 @@ EXPERIMENTS: dict[str, Experiment] = {
                                     "kitchen-pixels-high-rnn-archive-goals-hopeless-explore",
                                 "daf-archive-goals-state-decoder-hopeless-explore":
                                     "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
-                                    "hopeless-explore"},
+                                    "hopeless-explore",
+                                "daf-archive-goals-state-decoder-hopeless-explore-afforded":
+                                    "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
+                                    "hopeless-explore-afforded"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="kitchen-pixels with the frames from the high camera, which shows the "
                     "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS)"),

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 PRECISIONS = ("float32", "bfloat16")
 SELECTIONS = ("best", "medoid")
+EXPLORE_SELECTIONS = ("best", "afforded")
+"""How the affordance explorer picks theta among its draws (:mod:`daf.planning.explore`)."""
 
 
 class PlannerConfigError(ValueError):

@@ -7,6 +7,15 @@ states. An exploratory step therefore picks the discrete skill pi uniformly at r
 among several uniformly sampled theta, executes the one f_A predicts most likely afforded.
 Skills whose parameter windows are already learned then succeed when drawn, so progress
 through a chain of preconditions needs lucky skill choices only, not lucky parameters.
+
+The best of M draws sits where f_A peaks, which for a smooth f_A is near a corner of the
+box, the same one every time; an outcome that no affordance label shows (where the beads
+land) is then found only if it lies there. ``selection="afforded"`` (beyond the paper)
+executes instead a uniformly random one of the draws f_A predicts afforded (the best if
+none is), so exploration covers the whole region believed feasible. Measured on the
+Kitchen runs' own states with 5 beans in the hopper and the mug held (``python
+scripts/probe_explorer_params.py``), the best of 16 put the mug's opening under the
+coffee spout in 0.03-0.06 of the draws against 0.16 for uniform parameters.
 """
 
 from __future__ import annotations
@@ -18,12 +27,15 @@ import numpy as np
 import torch
 
 from daf.models.world_model import LatentModel, obs_array, obs_tensor
+from daf.planning.config import EXPLORE_SELECTIONS
 from daf.planning.policy import plan_action
 from daf.skills.library import SkillLibrary
 
 
 class AffordanceExplorer:
-    """A uniformly random skill pi with the best of ``samples_per_skill`` random theta."""
+    """A uniformly random skill pi with one of ``samples_per_skill`` random theta: the one
+    f_A likes best (``selection="best"``), or a uniformly random one of those f_A predicts
+    afforded, f_A >= ``threshold`` (``"afforded"``; the best if there is none)."""
 
     def __init__(
         self,
@@ -31,25 +43,43 @@ class AffordanceExplorer:
         library: SkillLibrary,
         generator: torch.Generator,
         samples_per_skill: int = 16,
+        selection: str = "best",
+        threshold: float = 0.5,
     ) -> None:
+        if selection not in EXPLORE_SELECTIONS:
+            raise ValueError(f"selection must be one of {', '.join(EXPLORE_SELECTIONS)}, "
+                             f"got {selection!r}")
         self.model = model
         self.num_skills = library.num_skills
         self.max_params = library.max_params
         self.param_mask = torch.from_numpy(library.param_mask())  # (S, P)
         self.generator = generator
         self.samples_per_skill = samples_per_skill
+        self.selection = selection
+        self.threshold = threshold
 
     @torch.inference_mode()
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
-        m = self.samples_per_skill
         skill = int(torch.randint(self.num_skills, (1,), generator=self.generator))
         x = obs_tensor(obs_array(dict(obs))).unsqueeze(0)  # uint8 frames stay uint8
+        return {"skill": skill, "params": self.choose_params(x, skill)}
+
+    @torch.inference_mode()
+    def choose_params(self, x: torch.Tensor, skill: int) -> np.ndarray:
+        """theta ``(P,)`` float32 for ``skill`` at the observation ``x`` ``(1, *obs_shape)``."""
+        m = self.samples_per_skill
         z = self.model.encode(x).expand(m, -1)  # (M, D)
         skills = torch.full((m,), skill, dtype=torch.long)  # (M,)
         u = torch.rand(m, self.max_params, generator=self.generator)
         params = (2.0 * u - 1.0) * self.param_mask[skills]  # (M, P)
-        best = int(self.model.affordance_logits(z, skills, params).argmax())
-        return {"skill": skill, "params": params[best].numpy().astype(np.float32)}
+        logits = self.model.affordance_logits(z, skills, params)  # (M,)
+        pick = int(logits.argmax())
+        if self.selection == "afforded":
+            afforded = torch.nonzero(torch.sigmoid(logits) >= self.threshold).flatten()
+            if len(afforded) > 0:
+                pick = int(afforded[torch.randint(len(afforded), (1,),
+                                                  generator=self.generator)])
+        return params[pick].numpy().astype(np.float32)  # type: ignore[no-any-return]
 
 
 class FeasibleWalk:

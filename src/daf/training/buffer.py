@@ -134,6 +134,20 @@ def step_goal_labels(arrays: dict[str, np.ndarray]) -> np.ndarray | None:
     return goals
 
 
+def row_states(arrays: dict[str, np.ndarray], state_dim: int) -> np.ndarray | None:
+    """The env's state vector of every row ``(rows, state_dim)`` of a buffer's saved arrays:
+    the states recorded beside the frames (``model.decoder_target="state"``), else the
+    observations themselves when they are state vectors of that width (``obs="state"``;
+    flat, or stored once per distinct frame with a per-row index); None otherwise."""
+    states = arrays.get("states")
+    if states is not None and states.ndim == 2 and states.shape[1] > 0:
+        return states
+    obs = arrays["obs"] if "obs" in arrays else arrays["frames"][arrays["frame_index"]]
+    if obs.ndim == 2 and obs.shape[1] == state_dim:
+        return obs
+    return None
+
+
 def new_frames(obs: np.ndarray, episode: np.ndarray | None = None) -> np.ndarray:
     """``(T,)`` bool: which rows of ``obs`` need a frame of their own.
 

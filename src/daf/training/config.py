@@ -14,7 +14,7 @@ from typing import Any, Literal
 
 from daf.models.config import ModelConfig
 from daf.models.errors import ModelConfigError
-from daf.planning.config import PlannerConfig, PlannerConfigError
+from daf.planning.config import EXPLORE_SELECTIONS, PlannerConfig, PlannerConfigError
 
 GOAL_LABELS = ("own", "all", "every-step")
 
@@ -88,6 +88,10 @@ class LoopConfig:
     """Exploratory step: "affordance" (a random skill, the parameters f_A likes best) or
     "feasible-walk" (random skills checked with the env's feasibility checker, the first
     feasible one executed)."""
+    explore_params: str = "best"
+    """How the "affordance" explorer picks theta among its 16 uniform draws: "best" (the
+    one f_A likes best) or "afforded" (beyond the paper: a uniformly random one of those
+    f_A predicts afforded, f_A >= 0.5; :class:`~daf.planning.explore.AffordanceExplorer`)."""
     seed_policy: str = "random"
     """Seed episodes: "random" (uniformly random skills) or "feasible-walk"."""
     walk_tries: int = 30
@@ -240,7 +244,8 @@ def validate(cfg: RunConfig) -> None:
         raise ConfigError("loop.seed_episodes must be >= 1: the first updates need data")
     for name, allowed in (("explorer", ("affordance", "feasible-walk")),
                           ("unsure_explorer", ("", "affordance", "feasible-walk")),
-                          ("seed_policy", ("random", "feasible-walk"))):
+                          ("seed_policy", ("random", "feasible-walk")),
+                          ("explore_params", EXPLORE_SELECTIONS)):
         if getattr(cfg.loop, name) not in allowed:
             raise ConfigError(f"loop.{name} must be one of {', '.join(allowed)}, "
                               f"got {getattr(cfg.loop, name)!r}")

@@ -260,7 +260,8 @@ class Trainer:
         """The exploratory policy ``name`` ("feasible-walk" or "affordance")."""
         if name == "feasible-walk":
             return self._walk()
-        return AffordanceExplorer(self.model, self.library, self.planner_gen)
+        return AffordanceExplorer(self.model, self.library, self.planner_gen,
+                                  selection=self.cfg.loop.explore_params)
 
     def _collect(self, n: int, random_only: bool) -> list[Episode]:
         loop = self.cfg.loop

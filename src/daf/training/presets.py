@@ -168,6 +168,16 @@ def _hopeless_explore(cfg: RunConfig) -> RunConfig:
                                      unsure_explorer="affordance"))
 
 
+def _afforded_params(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: the affordance explorer executes a uniformly random one of its 16
+    parameter draws that f_A predicts afforded, not the one it likes best. The best of 16
+    sits where f_A peaks, away from the coffee spout's window: at the Kitchen runs' states
+    with the hopper filled and the mug held it chose a place under the spout in 0.03-0.06
+    of the draws against 0.16 for uniform parameters (``scripts/probe_explorer_params.py``),
+    and coffee, whose first brew is what get-coffee waits for, is made only there."""
+    return replace(cfg, loop=replace(cfg.loop, explore_params="afforded"))
+
+
 def _relative(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: the run on the Tool-Use state with object-relative features
     appended (poses in the gripper's, the tool's and the target's frames,
@@ -315,6 +325,9 @@ PRESETS: dict[str, RunConfig] = {
         _hopeless_explore(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS),
     "kitchen-features-rnn-archive-goals-decoder-hopeless-explore": _hopeless_explore(
         _decoder(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT)),
+    "kitchen-features-rnn-archive-goals-decoder-hopeless-explore-afforded": _afforded_params(
+        _hopeless_explore(_decoder(_KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS,
+                                   KITCHEN_RECONSTRUCTION_WEIGHT))),
     "kitchen-pixels-high-rnn": _KITCHEN_PIXELS_HIGH,
     "kitchen-pixels-high-gcplanet": _gc_planet(_KITCHEN_PIXELS_HIGH),
     "kitchen-pixels-high-rnn-archive-goals": _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS,
@@ -327,6 +340,12 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore": _hopeless_explore(
         _decoder(_KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT,
                  "state")),
+    "kitchen-pixels-rnn-archive-goals-state-decoder-hopeless-explore-afforded":
+        _afforded_params(_hopeless_explore(_decoder(
+            _KITCHEN_PIXELS_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state"))),
+    "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded":
+        _afforded_params(_hopeless_explore(_decoder(
+            _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state"))),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
