@@ -85,9 +85,9 @@ class LoopConfig:
     """Who takes the unsure steps: "" (the same as ``explorer``), "affordance" or
     "feasible-walk"; the epsilon steps stay with ``explorer``."""
     explorer: str = "affordance"
-    """Exploratory step: "affordance" (a random skill, the parameters f_A likes best) or
-    "feasible-walk" (random skills checked with the env's feasibility checker, the first
-    feasible one executed)."""
+    """Exploratory step: "affordance" (a random skill, its parameters picked by f_A, see
+    ``explore_params``) or "feasible-walk" (random skills checked with the env's
+    feasibility checker, the first feasible one executed)."""
     explore_params: str = "best"
     """How the "affordance" explorer picks theta among its 16 uniform draws: "best" (the
     one f_A likes best) or "afforded" (beyond the paper: a uniformly random one of those
