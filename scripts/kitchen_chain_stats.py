@@ -7,8 +7,8 @@ under the spout, or not: coffee is released only then). For each, from the state
 of every row (the hand-defined features of an ``obs="state"`` run, or the states recorded
 by a run with ``model.decoder_target="state"``), this counts the attempts, the feasible
 ones, and the ones whose next state shows the outcome; for each place under a tap, whether
-the mug ended up in the tap's window (upright on the pad, the nozzle at least 0.01 inside
-its inner walls, what the env's dispensers ask) and whether that tap then filled it.
+the mug ended up in the tap's window (``daf.envs.kitchen.mug_under_tap``, what the env's
+dispensers ask) and whether that tap then filled it.
 Place under the tea and bean taps is counted too, for comparison: those windows are
 learned once the goal or the exploration has been rewarded by their beads.
 
@@ -26,27 +26,19 @@ from pathlib import Path
 
 import numpy as np
 
-from daf.envs import kitchen_scene as S
-from daf.envs.kitchen import MIN_BEANS, STATE_DIM, TAPS, count_column
-from daf.sim.transforms import compose, invert
-from daf.skills.kitchen import upright
+from daf.envs.kitchen import (
+    MIN_BEANS,
+    MUG_POSITION,
+    MUG_QUATERNION,
+    STATE_DIM,
+    count_column,
+    mug_under_tap,
+)
 from daf.training.buffer import row_states
 from daf.training.checkpoint import load_checkpoint
 
 PLACES = {"place(machine_platform)": "coffee", "place(bean_tap)": "bean",
           "place(tea_tap)": "tea"}
-
-
-def in_window(state: np.ndarray, kind: str) -> bool:
-    """Whether the mug of ``state`` stands where ``kind``'s tap releases into it
-    (``KitchenEnv._under_tap``, less the hand: a place lets go of the mug)."""
-    (tx, ty), top = TAPS[kind]
-    pos = (float(state[0]), float(state[1]), float(state[2]))
-    orn = (float(state[3]), float(state[4]), float(state[5]), float(state[6]))
-    if not upright(orn) or abs(pos[2] - S.MUG_HEIGHT / 2 - top) > 0.01:
-        return False
-    local = compose(invert((pos, orn)), ((tx, ty, pos[2]), (0.0, 0.0, 0.0, 1.0)))[0]
-    return max(abs(local[0]), abs(local[1])) < S.MUG_INNER - 0.01
 
 
 def main() -> None:
@@ -88,8 +80,11 @@ def main() -> None:
         if kind == "coffee":
             rows &= states[:, hopper] >= MIN_BEANS
         done = rows & feasible
-        window = np.array([done[i] and in_window(after[i], kind) for i in range(len(done))])
-        filled = done & (after[:, count_column("mug", kind)] > states[:, count_column("mug", kind)])
+        window = np.array([done[i] and mug_under_tap(after[i, MUG_POSITION],
+                                                     after[i, MUG_QUATERNION], kind)
+                           for i in range(len(done))])
+        mug_kind = count_column("mug", kind)
+        filled = done & (after[:, mug_kind] > states[:, mug_kind])
         cond = f" with >= {MIN_BEANS} beans in the hopper" if kind == "coffee" else ""
         print(f"  {name}{cond}: {rows.sum()} tried, {done.sum()} feasible, "
               f"{window.sum()} left the mug in the tap's window "

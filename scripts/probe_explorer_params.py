@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from daf.envs.kitchen import MIN_BEANS, STATE_DIM, count_column
+from daf.envs.kitchen import HOLDS_MUG, MIN_BEANS, SIDE_MODE, STATE_DIM, count_column
 from daf.models.world_model import obs_tensor
 from daf.planning.config import EXPLORE_SELECTIONS
 from daf.planning.explore import AffordanceExplorer
@@ -31,8 +31,6 @@ from daf.training.buffer import row_states
 from daf.training.checkpoint import load_checkpoint
 from daf.training.evaluate import load_model
 
-SIDE, HOLDS_MUG = 13, 15
-"""Columns of the Kitchen state vector: wrist mode (1: side) and "the mug is held"."""
 WINDOW = 0.4
 """0.02 of the platform's +-0.05 box, in the [-1, 1] units of the parameters."""
 
@@ -57,7 +55,7 @@ def main() -> None:
     frames = b["frames"] if "frames" in b else b["obs"]
     index = b["frame_index"] if "frames" in b else np.arange(len(states))
     keep = ((states[:, count_column("coffee_machine", "bean")] >= MIN_BEANS)
-            & (states[:, HOLDS_MUG] > 0.5) & (states[:, SIDE] > 0.5))
+            & (states[:, HOLDS_MUG] > 0.5) & (states[:, SIDE_MODE] > 0.5))
     if args.before is not None:
         keep &= b["episode"] < args.before
     rows = np.flatnonzero(keep)[: args.rows]

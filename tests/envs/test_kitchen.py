@@ -12,7 +12,16 @@ from gymnasium.utils.env_checker import check_env
 
 import daf
 from daf.envs import kitchen_scene as S
-from daf.envs.kitchen import CAMERAS, KitchenEnv
+from daf.envs.kitchen import (
+    CAMERAS,
+    HOLDS_MUG,
+    MUG_POSITION,
+    MUG_QUATERNION,
+    SIDE_MODE,
+    KitchenEnv,
+    count_column,
+    mug_under_tap,
+)
 from daf.sim.camera import render
 from daf.skills.library import InvalidActionError
 
@@ -119,6 +128,8 @@ def test_mug_beside_the_tap_gets_no_tea(env: KitchenEnv) -> None:
     env.reset(seed=0)
     run(env, [*FETCH, ("place(tea_tap)", [0.045, 0.0])])
     assert env.bead_counts()["mug"]["tea"] == 0
+    s = env.state_vector()
+    assert not mug_under_tap(s[MUG_POSITION], s[MUG_QUATERNION], "tea")
     assert env.bead_counts()["tea_dispenser"]["tea"] == S.BEADS_PER_SOURCE
 
 
@@ -126,11 +137,20 @@ def test_beans_poured_into_the_machine_yield_coffee(env: KitchenEnv) -> None:
     env.reset(seed=0, options={"task": "get-coffee"})
     run(env, [*FETCH, ("place(bean_tap)", [0.0, 0.0])])
     assert env.bead_counts()["mug"]["bean"] >= 5
-    run(env, [("grasp(mug)", FRONT), ("pour(coffee_machine)", POUR)])
+    s = env.state_vector()
+    assert mug_under_tap(s[MUG_POSITION], s[MUG_QUATERNION], "bean")
+    assert not mug_under_tap(s[MUG_POSITION], s[MUG_QUATERNION], "coffee")
+    run(env, [("grasp(mug)", FRONT)])
+    s = env.state_vector()
+    assert s[HOLDS_MUG] == 1.0 and s[SIDE_MODE] == 1.0
+    run(env, [("pour(coffee_machine)", POUR)])
     assert env.bead_counts()["coffee_machine"]["bean"] >= 5
+    assert env.state_vector()[count_column("coffee_machine", "bean")] >= 5
     assert not env.goal_reached("get-coffee")
     _, reward, term, _, _ = env.step(act(env, "place(machine_platform)", [0.0, 0.0]))
     assert env.bead_counts()["mug"]["coffee"] >= 3 and reward == 1.0 and term
+    s = env.state_vector()
+    assert mug_under_tap(s[MUG_POSITION], s[MUG_QUATERNION], "coffee")
 
 
 def bead_pixels(env: KitchenEnv, camera: str) -> int:

@@ -27,6 +27,7 @@ coffee). Image observation: RGB from a fixed camera, one of :data:`CAMERAS` (the
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
@@ -81,9 +82,26 @@ def count_column(obj: str, kind: str) -> int:
     beads (``kitchen_scene.BEAD_KINDS``) that ``obj`` (one of :data:`COUNTED`) contains."""
     return POSE_FEATURES + len(S.BEAD_KINDS) * COUNTED.index(obj) + S.BEAD_KINDS.index(kind)
 
+MUG_POSITION, MUG_QUATERNION = slice(0, 3), slice(3, 7)
+"""Columns of the features holding the mug's position and quaternion (xyzw, w >= 0)."""
+SIDE_MODE, HOLDS_MUG = 13, 15
+"""Columns of the features: the wrist mode (1: side) and "the mug is held" (1)."""
+
 TAPS = {"tea": (S.TEA_CENTER, 0.02), "bean": (S.BEAN_CENTER, 0.04),
         "coffee": (S.MACHINE_CENTER, 0.02)}
 """Each source's tap: pad centre (x, y) and pad top."""
+
+
+def mug_under_tap(pos: Sequence[float], orn: Sequence[float], kind: str) -> bool:
+    """Whether a mug standing free at ``pos``, ``orn`` is where ``kind``'s tap releases into
+    it: upright on the tap's pad, the nozzle at least 0.01 inside its inner walls."""
+    (tx, ty), top = TAPS[kind]
+    pos3 = (float(pos[0]), float(pos[1]), float(pos[2]))
+    quat = (float(orn[0]), float(orn[1]), float(orn[2]), float(orn[3]))
+    if not K.upright(quat) or abs(pos3[2] - S.MUG_HEIGHT / 2 - top) > 0.01:
+        return False
+    local = compose(invert((pos3, quat)), ((tx, ty, pos3[2]), (0.0, 0.0, 0.0, 1.0)))[0]
+    return max(abs(local[0]), abs(local[1])) < S.MUG_INNER - 0.01
 MIN_BEANS = 5
 
 
@@ -314,14 +332,7 @@ class KitchenEnv(PhysicalSkillEnv):
 
     # --------------------------------------------------------------- beads
     def _under_tap(self, kind: str) -> bool:
-        (tx, ty), top = TAPS[kind]
-        pos, orn = self._pose("mug")
-        if self.held == "mug" or not K.upright(orn):
-            return False
-        if abs(pos[2] - S.MUG_HEIGHT / 2 - top) > 0.01:
-            return False
-        local = compose(invert((pos, orn)), ((tx, ty, pos[2]), (0.0, 0.0, 0.0, 1.0)))[0]
-        return max(abs(local[0]), abs(local[1])) < S.MUG_INNER - 0.01
+        return self.held != "mug" and mug_under_tap(*self._pose("mug"), kind)
 
     def _dispense(self) -> None:
         for kind in ("tea", "bean", "coffee"):
