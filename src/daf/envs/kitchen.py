@@ -92,7 +92,9 @@ TAPS = {"tea": (S.TEA_CENTER, 0.02), "bean": (S.BEAN_CENTER, 0.04),
 """Each source's tap: pad centre (x, y) and pad top."""
 
 
-def mug_under_tap(pos: Sequence[float], orn: Sequence[float], kind: str) -> bool:
+def mug_under_tap(
+    pos: Sequence[float] | np.ndarray, orn: Sequence[float] | np.ndarray, kind: str
+) -> bool:
     """Whether a mug standing free at ``pos``, ``orn`` is where ``kind``'s tap releases into
     it: upright on the tap's pad, the nozzle at least 0.01 inside its inner walls."""
     (tx, ty), top = TAPS[kind]
@@ -102,6 +104,8 @@ def mug_under_tap(pos: Sequence[float], orn: Sequence[float], kind: str) -> bool
         return False
     local = compose(invert((pos3, quat)), ((tx, ty, pos3[2]), (0.0, 0.0, 0.0, 1.0)))[0]
     return max(abs(local[0]), abs(local[1])) < S.MUG_INNER - 0.01
+
+
 MIN_BEANS = 5
 
 
