@@ -9,23 +9,8 @@ from __future__ import annotations
 
 import pybullet as p
 
-from daf.sim.bodies import BodySpec
+from daf.sim.bodies import BodySpec, box_shapes
 from daf.sim.transforms import Vec3
-
-
-def _shapes(client: int, spec: BodySpec) -> tuple[int, int]:
-    halves = [list(part.half) for part in spec.parts]
-    offsets = [list(part.offset) for part in spec.parts]
-    n = len(spec.parts)
-    col = p.createCollisionShapeArray(
-        [p.GEOM_BOX] * n, halfExtents=halves, collisionFramePositions=offsets,
-        physicsClientId=client,
-    )
-    vis = p.createVisualShapeArray(
-        [p.GEOM_BOX] * n, halfExtents=halves, visualFramePositions=offsets,
-        rgbaColors=[list(spec.rgba)] * n, physicsClientId=client,
-    )
-    return int(col), int(vis)
 
 
 def build_prismatic_body(
@@ -38,8 +23,8 @@ def build_prismatic_body(
     joint is limited to ``travel`` and resists motion with ``friction_force`` newtons.
     Returns the body id; the link is link index 0.
     """
-    bcol, bvis = _shapes(client, base)
-    lcol, lvis = _shapes(client, link)
+    bcol, bvis = box_shapes(client, base)
+    lcol, lvis = box_shapes(client, link)
     body = p.createMultiBody(
         baseMass=0.0, baseCollisionShapeIndex=bcol, baseVisualShapeIndex=bvis,
         basePosition=base_pos, baseOrientation=(0, 0, 0, 1),

@@ -30,10 +30,9 @@ class BodySpec:
     collide: bool = True
 
 
-def build_body(
-    client: int, spec: BodySpec, pos: Vec3, orn: Quat = (0.0, 0.0, 0.0, 1.0)
-) -> int:
-    """Create ``spec`` in ``client`` at the given pose and return its body id."""
+def box_shapes(client: int, spec: BodySpec) -> tuple[int, int]:
+    """The collision and visual shape ids of ``spec``'s boxes (collision -1 when it does
+    not collide), for ``createMultiBody``'s base or links."""
     halves = [list(part.half) for part in spec.parts]
     offsets = [list(part.offset) for part in spec.parts]
     n = len(spec.parts)
@@ -47,6 +46,14 @@ def build_body(
         [p.GEOM_BOX] * n, halfExtents=halves, visualFramePositions=offsets,
         rgbaColors=[list(spec.rgba)] * n, physicsClientId=client,
     )
+    return int(col), int(vis)
+
+
+def build_body(
+    client: int, spec: BodySpec, pos: Vec3, orn: Quat = (0.0, 0.0, 0.0, 1.0)
+) -> int:
+    """Create ``spec`` in ``client`` at the given pose and return its body id."""
+    col, vis = box_shapes(client, spec)
     body = p.createMultiBody(spec.mass, col, vis, pos, orn, physicsClientId=client)
     if spec.collide:
         p.changeDynamics(body, -1, lateralFriction=spec.friction, physicsClientId=client)
