@@ -12,8 +12,9 @@ iterations whose episode count falls in each block of ``--block`` episodes.
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
+
+from daf.training.logger import read_csv
 
 
 def blocks(rows: list[dict[str, str]], column: str, block: int) -> dict[int, float]:
@@ -41,8 +42,7 @@ def main() -> None:
         path = run / "train.csv"
         if not path.is_file():
             raise SystemExit(f"{run} is not a run folder: no train.csv")
-        with path.open() as f:
-            rows = list(csv.DictReader(f))
+        rows = read_csv(path)
         if rows and column not in rows[0]:
             tasks = [c.split("/", 1)[1] for c in rows[0] if c.startswith("train_success/")]
             raise SystemExit(f"{path} logs no {column}; tasks logged: {', '.join(tasks)}")

@@ -82,6 +82,7 @@ def count_column(obj: str, kind: str) -> int:
     beads (``kitchen_scene.BEAD_KINDS``) that ``obj`` (one of :data:`COUNTED`) contains."""
     return POSE_FEATURES + len(S.BEAD_KINDS) * COUNTED.index(obj) + S.BEAD_KINDS.index(kind)
 
+
 MUG_POSITION, MUG_QUATERNION = slice(0, 3), slice(3, 7)
 """Columns of the features holding the mug's position and quaternion (xyzw, w >= 0)."""
 SIDE_MODE, HOLDS_MUG = 13, 15
@@ -228,6 +229,7 @@ class KitchenEnv(PhysicalSkillEnv):
         pos, orn = self._pose("mug")
         quat = np.asarray(orn) * (1.0 if orn[3] >= 0 else -1.0)
         q = self.gripper_pose()
+        # columns named by MUG_POSITION, MUG_QUATERNION, SIDE_MODE, HOLDS_MUG (test_kitchen)
         out = [*pos, *quat.tolist(), self.drawer_opening(), q[0], q[1], q[2],
                math.sin(q[3]), math.cos(q[3]), float(self.mode == "side"),
                float(self.held is None), float(self.held == "mug")]
