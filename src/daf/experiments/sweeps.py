@@ -88,13 +88,15 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-scripted": "stack-rnn-decoder-goals-scripted",
                         "daf-ensemble": "stack-rnn-decoder-goals-ensemble",
                         "daf-archive": "stack-rnn-decoder-goals-archive",
+                        "daf-archive-relative": "stack-rnn-decoder-goals-archive-relative",
                         "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
                     "every step (beyond the paper; daf-unsure adds unsure exploration, "
                     "daf-relative object-relative state features, daf-scripted privileged "
                     "scripted red starts in half of the training stack episodes, "
-                    "daf-ensemble an ensemble of 3 models, daf-archive archive starts; "
+                    "daf-ensemble an ensemble of 3 models, daf-archive archive starts, "
+                    "daf-archive-relative archive starts on the object-relative features; "
                     "gc-planet is the stack "
                     "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(

@@ -292,6 +292,8 @@ PRESETS: dict[str, RunConfig] = {
     "stack-rnn-decoder-goals-scripted": _scripted(_step_goals(_decoder(_STACK))),
     "stack-rnn-decoder-goals-ensemble": _ensemble(_step_goals(_decoder(_STACK))),
     "stack-rnn-decoder-goals-archive": _archive(_step_goals(_decoder(_STACK))),
+    "stack-rnn-decoder-goals-archive-relative":
+        _relative(_archive(_step_goals(_decoder(_STACK)))),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
