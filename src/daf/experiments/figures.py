@@ -28,6 +28,7 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "daf-relative": "DAF + relative features",
                 "daf-scripted": "DAF + scripted red starts (privileged)",
                 "daf-ensemble": "DAF ensemble of 3", "daf-archive": "DAF + archive starts",
+                "daf-archive-relative": "DAF + archive starts + relative features",
                 "daf-archive-goals": "DAF + archive starts + step goal labels",
                 "scratch-archive": "DAF from scratch + archive starts",
                 "scratch-archive-goals": "DAF from scratch + archive starts + step goal labels",
