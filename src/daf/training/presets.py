@@ -270,6 +270,10 @@ _KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_JOINT_FEAT
 _KITCHEN_PIXELS_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_PIXELS))
 _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_PIXELS_HIGH))
 
+# The stack-goals experiment's base: the stack preset with the decoder and the goal labels of
+# every step; its variants add one choice each.
+_STACK_GOALS = _step_goals(_decoder(_STACK))
+
 PRESETS: dict[str, RunConfig] = {
     "synthetic-fast": SYNTHETIC_FAST,
     "tool-use-rnn": _TOOL_USE,
@@ -285,15 +289,14 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-ensemble": _ensemble(_TOOL_USE),
     "stack-rnn-decoder": _decoder(_STACK),
     "stack-mlp-decoder": _decoder(_mlp(_STACK)),
-    "stack-rnn-decoder-goals": _step_goals(_decoder(_STACK)),
+    "stack-rnn-decoder-goals": _STACK_GOALS,
     "stack-mlp-decoder-goals": _step_goals(_decoder(_mlp(_STACK))),
-    "stack-rnn-decoder-goals-unsure": _unsure(_step_goals(_decoder(_STACK))),
-    "stack-rnn-decoder-goals-relative": _relative(_step_goals(_decoder(_STACK))),
-    "stack-rnn-decoder-goals-scripted": _scripted(_step_goals(_decoder(_STACK))),
-    "stack-rnn-decoder-goals-ensemble": _ensemble(_step_goals(_decoder(_STACK))),
-    "stack-rnn-decoder-goals-archive": _archive(_step_goals(_decoder(_STACK))),
-    "stack-rnn-decoder-goals-archive-relative":
-        _relative(_archive(_step_goals(_decoder(_STACK)))),
+    "stack-rnn-decoder-goals-unsure": _unsure(_STACK_GOALS),
+    "stack-rnn-decoder-goals-relative": _relative(_STACK_GOALS),
+    "stack-rnn-decoder-goals-scripted": _scripted(_STACK_GOALS),
+    "stack-rnn-decoder-goals-ensemble": _ensemble(_STACK_GOALS),
+    "stack-rnn-decoder-goals-archive": _archive(_STACK_GOALS),
+    "stack-rnn-decoder-goals-archive-relative": _relative(_archive(_STACK_GOALS)),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
