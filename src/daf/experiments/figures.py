@@ -29,6 +29,7 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "daf-scripted": "DAF + scripted red starts (privileged)",
                 "daf-ensemble": "DAF ensemble of 3", "daf-archive": "DAF + archive starts",
                 "daf-archive-relative": "DAF + archive starts + relative features",
+                "daf-archive-obs-norm": "DAF + archive starts + standardised observations",
                 "daf-archive-goals": "DAF + archive starts + step goal labels",
                 "scratch-archive": "DAF from scratch + archive starts",
                 "scratch-archive-goals": "DAF from scratch + archive starts + step goal labels",

@@ -71,6 +71,8 @@ EXPERIMENTS: dict[str, Experiment] = {
             "object-relative features of the state"),
            ("tool-use-ensemble", "tool-use-rnn-ensemble",
             "an ensemble of 3 models planned with together"),
+           ("tool-use-obs-norm", "tool-use-rnn-obs-norm",
+            "state observations standardised by the seed episodes' statistics"),
        )},
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
@@ -89,6 +91,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-ensemble": "stack-rnn-decoder-goals-ensemble",
                         "daf-archive": "stack-rnn-decoder-goals-archive",
                         "daf-archive-relative": "stack-rnn-decoder-goals-archive-relative",
+                        "daf-archive-obs-norm": "stack-rnn-decoder-goals-archive-obs-norm",
                         "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
@@ -96,7 +99,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "daf-relative object-relative state features, daf-scripted privileged "
                     "scripted red starts in half of the training stack episodes, "
                     "daf-ensemble an ensemble of 3 models, daf-archive archive starts, "
-                    "daf-archive-relative archive starts on the object-relative features; "
+                    "daf-archive-relative archive starts on the object-relative features, "
+                    "daf-archive-obs-norm archive starts on standardised observations; "
                     "gc-planet is the stack "
                     "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(

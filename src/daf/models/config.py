@@ -12,6 +12,10 @@ DYNAMICS = ("recurrent", "mlp")
 ENSEMBLE_COMBINES = ("mean", "min")
 DECODER_TARGETS = ("obs", "state")
 CONV_STRIDES = (1, 2)
+OBS_NORM_MIN_STD = 0.05
+"""Floor of the per-entry scale of ``ModelConfig.obs_norm``: entries that hardly vary in the
+seed episodes (a cube still in its pipe, an orientation at rest) are not blown up when they
+later move."""
 
 
 def conv_out(size: int, kernel: int, stride: int) -> int:
@@ -79,6 +83,15 @@ class ModelConfig:
     ensemble_combine: Literal["mean", "min"] = "mean"
     """How the members' affordances are combined per step: "mean", their geometric mean;
     "min", the least of them."""
+    obs_norm: bool = False
+    """Standardise state-vector observations before f_enc (beyond the paper; False = raw
+    observations, as the paper's): o' = (o - mu) / max(sigma, OBS_NORM_MIN_STD), mu and
+    sigma per entry from the replay buffer at the first model update (the seed episodes),
+    then fixed and saved with the model. Positions in metres vary by a few centimetres where
+    a skill's feasibility turns (the grasp of the hook's short end, the end of a poke), which
+    raw inputs give the first layer as differences of 0.01-0.02. With an observation
+    decoder the reconstruction error is taken in the standardised units too, so that every
+    entry weighs alike (on raw entries a 1 cm error adds 1e-4)."""
 
     # ------------------------------------------------ image encoder ("resnet")
     conv_channels: tuple[int, ...] = (16, 32, 32)
@@ -111,7 +124,7 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.dynamics={self.dynamics!r} is unknown; allowed: {', '.join(DYNAMICS)}"
             )
-        for name in ("reward_head", "obs_decoder", "task_proposal"):
+        for name in ("reward_head", "obs_decoder", "task_proposal", "obs_norm"):
             if not isinstance(getattr(self, name), bool):
                 raise ModelConfigError(
                     f"model.{name} must be true or false, got {getattr(self, name)!r}")
@@ -174,6 +187,10 @@ class ModelConfig:
                 f"model.decoder_target='obs' decodes state vectors only, got observations "
                 f"of shape {shape}; use model.decoder_target='state' or "
                 f"model.obs_decoder=False")
+        if self.obs_norm and len(shape) != 1:
+            raise ModelConfigError(
+                f"model.obs_norm standardises state vectors only, got observations of shape "
+                f"{shape}; use model.obs_norm=False for images")
         if self.encoder == "resnet":
             if len(shape) != 3 or shape[-1] != 3:
                 raise ModelConfigError(

@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from daf.models.config import ModelConfig
+from daf.models.config import OBS_NORM_MIN_STD, ModelConfig
 from daf.models.dynamics import build_dynamics
 from daf.models.encoder import build_encoder
 from daf.models.errors import ModelConfigError
@@ -73,6 +73,11 @@ class ObservationModel(LatentModel, Protocol):
     def decode_obs(self, z: torch.Tensor) -> torch.Tensor:
         """o_hat = g(z): ``(B, D) -> (B, *obs_shape)``, or ``(B, state_dim)`` for a decoder
         of the state."""
+        ...
+
+    def reconstruction_scale(self) -> torch.Tensor | None:
+        """Per-entry units ``(d,)`` the reconstruction error is measured in (the error is
+        divided by them), or None for the raw entries."""
         ...
 
 
@@ -130,6 +135,11 @@ class DAFModel(nn.Module):
         self.decode_shape = self._decode_shape(cfg, state_dim)
         self.decoder = (mlp(cfg.latent_dim, cfg.hidden_dim, int(np.prod(self.decode_shape)),
                             cfg.num_layers) if cfg.obs_decoder else None)
+        if cfg.obs_norm:  # registered only then: state dicts of older models still load
+            size = int(np.prod(self.obs_shape))
+            self.register_buffer("obs_shift", torch.zeros(size))
+            self.register_buffer("obs_scale", torch.ones(size))
+            self.register_buffer("obs_norm_set", torch.zeros((), dtype=torch.bool))
         # not a registered buffer: state dicts of models saved before it existed still load
         self.goal_skills = torch.tensor([library.goal_skill(t) for t in library.tasks])  # (G,)
 
@@ -156,9 +166,43 @@ class DAFModel(nn.Module):
         fourier = torch.cat([torch.sin(angles) * m, torch.cos(angles) * m], dim=-1)
         return torch.cat([one_hot, params * mask, fourier.flatten(-2)], dim=-1)
 
+    # ------------------------------------------------------- observation norm
+    def _norm(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """mu ``(d,)``, sigma ``(d,)`` and whether they were set, of ``cfg.obs_norm``."""
+        shift, scale, done = (self._buffers[k] for k in ("obs_shift", "obs_scale",
+                                                         "obs_norm_set"))
+        assert shift is not None and scale is not None and done is not None
+        return shift, scale, done
+
+    @property
+    def obs_norm_fitted(self) -> bool:
+        """Whether ``fit_obs_norm`` has run (always True without ``cfg.obs_norm``)."""
+        return not self.cfg.obs_norm or bool(self._norm()[2])
+
+    def fit_obs_norm(self, obs: torch.Tensor) -> None:
+        """Set mu and sigma of ``cfg.obs_norm`` from observations ``(N, d)`` (N >= 2),
+        sigma floored at ``OBS_NORM_MIN_STD``; called once, before the first update."""
+        if not self.cfg.obs_norm:
+            raise RuntimeError("this model does not standardise observations "
+                               "(ModelConfig.obs_norm=False)")
+        flat = obs.reshape(obs.shape[0], -1).to(torch.float64)
+        if flat.shape[0] < 2:
+            raise ValueError(f"fit_obs_norm needs at least 2 observations, got {flat.shape[0]}")
+        shift, scale, done = self._norm()
+        shift.copy_(flat.mean(dim=0))
+        scale.copy_(flat.std(dim=0).clamp(min=OBS_NORM_MIN_STD))
+        done.fill_(True)
+
+    def normalize_obs(self, obs: torch.Tensor) -> torch.Tensor:
+        """What f_enc reads: ``(o - mu) / sigma`` with ``cfg.obs_norm``, else o itself."""
+        if not self.cfg.obs_norm:
+            return obs
+        shift, scale, _ = self._norm()
+        return (obs - shift) / scale
+
     # ------------------------------------------------------------ LatentModel
     def encode(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.encoder(obs)  # type: ignore[no-any-return]  # (B, D)
+        return self.encoder(self.normalize_obs(obs))  # type: ignore[no-any-return]  # (B, D)
 
     def initial(self, z: torch.Tensor) -> torch.Tensor:
         return self.dynamics.initial(z)
@@ -187,7 +231,17 @@ class DAFModel(nn.Module):
             raise RuntimeError("this model has no observation decoder "
                                "(ModelConfig.obs_decoder=False)")
         out: torch.Tensor = self.decoder(z)
+        if self.cfg.obs_norm and self.decoder_target == "obs":  # g predicts standardised o
+            shift, scale, _ = self._norm()
+            out = out * scale + shift
         return out.reshape(z.shape[0], *self.decode_shape)
+
+    def reconstruction_scale(self) -> torch.Tensor | None:
+        """sigma of ``cfg.obs_norm`` for a decoder of the observation (the error is taken in
+        the standardised units f_enc reads), else None (raw entries)."""
+        if self.cfg.obs_norm and self.decoder_target == "obs":
+            return self._norm()[1]
+        return None
 
     # ------------------------------------------------------------ RewardModel
     def reward_logits(self, z: torch.Tensor, task: torch.Tensor) -> torch.Tensor:

@@ -305,6 +305,9 @@ class Trainer:
         sums: dict[str, float] = {}
         members = (self.model.member_models() if isinstance(self.model, DAFEnsemble)
                    else [self.model])
+        for member in members:  # model.obs_norm: mu, sigma from the data before update 1
+            if not member.obs_norm_fitted:
+                member.fit_obs_norm(torch.from_numpy(self.buffer.obs))
         self.model.train()
         for _ in range(o.updates_per_iter):
             total = torch.zeros(())

@@ -28,7 +28,8 @@ over valid steps. Unlike the consistency term, whose target f_enc(o) is itself o
 affordance labels, the target here is the state: after a grasp of the hook the one-hot of
 what is held, and the tool's height, differ between a grasp that holds and one that misses,
 so f_trans is told at once which it was. The error is taken on the raw state entries, so
-entries on large scales (bead counts of the Kitchen features) weigh more than positions.
+entries on large scales (bead counts of the Kitchen features) weigh more than positions;
+with ``ModelConfig.obs_norm`` it is taken in the standardised units f_enc reads.
 With ``ModelConfig.decoder_target="state"`` the target is the env's state vector recorded
 on every row instead of the observation: in an image run an asymmetric, privileged target
 (the planner still reads pixels only), and the frames of every step are never gathered.
@@ -159,7 +160,9 @@ def reconstruction_loss(
         raise ValueError(f"the reconstruction term needs every window {name}")
     b, h, d = z.shape
     target = window.reshape(b * h, -1).to(z.dtype)
-    sq = (model.decode_obs(z.reshape(b * h, d)).reshape(b * h, -1) - target) ** 2
+    err = model.decode_obs(z.reshape(b * h, d)).reshape(b * h, -1) - target
+    scale = model.reconstruction_scale()
+    sq = (err if scale is None else err / scale.to(err.dtype)) ** 2
     per_step = sq.sum(dim=-1).reshape(b, h)
     return (per_step * batch.mask).sum() / batch.mask.sum().clamp(min=1.0)
 

@@ -212,6 +212,13 @@ def _archive(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, archive_prob=0.5))
 
 
+def _obs_norm(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: state observations standardised per entry by the seed episodes'
+    mean and spread before f_enc (``ModelConfig.obs_norm``), aimed at the centimetre-wide
+    windows where a grasp of the hook or a poke turns from infeasible to feasible."""
+    return replace(cfg, model=replace(cfg.model, obs_norm=True))
+
+
 def _task_proposal(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: f_pi conditioned on the task, f_pi(pi | z, g), so in a task mixture
     each task's skill proposals are learned from its own episodes (``ModelConfig
@@ -287,6 +294,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-decoder": _decoder(_TOOL_USE),
     "tool-use-rnn-relative": _relative(_TOOL_USE),
     "tool-use-rnn-ensemble": _ensemble(_TOOL_USE),
+    "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
     "stack-rnn-decoder": _decoder(_STACK),
     "stack-mlp-decoder": _decoder(_mlp(_STACK)),
     "stack-rnn-decoder-goals": _STACK_GOALS,
@@ -297,6 +305,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-rnn-decoder-goals-ensemble": _ensemble(_STACK_GOALS),
     "stack-rnn-decoder-goals-archive": _archive(_STACK_GOALS),
     "stack-rnn-decoder-goals-archive-relative": _relative(_archive(_STACK_GOALS)),
+    "stack-rnn-decoder-goals-archive-obs-norm": _obs_norm(_archive(_STACK_GOALS)),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
