@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import torch
 
 from daf.cli import main
 
@@ -119,6 +120,17 @@ def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--first-step-gain", "2"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "planner.first_step_gain must be in [0, 1]" in err[0]
+    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--threads", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--threads must be at least 1, got 0" in err[0]
+    threads = torch.get_num_threads()
+    try:
+        assert main(["eval", "--checkpoint", str(snapshots[-1]), "--episodes", "1",
+                     "--threads", "1"]) == 0
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.set_num_threads(threads)
+    capsys.readouterr()
     assert main(["train", "--resume", str(run)]) == 0  # already at its episode budget
     assert json.loads(capsys.readouterr().out)["episodes"] == 130
 

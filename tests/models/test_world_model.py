@@ -213,3 +213,41 @@ def test_task_conditioned_proposal_needs_and_reads_the_task() -> None:
     assert not torch.allclose(one, model.proposal_logits(z, torch.tensor([0])))
     with pytest.raises(ModelConfigError, match="task_proposal"):
         ModelConfig(task_proposal=1).validate()  # type: ignore[arg-type]
+
+
+def test_obs_norm_standardises_what_the_encoder_reads_and_is_saved() -> None:
+    cfg = ModelConfig(latent_dim=4, hidden_dim=8, obs_norm=True, obs_decoder=True)
+    model = DAFModel(LIB, OBS, cfg)
+    assert not model.obs_norm_fitted
+    obs = torch.randn(200, *OBS) * 0.3 + 2.0
+    obs[:, 0] = 0.5 + 0.001 * torch.randn(200)  # an entry that hardly varies
+    model.fit_obs_norm(obs)
+    assert model.obs_norm_fitted
+    mu, sigma = obs.mean(0), obs.std(0)
+    torch.testing.assert_close(model.normalize_obs(obs)[:, 1:], ((obs - mu) / sigma)[:, 1:])
+    torch.testing.assert_close(model.obs_scale[0], torch.tensor(0.05))  # the floor
+    torch.testing.assert_close(model.encode(obs), model.encoder((obs - mu) / model.obs_scale))
+    # the decoder predicts the standardised observation and reports it in raw units
+    z = torch.randn(3, 4)
+    torch.testing.assert_close(model.decode_obs(z),
+                               model.decoder(z) * model.obs_scale + model.obs_shift)
+    torch.testing.assert_close(model.reconstruction_scale(), model.obs_scale)
+    # mu and sigma travel with the state dict; a model without obs_norm has no such entries
+    again = DAFModel(LIB, OBS, cfg)
+    again.load_state_dict(model.state_dict())
+    assert again.obs_norm_fitted
+    torch.testing.assert_close(again.encode(obs), model.encode(obs))
+    plain = DAFModel(LIB, OBS, ModelConfig(latent_dim=4, hidden_dim=8, obs_decoder=True))
+    assert plain.obs_norm_fitted and plain.reconstruction_scale() is None
+    assert not any(k.startswith("obs_") for k in plain.state_dict())
+    with pytest.raises(RuntimeError, match="obs_norm=False"):
+        plain.fit_obs_norm(obs)
+    with pytest.raises(ValueError, match="at least 2 observations"):
+        DAFModel(LIB, OBS, cfg).fit_obs_norm(obs[:1])
+
+
+def test_obs_norm_is_for_state_vectors_and_a_bool() -> None:
+    with pytest.raises(ModelConfigError, match="model.obs_norm standardises state vectors only"):
+        DAFModel(LIB, (16, 16, 3), ModelConfig(encoder="resnet", obs_norm=True))
+    with pytest.raises(ModelConfigError, match="model.obs_norm must be true or false"):
+        DAFModel(LIB, OBS, ModelConfig(obs_norm=1))  # type: ignore[arg-type]

@@ -18,6 +18,7 @@ from daf.training import (
     resume,
     train,
 )
+from daf.training.buffer import ReplayBuffer
 from daf.training.config import ConfigError, LoopConfig, OptimConfig
 from daf.training.evaluate import trace_episodes, write_classes
 from daf.training.logger import read_csv
@@ -338,3 +339,22 @@ def test_an_image_run_with_a_state_decoder_records_states_and_resumes(tmp_path: 
     # the decoder of the observation still decodes state vectors only
     with pytest.raises(ModelConfigError, match="decoder_target='obs'"):
         train(replace(cfg, model=replace(cfg.model, decoder_target="obs")), tmp_path / "bad")
+
+
+def test_obs_norm_is_fitted_on_the_seed_episodes_once_and_resumes(tmp_path: Path) -> None:
+    base = tiny()
+    cfg = replace(base, model=replace(base.model, obs_norm=True))
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    train(cfg, full)
+    train(cfg, cut, stop_after=16)
+    resume(cut)
+    assert _rows(cut / "train.csv") == _rows(full / "train.csv")
+    ckpt = load_checkpoint(full / "checkpoints" / "latest.pt")
+    buf = ReplayBuffer(ckpt.obs_shape, ckpt.library.max_params, cfg.loop.buffer_capacity)
+    buf.load_arrays(ckpt.buffer)
+    obs = torch.from_numpy(buf.obs)
+    seeds = obs[torch.from_numpy(buf.episode < base.loop.seed_episodes)]
+    # mu and sigma are the seed episodes' (fitted before update 1), not the final buffer's
+    torch.testing.assert_close(ckpt.model["obs_shift"], seeds.to(torch.float64).mean(0).float())
+    assert not torch.allclose(ckpt.model["obs_shift"], obs.mean(0))
+    assert bool(ckpt.model["obs_norm_set"])

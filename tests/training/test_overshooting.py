@@ -270,3 +270,23 @@ def test_task_conditioned_proposal_learns_what_each_task_executes() -> None:
     for row in probs[False]:
         assert row[first] < 0.6 and row[second] < 0.6
         assert row[first] + row[second] > 0.95
+
+
+def test_with_obs_norm_the_reconstruction_error_is_in_standardised_units() -> None:
+    _, batch, buf = _setup(window_obs=True)
+    env = daf.make("synthetic", num_locks=3)
+    torch.manual_seed(0)
+    model = DAFModel(env.library, obs_shape(env), ModelConfig(
+        latent_dim=16, hidden_dim=32, rnn_dim=32, obs_decoder=True, obs_norm=True))
+    model.fit_obs_norm(torch.from_numpy(buf.obs))
+    assert batch.window_obs is not None
+    got = overshooting_loss(model, batch, reconstruction_weight=1.0).reconstruction
+    with torch.no_grad():
+        z = rollout_latents(model, batch)
+        b, h, d = z.shape
+        standardised = model.normalize_obs(batch.window_obs.reshape(b * h, -1))
+        assert model.decoder is not None
+        sq = ((model.decoder(z.reshape(b * h, d)) - standardised) ** 2).sum(-1).reshape(b, h)
+        want = (sq * batch.mask).sum() / batch.mask.sum()
+    assert got is not None
+    torch.testing.assert_close(got.detach(), want)
