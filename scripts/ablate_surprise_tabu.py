@@ -7,24 +7,30 @@ the rest of the episode, and later plans whose first step is the same skill with
 parameter within ``--radius`` of a tabu one (or goal candidates near a tabu goal attempt)
 are not chosen. Greedy MPC on held-out episodes of one task, seeds 1000000.., the model's
 own planner config; ``--ratio 0`` turns the tabu off (the plain planner, the same
-random stream).
+random stream). ``--rejected-only`` puts only the steps the env rejected on the list;
+``--scope state`` empties it after every feasible step, so a rejection is remembered only
+while the world it was rejected in is unchanged (an infeasible attempt changes nothing);
+``--radius 2`` covers the whole parameter box, i.e. the discrete skill.
 
     python scripts/ablate_surprise_tabu.py runs/tool-use/daf-seed1/checkpoints/model_001000.pt
+    python scripts/ablate_surprise_tabu.py MODEL --task stack --episodes 20 \
+        --rejected-only --scope state --radius 2
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from daf.envs.tool_use import ToolUseEnv
 from daf.models.world_model import obs_array, obs_tensor
 from daf.planning.shooting import Plan, ShootingPlanner
 from daf.training.checkpoint import load_policy
+from daf.training.envs import make_env
 from daf.training.evaluate import load_model
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -66,11 +72,15 @@ def main() -> None:
     ap.add_argument("--task", default="blue")
     ap.add_argument("--ratio", type=float, default=0.8)
     ap.add_argument("--radius", type=float, default=0.3)
+    ap.add_argument("--rejected-only", action="store_true",
+                    help="only steps the env rejected go on the tabu list")
+    ap.add_argument("--scope", choices=("episode", "state"), default="episode",
+                    help="episode: tabu to the episode's end; state: until a feasible step")
     args = ap.parse_args()
     torch.set_num_threads(1)
     policy = load_policy(args.model)
     model = load_model(policy)
-    env = ToolUseEnv(task=args.task, render_mode=None)
+    env = make_env(replace(policy.config.env, task=args.task))  # the run's features
     planner = TabuPlanner(model, env.library, policy.config.planner)
     planner.radius = args.radius
     gen = torch.Generator().manual_seed(1_000_000)
@@ -86,16 +96,19 @@ def main() -> None:
             obs, _, terminated, truncated, info = env.step({"skill": plan.skill,
                                                             "params": plan.params})
             done = terminated or truncated
+            if args.scope == "state" and info["feasible"]:
+                planner.tabu = []
             if args.ratio > 0 and not done and len(plan.skills) > 1:
                 surprised = not info["feasible"]
-                if not surprised:
+                if not surprised and not args.rejected_only:
                     imagined, observed = rest_of_plan(model, x, plan, obs_array(obs))
                     surprised = observed < args.ratio * imagined
                 if surprised:
                     planner.tabu.append((plan.skill, plan.params.copy()))
                     entries += 1
         wins += bool(info["success"])
-    print(f"{args.model} {args.task} ratio={args.ratio} radius={args.radius}: "
+    print(f"{args.model} {args.task} ratio={args.ratio} radius={args.radius} "
+          f"rejected_only={args.rejected_only} scope={args.scope}: "
           f"success {wins}/{args.episodes}, tabu entries {entries}")
     env.close()
 

@@ -92,6 +92,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-archive": "stack-rnn-decoder-goals-archive",
                         "daf-archive-relative": "stack-rnn-decoder-goals-archive-relative",
                         "daf-archive-obs-norm": "stack-rnn-decoder-goals-archive-obs-norm",
+                        "daf-archive-hopeless-explore":
+                            "stack-rnn-decoder-goals-archive-hopeless-explore",
                         "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
@@ -100,7 +102,9 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "scripted red starts in half of the training stack episodes, "
                     "daf-ensemble an ensemble of 3 models, daf-archive archive starts, "
                     "daf-archive-relative archive starts on the object-relative features, "
-                    "daf-archive-obs-norm archive starts on standardised observations; "
+                    "daf-archive-obs-norm archive starts on standardised observations, "
+                    "daf-archive-hopeless-explore archive starts with the hopeless steps "
+                    "explored; "
                     "gc-planet is the stack "
                     "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(

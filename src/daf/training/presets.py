@@ -306,6 +306,8 @@ PRESETS: dict[str, RunConfig] = {
     "stack-rnn-decoder-goals-archive": _archive(_STACK_GOALS),
     "stack-rnn-decoder-goals-archive-relative": _relative(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-obs-norm": _obs_norm(_archive(_STACK_GOALS)),
+    "stack-rnn-decoder-goals-archive-hopeless-explore":
+        _hopeless_explore(_archive(_STACK_GOALS)),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
