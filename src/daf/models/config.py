@@ -13,9 +13,9 @@ ENSEMBLE_COMBINES = ("mean", "min")
 DECODER_TARGETS = ("obs", "state")
 CONV_STRIDES = (1, 2)
 OBS_NORM_MIN_STD = 0.05
-"""Floor of the per-entry scale of ``ModelConfig.obs_norm``: entries that hardly vary in the
-seed episodes (a cube still in its pipe, an orientation at rest) are not blown up when they
-later move."""
+"""Floor of the per-entry scale of ``ModelConfig.obs_norm``, so that entries constant in the
+seed episodes (a cube still in its pipe, an orientation at rest) are not divided by zero;
+they are still magnified up to 20 times when they later move."""
 
 
 def conv_out(size: int, kernel: int, stride: int) -> int:
@@ -91,7 +91,11 @@ class ModelConfig:
     a skill's feasibility turns (the grasp of the hook's short end, the end of a poke), which
     raw inputs give the first layer as differences of 0.01-0.02. With an observation
     decoder the reconstruction error is taken in the standardised units too, so that every
-    entry weighs alike (on raw entries a 1 cm error adds 1e-4)."""
+    entry weighs alike (on raw entries a 1 cm error adds 1e-4). Measured on Tool-Use
+    (``daf experiment tool-use-obs-norm``, 3 seeds, stopped at 500 episodes): blue 0.30
+    against 0.65 without, because feasible-walk seed episodes hardly ever poke or hold
+    blue, so blue's entries get the floor's scale and later reach f_enc as values of 7-15;
+    the presets leave it off."""
 
     # ------------------------------------------------ image encoder ("resnet")
     conv_channels: tuple[int, ...] = (16, 32, 32)
