@@ -95,7 +95,7 @@ class ModelConfig:
     (``daf experiment tool-use-obs-norm``, 3 seeds, stopped at 500 episodes): blue 0.30
     against 0.65 without, because feasible-walk seed episodes hardly ever poke or hold
     blue, so blue's entries get the floor's scale and later reach f_enc as values of 7-15;
-    the presets leave it off."""
+    only the ``*-obs-norm`` presets turn it on."""
 
     # ------------------------------------------------ image encoder ("resnet")
     conv_channels: tuple[int, ...] = (16, 32, 32)
