@@ -40,6 +40,17 @@ def _rows(path: Path) -> list[dict[str, str]]:
     return [{k: v for k, v in r.items() if k != "wall_s"} for r in read_csv(path)]
 
 
+def _full_and_resumed(cfg: RunConfig, tmp_path: Path) -> Path:
+    """Train ``cfg`` uninterrupted and, beside it, stopped after 16 episodes and resumed;
+    assert both logged the same rows and return the uninterrupted run's folder."""
+    full, cut = tmp_path / "full", tmp_path / "cut"
+    train(cfg, full)
+    train(cfg, cut, stop_after=16)
+    resume(cut)
+    assert _rows(cut / "train.csv") == _rows(full / "train.csv")
+    return full
+
+
 def test_run_folder_holds_logs_checkpoint_and_config(tmp_path: Path) -> None:
     run = tmp_path / "run"
     summary = train(tiny(), run)
@@ -290,11 +301,7 @@ def test_an_ensemble_run_trains_every_member_and_resumes_as_if_uninterrupted(
 
     base = tiny()
     cfg = replace(base, model=replace(base.model, ensemble_size=2))
-    full, cut = tmp_path / "full", tmp_path / "cut"
-    train(cfg, full)
-    train(cfg, cut, stop_after=16)
-    resume(cut)
-    assert _rows(cut / "train.csv") == _rows(full / "train.csv")
+    full = _full_and_resumed(cfg, tmp_path)
     model = load_model(full / "checkpoints" / "latest.pt")
     assert isinstance(model, DAFEnsemble)
     torch.manual_seed(cfg.seed)  # the weights the run started from
@@ -344,11 +351,7 @@ def test_an_image_run_with_a_state_decoder_records_states_and_resumes(tmp_path: 
 def test_obs_norm_is_fitted_on_the_seed_episodes_once_and_resumes(tmp_path: Path) -> None:
     base = tiny()
     cfg = replace(base, model=replace(base.model, obs_norm=True))
-    full, cut = tmp_path / "full", tmp_path / "cut"
-    train(cfg, full)
-    train(cfg, cut, stop_after=16)
-    resume(cut)
-    assert _rows(cut / "train.csv") == _rows(full / "train.csv")
+    full = _full_and_resumed(cfg, tmp_path)
     ckpt = load_checkpoint(full / "checkpoints" / "latest.pt")
     buf = ReplayBuffer(ckpt.obs_shape, ckpt.library.max_params, cfg.loop.buffer_capacity)
     buf.load_arrays(ckpt.buffer)
