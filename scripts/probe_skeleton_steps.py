@@ -13,6 +13,7 @@ retries).
 
     python scripts/probe_skeleton_steps.py kitchen get-coffee --seeds 0 1 2 --draws 50
     python scripts/probe_skeleton_steps.py tool-use blue --seeds 0 1 2 --draws 50
+    python scripts/probe_skeleton_steps.py tool-use stack --placement centred
 """
 
 from __future__ import annotations
@@ -66,8 +67,13 @@ def main() -> None:
     ap.add_argument("task")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--draws", type=int, default=50, help="random parameter draws per step")
+    ap.add_argument("--placement", choices=("offset", "centred"),
+                    help="Tool-Use only: the env's placement option (default: the env's)")
     args = ap.parse_args()
-    env = daf.make(args.domain, task=args.task, render_mode=None)
+    if args.placement is not None and args.domain != "tool-use":
+        raise SystemExit("--placement is a Tool-Use option; drop it for kitchen")
+    kwargs = {} if args.placement is None else {"placement": args.placement}
+    env = daf.make(args.domain, task=args.task, render_mode=None, **kwargs)
     if args.task not in env.skeletons:
         raise SystemExit(f"task {args.task!r} has no skeleton; allowed: "
                          f"{', '.join(sorted(env.skeletons))}")
@@ -80,7 +86,8 @@ def main() -> None:
         solved += probe_episode(env, ORACLES[args.domain](seed=seed), seed, args.draws, rng,
                                 feasible, progress)
     n = args.draws * len(args.seeds)
-    print(f"{args.domain} {args.task}: {args.draws} random draws per step, seeds "
+    where = "" if args.placement is None else f", placement {args.placement}"
+    print(f"{args.domain} {args.task}{where}: {args.draws} random draws per step, seeds "
           f"{args.seeds} (the oracle reached the goal in {solved} of {len(args.seeds)})")
     product = 1.0
     for k, name in enumerate(skeleton[:-1]):

@@ -288,3 +288,34 @@ def test_registered_with_gymnasium() -> None:
     obs, info = env.reset(seed=0)
     assert info["task"] == "red" and obs["state"].shape == (30,)
     env.close()
+
+
+@pytest.mark.parametrize("placement", ["centred", "offset"])
+def test_placement_option_decides_where_place_puts_the_object(placement: str) -> None:
+    env = daf.make("tool-use", task="stack", placement=placement, render_mode=None)
+    env.reset(seed=0)
+    spec = env.library.skills[env.library.index("place(cube1)")]
+    assert spec.dim == (0 if placement == "centred" else 2)
+    top = 2 * S.TARGET_HALF[2]
+    tx, ty = S.TARGET_CENTER
+    place_body(env, "cube1", (tx, ty, top + S.CUBE1_HALF[2]))
+    place_body(env, "cube2", (0.3, -0.1, S.CUBE2_HALF[2]))
+    env.step(act(env, "grasp(cube2)", [0.01, -0.005, 0.04]))  # off the cube's centre
+    assert env.held == "cube2"
+    # the offset run puts blue's centre beyond red's 0.025 half-width, where it cannot rest
+    _, _, _, _, info = env.step(act(env, "place(cube1)",
+                                    None if placement == "centred" else [0.04, 0.04]))
+    assert info["feasible"] and env.held is None
+    poses = env.poses()
+    gap = np.hypot(poses["cube2"][0][0] - poses["cube1"][0][0],
+                   poses["cube2"][0][1] - poses["cube1"][0][1])
+    assert env.goal_reached("stack") == (placement == "centred")
+    if placement == "centred":
+        assert gap < 0.01
+    env.close()
+
+
+def test_unknown_placement_raises() -> None:
+    with pytest.raises(InvalidActionError, match="unknown placement 'middle'; allowed: offset, "
+                                                 "centred"):
+        daf.make("tool-use", placement="middle")

@@ -36,8 +36,8 @@ class ToolUseOracle(SkeletonSearchOracle):
         if name.startswith("grasp"):
             return np.array([r.uniform(-0.03, 0.03), r.uniform(-0.008, 0.008),
                              r.uniform(0.035, 0.05)])
-        if name.startswith("place"):
-            return r.uniform(-0.01, 0.01, 2)
+        if name.startswith("place"):  # no parameters with the centred placement
+            return r.uniform(-0.01, 0.01, env.library.skills[env.library.index(name)].dim)
         if name.startswith("hook"):
             cx = poses[name[5:-1]][0][0]
             sx = r.uniform(-0.07, -0.045)

@@ -203,10 +203,10 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         return {}
 
     # ------------------------------------------------------------------- hooks
-    @classmethod
     @abstractmethod
-    def _build_library(cls) -> SkillLibrary:
-        """The env's skill library (same for every instance of the class)."""
+    def _build_library(self) -> SkillLibrary:
+        """The env's skill library; called at the start of ``__init__``, so it may read only
+        the options a subclass sets before calling ``super().__init__``."""
 
     @abstractmethod
     def _state_dim(self) -> int: ...

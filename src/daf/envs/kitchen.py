@@ -171,8 +171,7 @@ class KitchenEnv(PhysicalSkillEnv):
         home = ((float(HOME[0]), float(HOME[1]), float(HOME[2])), (0.0, 0.0, 0.0, 1.0))
         return DrivenGripper(c, self.gripper, S.GRIPPER.mass, home, DT)
 
-    @classmethod
-    def _build_library(cls) -> SkillLibrary:
+    def _build_library(self) -> SkillLibrary:
         return K.build_library()
 
     @staticmethod

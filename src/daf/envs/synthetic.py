@@ -83,7 +83,7 @@ class LockChainEnv(SkillEnv):
 
     # The library depends on num_locks, so it is built per instance (the base calls this
     # hook from __init__, after num_locks is set).
-    def _build_library(self) -> SkillLibrary:  # type: ignore[override]
+    def _build_library(self) -> SkillLibrary:
         return _build(self.num_locks)
 
     @property

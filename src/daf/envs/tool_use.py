@@ -11,6 +11,10 @@ State observation (30 floats): for tool, cube1, cube2 the position (3) and orien
 quaternion xyzw with w >= 0 (4); the gripper's position (3) and (sin, cos) of its yaw (2);
 a one-hot of what is held (nothing, tool, cube1, cube2). With ``features="relative"``
 (beyond the paper) 43 object-relative floats follow (:mod:`daf.envs.tool_use_features`).
+
+``placement="offset"`` (the default, the paper's) gives place a 2-D offset on the surface;
+``placement="centred"`` (the reference environment's) a fixed centred placement, no
+parameters.
 """
 
 from __future__ import annotations
@@ -65,14 +69,19 @@ class ToolUseEnv(PhysicalSkillEnv):
     def __init__(self, task: str = "tool-use", obs: str = "state",
                  step_budget: int | None = None, image_size: int = 128,
                  render_mode: str | None = "rgb_array",
-                 motion: MotionConfig | None = None, features: str = "world") -> None:
+                 motion: MotionConfig | None = None, features: str = "world",
+                 placement: str = "offset") -> None:
         if features not in FEATURES:
             raise InvalidActionError(f"unknown features {features!r}; allowed: "
                                      f"{', '.join(FEATURES)}")
         if features != "world" and obs != "state":
             raise InvalidActionError(f"features={features!r} describes the state observation; "
                                      f"use obs='state' with it (got obs={obs!r})")
+        if placement not in K.PLACEMENTS:
+            raise InvalidActionError(f"unknown placement {placement!r}; allowed: "
+                                     f"{', '.join(K.PLACEMENTS)}")
         self.features = features
+        self.placement = placement
         super().__init__(task, obs, step_budget, image_size, render_mode)
         self._init_physics()
         specs = {s.name: s for s in BODIES}
@@ -100,9 +109,8 @@ class ToolUseEnv(PhysicalSkillEnv):
         self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
         return DrivenGripper(c, self.gripper, S.GRIPPER.mass, pose_to_transform(HOME), DT)
 
-    @classmethod
-    def _build_library(cls) -> SkillLibrary:
-        return K.build_library()
+    def _build_library(self) -> SkillLibrary:
+        return K.build_library(self.placement)
 
     # ------------------------------------------------------------------ state
     def _pose(self, name: str) -> Transform:

@@ -94,6 +94,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-archive-obs-norm": "stack-rnn-decoder-goals-archive-obs-norm",
                         "daf-archive-hopeless-explore":
                             "stack-rnn-decoder-goals-archive-hopeless-explore",
+                        "daf-archive-centred": "stack-rnn-decoder-goals-archive-centred",
                         "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
@@ -104,7 +105,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "daf-archive-relative archive starts on the object-relative features, "
                     "daf-archive-obs-norm archive starts on standardised observations, "
                     "daf-archive-hopeless-explore archive starts with the hopeless steps "
-                    "explored; "
+                    "explored, daf-archive-centred archive starts in the env with the "
+                    "reference's fixed centred placement; "
                     "gc-planet is the stack "
                     "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(

@@ -7,7 +7,9 @@ Parameters theta, in native units (metres), relative to the skill's object:
   in the reference; cubes [-0.03, 0.03]^2 x [0.03, 0.05] (the reference box is meant for
   the 0.5-long tool; on a 0.05 cube it would leave under 1% of grasps holding anything).
 * ``place(surface)``: put the held object down with its centre at a 2-D offset from the
-  surface's centre, offsets in [-0.05, 0.05]^2.
+  surface's centre, offsets in [-0.05, 0.05]^2 (placement ``"offset"``, the paper's). With
+  placement ``"centred"`` (the reference environment's) place has no parameters and puts the
+  object's centre over the surface's centre.
 * ``hook(obj)``: the tool faces front (yaw 0, short arm at the -x end pointing -y). Bring the
   short arm's centre to (sx, sy) from the object, bars 4 mm above the table, then drag by
   (dx, dy); the tool is released at the end. sx in [-0.1, 0], sy in [-0.1, 0.1],
@@ -73,13 +75,21 @@ SKELETONS: dict[str, tuple[str, ...]] = {
 """Ground-truth skeletons; used only by the oracle and plan-skeleton baselines."""
 
 
-def build_library() -> SkillLibrary:
+PLACEMENTS = ("offset", "centred")
+"""How place chooses where to put the object: a 2-D offset parameter, or always centred."""
+
+
+def build_library(placement: str = "offset") -> SkillLibrary:
+    """The Tool-Use skill library; ``placement`` is one of :data:`PLACEMENTS`."""
+    if placement not in PLACEMENTS:
+        raise ValueError(f"unknown placement {placement!r}; allowed: {', '.join(PLACEMENTS)}")
     skills: list[SkillSpec] = []
     for obj in ("tool", *CUBES):
         lo, hi = GRASP_BOX.get(obj, CUBE_GRASP_BOX)
         skills.append(SkillSpec("grasp", obj, lo, hi, ("x", "y", "z")))
     for surface in SURFACES:
-        skills.append(SkillSpec("place", surface, *PLACE_BOX, ("dx", "dy")))
+        skills.append(SkillSpec("place", surface, *PLACE_BOX, ("dx", "dy"))
+                      if placement == "offset" else SkillSpec("place", surface))
     for obj in CUBES:
         skills.append(SkillSpec("hook", obj, *HOOK_BOX, ("sx", "sy", "dx", "dy")))
     for obj in CUBES:
@@ -174,7 +184,8 @@ def plan_place(ctx: SkillContext, surface: str, theta: np.ndarray) -> list[Motio
     spos, _ = ctx.poses[surface]
     top = spos[2] + (S.TARGET_HALF[2] if surface == "target" else HALF_Z[surface])
     _, horn = compose(pose_to_transform(ctx.q), held_tf)
-    obj_target = ((spos[0] + float(theta[0]), spos[1] + float(theta[1]),
+    dx, dy = (float(theta[0]), float(theta[1])) if len(theta) else (0.0, 0.0)  # centred: none
+    obj_target = ((spos[0] + dx, spos[1] + dy,
                    top + HALF_Z.get(held, 0.03) + 0.003), horn)
     q = gripper_for(obj_target, held_tf)
     pre = _up(q, LIFT)

@@ -212,6 +212,15 @@ def _archive(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, archive_prob=0.5))
 
 
+def _centred(cfg: RunConfig) -> RunConfig:
+    """The Tool-Use env with the reference environment's fixed centred placement
+    (``placement="centred"``: place has no parameters) instead of the paper's 2-D offset.
+    Of the offset box [-0.05, 0.05]^2 only the middle quarter leaves blue resting on red's
+    0.05 top, so place(cube1) was feasible at every draw of the stack skeleton probe and
+    made progress at 0.26 of them (``scripts/probe_skeleton_steps.py tool-use stack``)."""
+    return replace(cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs, "placement": "centred"}))
+
+
 def _obs_norm(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: state observations standardised per entry by the seed episodes'
     mean and spread before f_enc (``ModelConfig.obs_norm``), aimed at the centimetre-wide
@@ -306,6 +315,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-rnn-decoder-goals-archive": _archive(_STACK_GOALS),
     "stack-rnn-decoder-goals-archive-relative": _relative(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-obs-norm": _obs_norm(_archive(_STACK_GOALS)),
+    "stack-rnn-decoder-goals-archive-centred": _centred(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-hopeless-explore":
         _hopeless_explore(_archive(_STACK_GOALS)),
     "stack-gcplanet": _gc_planet(_STACK),
