@@ -165,3 +165,16 @@ def test_afforded_explorer_presets_differ_from_their_base_in_that_field_alone() 
         assert cfg.loop.explore_params == "best"
         assert preset(f"{base}-afforded") == replace(
             cfg, loop=replace(cfg.loop, explore_params="afforded"))
+
+
+def test_the_centred_preset_differs_in_the_env_placement_alone() -> None:
+    from daf.training.envs import make_env
+
+    base = preset("stack-rnn-decoder-goals-archive")
+    cfg = preset("stack-rnn-decoder-goals-archive-centred")
+    assert cfg == replace(base, env=replace(base.env, kwargs={"placement": "centred"}))
+    env = make_env(cfg.env)
+    assert [s.dim for s in env.library.skills if s.skill_type == "place"] == [0, 0]
+    env.close()
+    with pytest.raises(ConfigError, match="env: unknown placement 'side'; allowed: offset"):
+        make_env(replace(base.env, kwargs={"placement": "side"}))
