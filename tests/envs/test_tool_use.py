@@ -292,7 +292,7 @@ def test_registered_with_gymnasium() -> None:
 
 @pytest.mark.parametrize("placement", ["centred", "offset"])
 def test_placement_option_decides_where_place_puts_the_object(placement: str) -> None:
-    env = daf.make("tool-use", task="stack", placement=placement, render_mode=None)
+    env = ToolUseEnv(task="stack", placement=placement, render_mode=None)
     env.reset(seed=0)
     spec = env.library.skills[env.library.index("place(cube1)")]
     assert spec.dim == (0 if placement == "centred" else 2)
