@@ -42,8 +42,8 @@ def main() -> None:
     torch.set_num_threads(1)
     policy = load_policy(args.model)
     model = load_model(policy)
-    env = ToolUseEnv(task="stack", render_mode=None,
-                     features=str(policy.config.env.kwargs.get("features", "world")))
+    env = ToolUseEnv(task="stack", render_mode=None,  # the run's env options (features, ...)
+                     **policy.config.env.kwargs)  # type: ignore[arg-type]
     cfg = policy.config.planner
     if args.no_goal_skills_inside:
         cfg = replace(cfg, goal_skills_inside=False)
