@@ -26,6 +26,7 @@ import numpy as np
 import daf
 from daf.agents.kitchen_oracle import KitchenOracle
 from daf.agents.oracle import ToolUseOracle
+from daf.skills.tool_use import PLACEMENTS
 
 ORACLES = {"tool-use": ToolUseOracle, "kitchen": KitchenOracle}
 
@@ -67,7 +68,7 @@ def main() -> None:
     ap.add_argument("task")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--draws", type=int, default=50, help="random parameter draws per step")
-    ap.add_argument("--placement", choices=("offset", "centred"),
+    ap.add_argument("--placement", choices=PLACEMENTS,
                     help="Tool-Use only: the env's placement option (default: the env's)")
     args = ap.parse_args()
     if args.placement is not None and args.domain != "tool-use":

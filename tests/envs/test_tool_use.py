@@ -306,12 +306,10 @@ def test_placement_option_decides_where_place_puts_the_object(placement: str) ->
     _, _, _, _, info = env.step(act(env, "place(cube1)",
                                     None if placement == "centred" else [0.04, 0.04]))
     assert info["feasible"] and env.held is None
-    poses = env.poses()
-    gap = np.hypot(poses["cube2"][0][0] - poses["cube1"][0][0],
-                   poses["cube2"][0][1] - poses["cube1"][0][1])
     assert env.goal_reached("stack") == (placement == "centred")
     if placement == "centred":
-        assert gap < 0.01
+        blue, red = env.poses()["cube2"][0], env.poses()["cube1"][0]
+        assert np.hypot(blue[0] - red[0], blue[1] - red[1]) < 0.01
     env.close()
 
 

@@ -77,11 +77,8 @@ class ToolUseEnv(PhysicalSkillEnv):
         if features != "world" and obs != "state":
             raise InvalidActionError(f"features={features!r} describes the state observation; "
                                      f"use obs='state' with it (got obs={obs!r})")
-        if placement not in K.PLACEMENTS:
-            raise InvalidActionError(f"unknown placement {placement!r}; allowed: "
-                                     f"{', '.join(K.PLACEMENTS)}")
         self.features = features
-        self.placement = placement
+        self.placement = placement  # checked by K.build_library, called from the base's __init__
         super().__init__(task, obs, step_budget, image_size, render_mode)
         self._init_physics()
         specs = {s.name: s for s in BODIES}

@@ -47,7 +47,7 @@ from daf.sim.transforms import (
     transform_to_pose,
     yaw_quat,
 )
-from daf.skills.library import SkillLibrary, SkillSpec
+from daf.skills.library import InvalidActionError, SkillLibrary, SkillSpec
 from daf.skills.motions import Close, Motion, Move, Release, Settle
 
 LIFT = 0.1
@@ -82,7 +82,8 @@ PLACEMENTS = ("offset", "centred")
 def build_library(placement: str = "offset") -> SkillLibrary:
     """The Tool-Use skill library; ``placement`` is one of :data:`PLACEMENTS`."""
     if placement not in PLACEMENTS:
-        raise ValueError(f"unknown placement {placement!r}; allowed: {', '.join(PLACEMENTS)}")
+        raise InvalidActionError(f"unknown placement {placement!r}; allowed: "
+                                 f"{', '.join(PLACEMENTS)}")
     skills: list[SkillSpec] = []
     for obj in ("tool", *CUBES):
         lo, hi = GRASP_BOX.get(obj, CUBE_GRASP_BOX)
