@@ -73,6 +73,8 @@ EXPERIMENTS: dict[str, Experiment] = {
             "an ensemble of 3 models planned with together"),
            ("tool-use-obs-norm", "tool-use-rnn-obs-norm",
             "state observations standardised by the seed episodes' statistics"),
+           ("tool-use-archive", "tool-use-rnn-archive",
+            "archive starts (half of the training episodes return to a rare cell first)"),
        )},
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",

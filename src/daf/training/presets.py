@@ -304,6 +304,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-relative": _relative(_TOOL_USE),
     "tool-use-rnn-ensemble": _ensemble(_TOOL_USE),
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
+    "tool-use-rnn-archive": _archive(_TOOL_USE),
     "stack-rnn-decoder": _decoder(_STACK),
     "stack-mlp-decoder": _decoder(_mlp(_STACK)),
     "stack-rnn-decoder-goals": _STACK_GOALS,
