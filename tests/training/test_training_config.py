@@ -178,3 +178,18 @@ def test_the_centred_preset_differs_in_the_env_placement_alone() -> None:
     env.close()
     with pytest.raises(ConfigError, match="env: unknown placement 'side'; allowed: offset"):
         make_env(replace(base.env, kwargs={"placement": "side"}))
+
+
+def test_the_archive_presets_differ_from_their_base_in_the_archive_prob_alone() -> None:
+    for name, base_name in (("tool-use-rnn-archive", "tool-use-rnn"),
+                            ("stack-rnn-decoder-goals-archive", "stack-rnn-decoder-goals")):
+        base = preset(base_name)
+        assert base.loop.archive_prob == 0.0
+        assert preset(name) == replace(base, loop=replace(base.loop, archive_prob=0.5))
+
+
+def test_the_epsilon_preset_differs_from_its_base_in_explore_epsilon_alone() -> None:
+    base = preset("tool-use-rnn")
+    assert base.loop.explore_epsilon == 0.2
+    assert preset("tool-use-rnn-epsilon-0.1") == replace(
+        base, loop=replace(base.loop, explore_epsilon=0.1))

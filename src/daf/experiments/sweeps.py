@@ -75,6 +75,8 @@ EXPERIMENTS: dict[str, Experiment] = {
             "state observations standardised by the seed episodes' statistics"),
            ("tool-use-archive", "tool-use-rnn-archive",
             "archive starts (half of the training episodes return to a rare cell first)"),
+           ("tool-use-epsilon", "tool-use-rnn-epsilon-0.1",
+            "exploration epsilon 0.1 instead of the preset's 0.2"),
        )},
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
