@@ -191,5 +191,6 @@ def test_the_archive_presets_differ_from_their_base_in_the_archive_prob_alone() 
 def test_the_epsilon_preset_differs_from_its_base_in_explore_epsilon_alone() -> None:
     base = preset("tool-use-rnn")
     assert base.loop.explore_epsilon == 0.2
-    assert preset("tool-use-rnn-epsilon-0.1") == replace(
-        base, loop=replace(base.loop, explore_epsilon=0.1))
+    for epsilon in (0.1, 0.4):
+        assert preset(f"tool-use-rnn-epsilon-{epsilon}") == replace(
+            base, loop=replace(base.loop, explore_epsilon=epsilon))

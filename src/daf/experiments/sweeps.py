@@ -75,9 +75,12 @@ EXPERIMENTS: dict[str, Experiment] = {
             "state observations standardised by the seed episodes' statistics"),
            ("tool-use-archive", "tool-use-rnn-archive",
             "archive starts (half of the training episodes return to a rare cell first)"),
-           ("tool-use-epsilon", "tool-use-rnn-epsilon-0.1",
-            "exploration epsilon 0.1 instead of the preset's 0.2"),
        )},
+    "tool-use-epsilon": Experiment(
+        "tool-use-epsilon", {"daf-epsilon-0.1": "tool-use-rnn-epsilon-0.1",
+                             "daf-epsilon-0.4": "tool-use-rnn-epsilon-0.4"}, episodes=1000,
+        description="tool-use DAF with a share of exploratory steps of 0.1 or 0.4 instead of "
+                    "the preset's 0.2 (the tool-use experiment's daf)"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

@@ -106,10 +106,6 @@ _TOOL_USE_CONSISTENCY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, consis
 # after each planned step, recorded when infeasible), aimed at the same gap: after a grasp
 # that misses the hook, the data then says that poke is not afforded.
 _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_follow_ups=True))
-# The tool-use run with half the exploration: explore_epsilon 0.1 (the library default)
-# instead of 0.2, so that a 5-step blue episode runs the planner's own choices throughout
-# 0.59 of the time instead of 0.33; the 0.2 came with the feasible-walk explorer, unablated.
-_TOOL_USE_EPSILON = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, explore_epsilon=0.1))
 # Beyond the paper: the tool-use run with Fourier features of the skill parameters (4
 # octaves): the 1000-episode models believe grasps of the hook hold it in a band about three
 # times wider than the graspable one.
@@ -216,6 +212,13 @@ def _archive(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, archive_prob=0.5))
 
 
+def _epsilon(cfg: RunConfig, epsilon: float) -> RunConfig:
+    """The run with another share of exploratory steps: the presets' 0.2 came with the
+    feasible-walk explorer, unablated. At 0.1 (the library default) a 5-step blue episode
+    runs the planner's own choices throughout 0.59 of the time, at 0.2 0.33, at 0.4 0.08."""
+    return replace(cfg, loop=replace(cfg.loop, explore_epsilon=epsilon))
+
+
 def _centred(cfg: RunConfig) -> RunConfig:
     """The Tool-Use env with the reference environment's fixed centred placement
     (``placement="centred"``: place has no parameters) instead of the paper's 2-D offset.
@@ -309,7 +312,8 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-ensemble": _ensemble(_TOOL_USE),
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
     "tool-use-rnn-archive": _archive(_TOOL_USE),
-    "tool-use-rnn-epsilon-0.1": _TOOL_USE_EPSILON,
+    "tool-use-rnn-epsilon-0.1": _epsilon(_TOOL_USE, 0.1),
+    "tool-use-rnn-epsilon-0.4": _epsilon(_TOOL_USE, 0.4),
     "stack-rnn-decoder": _decoder(_STACK),
     "stack-mlp-decoder": _decoder(_mlp(_STACK)),
     "stack-rnn-decoder-goals": _STACK_GOALS,
