@@ -80,7 +80,7 @@ EXPERIMENTS: dict[str, Experiment] = {
         "tool-use-epsilon", {"daf-epsilon-0.1": "tool-use-rnn-epsilon-0.1",
                              "daf-epsilon-0.4": "tool-use-rnn-epsilon-0.4"}, episodes=1000,
         description="tool-use DAF with a share of exploratory steps of 0.1 or 0.4 instead of "
-                    "the preset's 0.2 (the tool-use experiment's daf)"),
+                    "the preset's 0.2, which is the tool-use experiment's daf"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,
