@@ -196,10 +196,12 @@ def test_the_epsilon_preset_differs_from_its_base_in_explore_epsilon_alone() -> 
             base, loop=replace(base.loop, explore_epsilon=epsilon))
 
 
-def test_the_narrow_presets_differ_from_their_base_in_the_widths_alone() -> None:
+def test_the_width_presets_differ_from_their_base_in_the_widths_alone() -> None:
     base = preset("tool-use-rnn")
     assert (base.model.hidden_dim, base.model.rnn_dim) == (256, 256)
     narrow = replace(base, model=replace(base.model, hidden_dim=128, rnn_dim=128))
     assert preset("tool-use-rnn-narrow") == narrow
     assert preset("tool-use-rnn-ensemble-narrow") == replace(
         narrow, model=replace(narrow.model, ensemble_size=3, ensemble_combine="mean"))
+    assert preset("tool-use-rnn-wide") == replace(
+        base, model=replace(base.model, hidden_dim=384, rnn_dim=384))

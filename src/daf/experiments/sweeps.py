@@ -81,11 +81,12 @@ EXPERIMENTS: dict[str, Experiment] = {
                              "daf-epsilon-0.4": "tool-use-rnn-epsilon-0.4"}, episodes=1000,
         description="tool-use DAF with a share of exploratory steps of 0.1 or 0.4 instead of "
                     "the preset's 0.2, which is the tool-use experiment's daf"),
-    "tool-use-narrow": Experiment(
-        "tool-use-narrow", {"daf-ensemble-narrow": "tool-use-rnn-ensemble-narrow",
-                            "daf-narrow": "tool-use-rnn-narrow"}, episodes=1000,
+    "tool-use-width": Experiment(
+        "tool-use-width", {"daf-ensemble-narrow": "tool-use-rnn-ensemble-narrow",
+                           "daf-narrow": "tool-use-rnn-narrow", "daf-wide": "tool-use-rnn-wide"},
+        episodes=1000,
         description="tool-use DAF with hidden layers and recurrent state 128 wide instead "
-                    "of 256: an ensemble of 3 such models, and one alone"),
+                    "of 256 (an ensemble of 3 such models, and one alone) or 384 wide"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

@@ -204,11 +204,11 @@ def _ensemble(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, ensemble_size=3, ensemble_combine="mean"))
 
 
-def _narrow(cfg: RunConfig, width: int = 128) -> RunConfig:
+def _width(cfg: RunConfig, width: int) -> RunConfig:
     """Beyond the paper: every hidden layer and the recurrent state ``width`` wide instead
-    of 256. An overshooting update of one such model takes 15 ms against 34 ms (B = 64,
-    H = 9, one thread), so an ensemble of 3 of them trains for about 1.4 times the cost
-    of one full-width model, where the full-width ensemble costs 3 times."""
+    of the presets' 256. An overshooting update of a 128-wide model takes 15 ms against
+    34 ms (B = 64, H = 9, one thread), so an ensemble of 3 of them trains for about 1.4
+    times the cost of one 256-wide model, where the 256-wide ensemble costs 3 times."""
     return replace(cfg, model=replace(cfg.model, hidden_dim=width, rnn_dim=width))
 
 
@@ -318,8 +318,9 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-decoder": _decoder(_TOOL_USE),
     "tool-use-rnn-relative": _relative(_TOOL_USE),
     "tool-use-rnn-ensemble": _ensemble(_TOOL_USE),
-    "tool-use-rnn-narrow": _narrow(_TOOL_USE),
-    "tool-use-rnn-ensemble-narrow": _ensemble(_narrow(_TOOL_USE)),
+    "tool-use-rnn-narrow": _width(_TOOL_USE, 128),
+    "tool-use-rnn-ensemble-narrow": _ensemble(_width(_TOOL_USE, 128)),
+    "tool-use-rnn-wide": _width(_TOOL_USE, 384),
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
     "tool-use-rnn-archive": _archive(_TOOL_USE),
     "tool-use-rnn-epsilon-0.1": _epsilon(_TOOL_USE, 0.1),
