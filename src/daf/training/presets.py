@@ -206,9 +206,10 @@ def _ensemble(cfg: RunConfig) -> RunConfig:
 
 def _width(cfg: RunConfig, width: int) -> RunConfig:
     """Beyond the paper: every hidden layer and the recurrent state ``width`` wide instead
-    of the presets' 256. An overshooting update of a 128-wide model takes 15 ms against
-    34 ms (B = 64, H = 9, one thread), so an ensemble of 3 of them trains for about 1.4
-    times the cost of one 256-wide model, where the 256-wide ensemble costs 3 times."""
+    of the presets' 256. An overshooting update of a 128-wide model takes 0.45-0.7 times as
+    long as a 256-wide one, a 384-wide one 2.3 times (B = 64, H = 9, one thread;
+    ``results/bench/training_width_*.json``), so an ensemble of 3 128-wide models trains
+    for 1.4-2 times the cost of one 256-wide model, where the 256-wide ensemble costs 3."""
     return replace(cfg, model=replace(cfg.model, hidden_dim=width, rnn_dim=width))
 
 
