@@ -46,7 +46,7 @@ def main() -> None:
         trainer.env.close()
     args.out.parent.mkdir(parents=True, exist_ok=True)
     save_policy(args.out, PolicyFile(ckpt.config, ckpt.library, ckpt.obs_shape,
-                                     trainer.model.state_dict(), ckpt.counters["episodes"],
+                                     trainer.acting.state_dict(), ckpt.counters["episodes"],
                                      ckpt.state_dim))
     print(f"wrote {args.out}")
 

@@ -361,3 +361,47 @@ def test_obs_norm_is_fitted_on_the_seed_episodes_once_and_resumes(tmp_path: Path
     torch.testing.assert_close(ckpt.model["obs_shift"], seeds.to(torch.float64).mean(0).float())
     assert not torch.allclose(ckpt.model["obs_shift"], obs.mean(0))
     assert bool(ckpt.model["obs_norm_set"])
+
+
+def test_averaged_weights_plan_are_saved_as_the_policy_and_resume(tmp_path: Path) -> None:
+    """optim.ema_decay: the moving average of the weights is what plans and is evaluated
+    (the checkpoint's evaluation repeats the run's last one), what the model files hold, and
+    it resumes with the run; the raw weights keep training."""
+    from daf.training.checkpoint import load_policy
+    from daf.training.loop import Trainer
+
+    base = tiny()
+    cfg = replace(base, optim=replace(base.optim, ema_decay=0.9))
+    full = _full_and_resumed(cfg, tmp_path)
+    ckpt = load_checkpoint(full / "checkpoints" / "latest.pt")
+    assert ckpt.averaged is not None and ckpt.averaged.keys() == ckpt.model.keys()
+    differs = [k for k in ckpt.model if not torch.equal(ckpt.model[k], ckpt.averaged[k])]
+    assert differs and all(".weight" in k or ".bias" in k or "_ih" in k or "_hh" in k
+                           for k in differs)  # parameters are averaged, buffers copied
+    for path in (full / "checkpoints" / "latest.pt", full / "checkpoints" / "model_000030.pt"):
+        policy = load_policy(path).model
+        assert all(torch.equal(policy[k], ckpt.averaged[k]) for k in ckpt.averaged)
+    result = evaluate_checkpoint(full / "checkpoints" / "latest.pt", episodes=3, seed=1_000_000)
+    assert result.success["chain"] == pytest.approx(
+        float(read_csv(full / "eval.csv")[-1]["success/chain"]))
+    # the average by hand: avg <- beta avg + (1 - beta) raw, beta = min(0.9, (1 + t) / (10 + t))
+    trainer = Trainer(cfg, tmp_path / "by-hand")
+    trainer.restore(ckpt, full / "checkpoints" / "latest.pt")
+    assert trainer.averaged is not None and trainer.acting is trainer.averaged
+    key = differs[0]
+    for t, beta in ((2, 0.25), (1000, 0.9)):
+        before, raw = trainer.averaged.state_dict()[key].clone(), ckpt.model[key]
+        trainer._average(t)
+        torch.testing.assert_close(trainer.averaged.state_dict()[key],
+                                   beta * before + (1 - beta) * raw)
+    trainer.update()  # updates train the raw weights and move the average
+    assert not torch.equal(trainer.model.state_dict()[key], ckpt.model[key])
+    assert not torch.equal(trainer.averaged.state_dict()[key], before)
+    trainer.env.close()
+    # a run that averages cannot resume from a checkpoint without averaged weights
+    plain = tmp_path / "plain"
+    train(base, plain, stop_after=16)
+    with pytest.raises(CheckpointError, match="holds no averaged weights"):
+        Trainer(cfg, tmp_path / "other").restore(
+            load_checkpoint(plain / "checkpoints" / "latest.pt"),
+            plain / "checkpoints" / "latest.pt")

@@ -37,6 +37,9 @@ def test_unknown_preset_lists_the_allowed_ones() -> None:
         (replace(RunConfig(), optim=OptimConfig(batch_size=-1)), "optim.batch_size"),
         (replace(RunConfig(), optim=OptimConfig(overshoot=0)), "optim.overshoot"),
         (replace(RunConfig(), optim=OptimConfig(lr=0.0)), "optim.lr"),
+        (replace(RunConfig(), optim=OptimConfig(ema_decay=1.0)),
+         r"optim.ema_decay must be a number in \[0, 1\), got 1.0"),
+        (replace(RunConfig(), optim=OptimConfig(ema_decay=-0.5)), "optim.ema_decay"),
         (replace(RunConfig(), planner=PlannerConfig(num_samples=-5)), "planner.num_samples"),
     ],
 )
@@ -205,3 +208,10 @@ def test_the_width_presets_differ_from_their_base_in_the_widths_alone() -> None:
         narrow, model=replace(narrow.model, ensemble_size=3, ensemble_combine="mean"))
     assert preset("tool-use-rnn-wide") == replace(
         base, model=replace(base.model, hidden_dim=384, rnn_dim=384))
+
+
+def test_the_ema_preset_differs_from_its_base_in_the_weight_average_alone() -> None:
+    base = preset("tool-use-rnn")
+    assert base.optim.ema_decay == 0.0
+    assert preset("tool-use-rnn-ema") == replace(
+        base, optim=replace(base.optim, ema_decay=0.998))

@@ -31,6 +31,7 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "daf-ensemble-narrow": "DAF ensemble of 3, 128 wide",
                 "daf-narrow": "DAF, 128 wide",
                 "daf-wide": "DAF, 384 wide",
+                "daf-ema": "DAF, averaged weights",
                 "daf-archive": "DAF + archive starts",
                 "daf-archive-relative": "DAF + archive starts + relative features",
                 "daf-archive-obs-norm": "DAF + archive starts + standardised observations",

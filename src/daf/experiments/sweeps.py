@@ -87,6 +87,10 @@ EXPERIMENTS: dict[str, Experiment] = {
         episodes=1000,
         description="tool-use DAF with hidden layers and recurrent state 128 wide instead "
                     "of 256 (an ensemble of 3 such models, and one alone) or 384 wide"),
+    "tool-use-ema": Experiment(
+        "tool-use-ema", {"daf-ema": "tool-use-rnn-ema"}, episodes=1000,
+        description="tool-use DAF planning with a moving average of its weights (decay "
+                    "0.998), the tool-use experiment's daf otherwise"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

@@ -2,8 +2,9 @@
 
 A checkpoint holds the format version, the run config and skill library as JSON, the model
 and optimizer state dicts, the replay buffer arrays, every RNG state (numpy, torch global,
-the planner's torch generator, python's ``random``), the loop counters and, for runs with
-archive starts, the archive (JSON). It is written to
+the planner's torch generator, python's ``random``), the loop counters, for runs with
+archive starts the archive (JSON) and, for runs that average their weights
+(``optim.ema_decay``), the averaged weights, which are the run's policy. It is written to
 a temporary file and moved into place with ``os.replace``, so a crash never leaves a
 half-written checkpoint, and it is read back with ``torch.load(weights_only=True)``, which
 refuses anything but tensors and plain containers.
@@ -81,6 +82,10 @@ class Checkpoint:
     state_dim: int = 0
     """The env's state size (``SkillEnv.state_dim``) a decoder of the state predicts; 0 in
     files written before it was kept (none of which decoded the state)."""
+    averaged: dict[str, torch.Tensor] | None = None
+    """The moving average of the weights (``optim.ema_decay`` > 0), the weights that plan;
+    ``model`` holds the raw weights that the updates train. None when the run does not
+    average."""
 
 
 def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
@@ -102,6 +107,7 @@ def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
         "counters": dict(ckpt.counters),
         "archive": "" if ckpt.archive is None else json.dumps(ckpt.archive),
         "state_dim": int(ckpt.state_dim),
+        "averaged": {} if ckpt.averaged is None else ckpt.averaged,
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -154,6 +160,7 @@ def load_checkpoint(path: Path) -> Checkpoint:
             counters={k: int(v) for k, v in raw["counters"].items()},
             archive=json.loads(raw["archive"]) if raw.get("archive") else None,
             state_dim=int(raw.get("state_dim", 0)),
+            averaged=raw.get("averaged") or None,
         )
     except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
         raise CheckpointError(f"corrupt checkpoint {path}: bad or missing field {err}") from None
@@ -208,7 +215,8 @@ def save_policy(path: Path, policy: PolicyFile) -> None:
 
 
 def load_policy(path: Path) -> PolicyFile:
-    """Read a policy file, or the model part of a full checkpoint."""
+    """Read a policy file, or the model part of a full checkpoint (its averaged weights
+    when the run averages them, ``optim.ema_decay``: those are what plan)."""
     raw = _read(path)
     try:
         episodes = int(raw["episodes"]) if "episodes" in raw else int(
@@ -217,7 +225,7 @@ def load_policy(path: Path) -> PolicyFile:
             config=config_from_dict(json.loads(raw["config"])),
             library=SkillLibrary.from_description(json.loads(raw["library"])),
             obs_shape=tuple(int(x) for x in raw["obs_shape"]),
-            model=raw["model"],
+            model=raw.get("averaged") or raw["model"],
             episodes=episodes,
             state_dim=int(raw.get("state_dim", 0)),
         )

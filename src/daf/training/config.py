@@ -60,6 +60,15 @@ class OptimConfig:
     """Weight of the observation reconstruction term, g(z_t) against the observed state o_t
     at every step of the rollout (beyond the paper; 0 = off; DAF only, needs
     ``model.obs_decoder``; see ``daf.training.overshooting``)."""
+    ema_decay: float = 0.0
+    """Decay beta of an exponential moving average of the weights (Polyak averaging; beyond
+    the paper; 0 = off, the weights as trained plan). When on, the averaged weights are the
+    policy: they plan, explore, are evaluated and are what model files hold, while the
+    updates go on training the raw weights. After update t,
+    theta_avg <- beta_t theta_avg + (1 - beta_t) theta with beta_t = min(beta, (1 + t) /
+    (10 + t)), so the first averages are not held back by the initial weights; buffers (the
+    observation standardisation) are copied, not averaged. Aimed at what an ensemble buys
+    (plans scored by an average of models, not by one model's errors) at one model's cost."""
 
 
 @dataclass(frozen=True)
@@ -217,6 +226,9 @@ def validate(cfg: RunConfig) -> None:
     for name in ("lr", "grad_clip"):
         if not getattr(cfg.optim, name) > 0:
             raise ConfigError(f"optim.{name} must be > 0, got {getattr(cfg.optim, name)!r}")
+    e = cfg.optim.ema_decay
+    if isinstance(e, bool) or not isinstance(e, int | float) or not 0 <= e < 1:
+        raise ConfigError(f"optim.ema_decay must be a number in [0, 1), got {e!r}")
     if not cfg.optim.proposal_weight >= 0:
         raise ConfigError(f"optim.proposal_weight must be >= 0, got {cfg.optim.proposal_weight}")
     if not cfg.optim.consistency_weight >= 0:

@@ -12,6 +12,9 @@ random skills or feasible walks (``loop.seed_policy``). The planner itself also 
 it goes to the explorer (``loop.unsure_explorer``, by default ``loop.explorer``) with
 probability ``loop.unsure_epsilon`` (:class:`~daf.planning.policy.EpsilonExplore`).
 Every E episodes the greedy planner is evaluated on fixed held-out seeds, per task.
+With ``optim.ema_decay`` > 0 (beyond the paper) a moving average of the weights is the
+policy (:attr:`Trainer.acting`): it plans, explores, is evaluated and saved as the model
+file, while the updates train the raw weights (:attr:`Trainer.model`).
 
 Method switch (``RunConfig.method``): "daf" fits the overshooting affordance objective and
 plans with :class:`~daf.planning.shooting.ShootingPlanner`; "gc-planet" fits the reward
@@ -27,6 +30,7 @@ The learner touches the env only through the :class:`Collector` (reset, step,
 
 from __future__ import annotations
 
+import copy
 import json
 import time
 from dataclasses import dataclass
@@ -118,6 +122,10 @@ class Trainer:
             torch.manual_seed(cfg.seed)
             self.model = build_model(self.library, self.obs_shape, cfg.model, self.state_dim)
         self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.optim.lr)
+        self.averaged = self._averaged_model()
+        """The moving average of the weights (``optim.ema_decay`` > 0), or None."""
+        self.acting = self.model if self.averaged is None else self.averaged
+        """The weights that plan, explore, are evaluated and saved as the policy."""
         self.buffer = ReplayBuffer(
             self.obs_shape, self.library.max_params, cfg.loop.buffer_capacity,
             num_tasks=len(self.library.tasks) if cfg.loop.goal_labels == "every-step" else 0,
@@ -130,7 +138,7 @@ class Trainer:
             self.env, goal_labels=cfg.loop.goal_labels,
             probe_follow_ups=cfg.loop.probe_follow_ups, start=self.start,
             archive=self.archive, record_states=self.state_targets)
-        self.planner = make_planner(cfg.method, self.model, self.library, cfg.planner)
+        self.planner = make_planner(cfg.method, self.acting, self.library, cfg.planner)
         self.counters = _counters()
         self.chained = 0
         """Episodes of the last collection that ran as stepping-stone chains."""
@@ -140,6 +148,27 @@ class Trainer:
         """Steps of the last collection explored because the plan was unsure."""
         self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
+
+    def _averaged_model(self) -> DAFModel | DAFEnsemble | None:
+        """A copy of the model that :meth:`_average` keeps at the moving average of its
+        weights (None when ``optim.ema_decay`` is 0)."""
+        if self.cfg.optim.ema_decay == 0:
+            return None
+        averaged = copy.deepcopy(self.model)
+        averaged.requires_grad_(False)
+        averaged.eval()
+        return averaged
+
+    @torch.no_grad()
+    def _average(self, update: int) -> None:
+        """theta_avg <- beta_t theta_avg + (1 - beta_t) theta after update ``update`` (counted
+        from 1 over the whole run), beta_t = min(beta, (1 + t) / (10 + t)); buffers copied."""
+        assert self.averaged is not None
+        beta = min(self.cfg.optim.ema_decay, (1 + update) / (10 + update))
+        for avg, raw in zip(self.averaged.parameters(), self.model.parameters(), strict=True):
+            avg.lerp_(raw, 1.0 - beta)
+        for kept, fitted in zip(self.averaged.buffers(), self.model.buffers(), strict=True):
+            kept.copy_(fitted)
 
     def _scripted_start(self) -> ScriptedStart | None:
         """The privileged scripted starts of ``loop.scripted_start`` (None when off)."""
@@ -198,6 +227,8 @@ class Trainer:
                       if id(module) in parts)
         kept = {k: v for k, v in policy.model.items() if not k.startswith(fresh)}
         self.model.load_state_dict({**self.model.state_dict(), **kept})
+        if self.averaged is not None:  # the average starts from the weights fine-tuned
+            self.averaged.load_state_dict(self.model.state_dict())
 
     # ------------------------------------------------------------ checkpoints
     @property
@@ -216,6 +247,7 @@ class Trainer:
             counters=self.counters,
             archive=None if self.archive is None else self.archive.state(),
             state_dim=self.state_dim,
+            averaged=None if self.averaged is None else self.averaged.state_dict(),
         ))
         self.save_model_snapshot()
         return self.checkpoint_path
@@ -225,17 +257,22 @@ class Trainer:
         learning-progress figures and for shipping a policy)."""
         path = self.run_dir / CHECKPOINT_DIR / f"model_{self.counters['episodes']:06d}.pt"
         save_policy(path, PolicyFile(self.cfg, self.library, self.obs_shape,
-                                     self.model.state_dict(), self.counters["episodes"],
+                                     self.acting.state_dict(), self.counters["episodes"],
                                      self.state_dim))
         return path
 
     def restore(self, ckpt: Checkpoint, path: Path) -> None:
         if ckpt.library.describe() != self.library.describe() or ckpt.obs_shape != self.obs_shape:
             raise CheckpointError(f"checkpoint {path} was written for a different env")
+        if self.averaged is not None and ckpt.averaged is None:
+            raise CheckpointError(f"checkpoint {path} holds no averaged weights, which this "
+                                  "run's optim.ema_decay needs")
         try:
             self.model.load_state_dict(ckpt.model)
             self.optimizer.load_state_dict(ckpt.optimizer)
             self.buffer.load_arrays(ckpt.buffer)
+            if self.averaged is not None and ckpt.averaged is not None:
+                self.averaged.load_state_dict(ckpt.averaged)
         except (RuntimeError, ValueError, KeyError) as err:
             first = str(err).strip().splitlines()[0]
             raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
@@ -260,7 +297,7 @@ class Trainer:
         """The exploratory policy ``name`` ("feasible-walk" or "affordance")."""
         if name == "feasible-walk":
             return self._walk()
-        return AffordanceExplorer(self.model, self.library, self.planner_gen,
+        return AffordanceExplorer(self.acting, self.library, self.planner_gen,
                                   selection=self.cfg.loop.explore_params)
 
     def _collect(self, n: int, random_only: bool) -> list[Episode]:
@@ -309,7 +346,7 @@ class Trainer:
             if not member.obs_norm_fitted:
                 member.fit_obs_norm(torch.from_numpy(self.buffer.obs))
         self.model.train()
-        for _ in range(o.updates_per_iter):
+        for i in range(o.updates_per_iter):
             total = torch.zeros(())
             for member in members:
                 member_total, parts = self._loss(member, self._sample_batch())
@@ -321,6 +358,8 @@ class Trainer:
             for member in members:  # clipped per member: as if each were trained alone
                 torch.nn.utils.clip_grad_norm_(member.parameters(), o.grad_clip)
             self.optimizer.step()
+            if self.averaged is not None:
+                self._average(self.counters["updates"] + i + 1)
         self.counters["updates"] += o.updates_per_iter
         self.model.eval()
         return {key: value / o.updates_per_iter for key, value in sums.items()}
@@ -368,7 +407,7 @@ class Trainer:
         if self.cfg.method != "daf":
             return evaluate_planner(self.planner, self.env, self.tasks, loop.eval_episodes,
                                     loop.eval_seed)
-        return evaluate(self.model, self.env, self.cfg.planner, self.tasks,
+        return evaluate(self.acting, self.env, self.cfg.planner, self.tasks,
                         loop.eval_episodes, loop.eval_seed)
 
     # ------------------------------------------------------------------- loop

@@ -111,6 +111,12 @@ _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_fol
 # times wider than the graspable one.
 _TOOL_USE_FOURIER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, param_octaves=4))
 
+# Beyond the paper: the tool-use run planning with a moving average of its weights (decay
+# 0.998, a window of about 500 updates, the last one to two iterations): the ensemble of 3
+# reached blue 0.90 where one model reaches 0.83, at three times the cost; the average is
+# free.
+_TOOL_USE_EMA = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, ema_decay=0.998))
+
 
 def _mlp(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, dynamics="mlp"))
@@ -322,6 +328,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-narrow": _width(_TOOL_USE, 128),
     "tool-use-rnn-ensemble-narrow": _ensemble(_width(_TOOL_USE, 128)),
     "tool-use-rnn-wide": _width(_TOOL_USE, 384),
+    "tool-use-rnn-ema": _TOOL_USE_EMA,
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
     "tool-use-rnn-archive": _archive(_TOOL_USE),
     "tool-use-rnn-epsilon-0.1": _epsilon(_TOOL_USE, 0.1),
