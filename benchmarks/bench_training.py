@@ -2,7 +2,9 @@
 
 Times full updates (window sampling from the replay buffer, f_enc + H-step f_trans
 rollout, f_A BCE and f_pi NLL, backward, Adam) with the model sizes of a preset and reports
-sequences (training windows) per second. ``--allocator`` as in ``bench_planner.py``. Writes
+sequences (training windows) per second; for a preset that averages its weights
+(``optim.ema_decay``) each update includes the moving-average step, which is also timed on
+its own. ``--allocator`` as in ``bench_planner.py``. Writes
 ``results/bench/training.json`` (``training_default_malloc.json`` with ``--allocator default``).
 
     python benchmarks/bench_training.py [--preset tool-use-rnn] [--threads 1] [--updates 50]
@@ -11,6 +13,7 @@ sequences (training windows) per second. ``--allocator`` as in ``bench_planner.p
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import statistics
 import time
@@ -25,6 +28,7 @@ from bench_planner import (  # a sibling script
     tool_use_sized_library,
 )
 from daf.models import DAFModel
+from daf.training.averaging import update_average
 from daf.training.buffer import Episode, ReplayBuffer
 from daf.training.overshooting import TensorBatch, overshooting_loss
 from daf.training.presets import preset
@@ -64,6 +68,9 @@ def main() -> None:
     model = DAFModel(lib, (OBS_DIM,), cfg.model)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.optim.lr)
     b, h = cfg.optim.batch_size, cfg.optim.overshoot
+    decay = cfg.optim.ema_decay
+    averaged = copy.deepcopy(model).requires_grad_(False) if decay > 0 else None
+    average_times: list[float] = []
 
     def update() -> None:
         s = buf.sample(b, h, rng)
@@ -74,9 +81,14 @@ def main() -> None:
         terms.total.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.optim.grad_clip)
         opt.step()
+        if averaged is not None:
+            t = time.perf_counter()
+            update_average(averaged, model, decay, 1000)
+            average_times.append(time.perf_counter() - t)
 
     for _ in range(5):
         update()
+    average_times.clear()
     times = []
     for _ in range(args.updates):
         t = time.perf_counter()
@@ -93,6 +105,9 @@ def main() -> None:
         "allocator": "tuned" if tuned else "default",
         "updates": args.updates,
         "median_update_ms": per_update * 1e3,
+        "ema_decay": decay,
+        "median_average_ms": statistics.median(average_times) * 1e3 if average_times else None,
+        "parameters": sum(p.numel() for p in model.parameters()),
         "sequences_per_s": b / per_update,
         "steps_per_s": b * h / per_update,
         "torch": torch.__version__,

@@ -367,6 +367,7 @@ def test_averaged_weights_plan_are_saved_as_the_policy_and_resume(tmp_path: Path
     """optim.ema_decay: the moving average of the weights is what plans and is evaluated
     (the checkpoint's evaluation repeats the run's last one), what the model files hold, and
     it resumes with the run; the raw weights keep training."""
+    from daf.training.averaging import ema_beta, update_average
     from daf.training.checkpoint import load_policy
     from daf.training.loop import Trainer
 
@@ -390,8 +391,9 @@ def test_averaged_weights_plan_are_saved_as_the_policy_and_resume(tmp_path: Path
     assert trainer.averaged is not None and trainer.acting is trainer.averaged
     key = differs[0]
     for t, beta in ((2, 0.25), (1000, 0.9)):
+        assert ema_beta(0.9, t) == pytest.approx(beta)
         before, raw = trainer.averaged.state_dict()[key].clone(), ckpt.model[key]
-        trainer._average(t)
+        update_average(trainer.averaged, trainer.model, 0.9, t)
         torch.testing.assert_close(trainer.averaged.state_dict()[key],
                                    beta * before + (1 - beta) * raw)
     trainer.update()  # updates train the raw weights and move the average

@@ -53,6 +53,7 @@ from daf.planning.policy import (
     RandomSkillPolicy,
 )
 from daf.training.archive import CellArchive
+from daf.training.averaging import update_average
 from daf.training.buffer import Episode, ReplayBuffer
 from daf.training.checkpoint import (
     CHECKPOINT_DIR,
@@ -150,25 +151,14 @@ class Trainer:
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
 
     def _averaged_model(self) -> DAFModel | DAFEnsemble | None:
-        """A copy of the model that :meth:`_average` keeps at the moving average of its
-        weights (None when ``optim.ema_decay`` is 0)."""
+        """A copy of the model that :func:`~daf.training.averaging.update_average` keeps at
+        the moving average of its weights (None when ``optim.ema_decay`` is 0)."""
         if self.cfg.optim.ema_decay == 0:
             return None
         averaged = copy.deepcopy(self.model)
         averaged.requires_grad_(False)
         averaged.eval()
         return averaged
-
-    @torch.no_grad()
-    def _average(self, update: int) -> None:
-        """theta_avg <- beta_t theta_avg + (1 - beta_t) theta after update ``update`` (counted
-        from 1 over the whole run), beta_t = min(beta, (1 + t) / (10 + t)); buffers copied."""
-        assert self.averaged is not None
-        beta = min(self.cfg.optim.ema_decay, (1 + update) / (10 + update))
-        for avg, raw in zip(self.averaged.parameters(), self.model.parameters(), strict=True):
-            avg.lerp_(raw, 1.0 - beta)
-        for kept, fitted in zip(self.averaged.buffers(), self.model.buffers(), strict=True):
-            kept.copy_(fitted)
 
     def _scripted_start(self) -> ScriptedStart | None:
         """The privileged scripted starts of ``loop.scripted_start`` (None when off)."""
@@ -359,7 +349,8 @@ class Trainer:
                 torch.nn.utils.clip_grad_norm_(member.parameters(), o.grad_clip)
             self.optimizer.step()
             if self.averaged is not None:
-                self._average(self.counters["updates"] + i + 1)
+                update_average(self.averaged, self.model, o.ema_decay,
+                               self.counters["updates"] + i + 1)
         self.counters["updates"] += o.updates_per_iter
         self.model.eval()
         return {key: value / o.updates_per_iter for key, value in sums.items()}
