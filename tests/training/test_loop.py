@@ -407,3 +407,22 @@ def test_averaged_weights_plan_are_saved_as_the_policy_and_resume(tmp_path: Path
         Trainer(cfg, tmp_path / "other").restore(
             load_checkpoint(plain / "checkpoints" / "latest.pt"),
             plain / "checkpoints" / "latest.pt")
+
+
+def test_weight_decay_trains_with_adamw_and_resumes_as_if_uninterrupted(
+    tmp_path: Path,
+) -> None:
+    from daf.training.loop import Trainer
+
+    base = tiny()
+    cfg = replace(base, optim=replace(base.optim, weight_decay=0.1))
+    full = _full_and_resumed(cfg, tmp_path)
+    trainer = Trainer(cfg, tmp_path / "probe")
+    assert isinstance(trainer.optimizer, torch.optim.AdamW)
+    assert trainer.optimizer.param_groups[0]["weight_decay"] == 0.1
+    assert type(Trainer(base, tmp_path / "plain").optimizer) is torch.optim.Adam
+    plain = tmp_path / "plain-run"
+    train(base, plain)
+    decayed = load_checkpoint(full / "checkpoints" / "latest.pt").model
+    undecayed = load_checkpoint(plain / "checkpoints" / "latest.pt").model
+    assert any(not torch.equal(decayed[k], undecayed[k]) for k in decayed)

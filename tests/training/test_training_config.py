@@ -40,6 +40,8 @@ def test_unknown_preset_lists_the_allowed_ones() -> None:
         (replace(RunConfig(), optim=OptimConfig(ema_decay=1.0)),
          r"optim.ema_decay must be a number in \[0, 1\), got 1.0"),
         (replace(RunConfig(), optim=OptimConfig(ema_decay=-0.5)), "optim.ema_decay"),
+        (replace(RunConfig(), optim=OptimConfig(weight_decay=-0.1)),
+         "optim.weight_decay must be a number >= 0, got -0.1"),
         (replace(RunConfig(), planner=PlannerConfig(num_samples=-5)), "planner.num_samples"),
     ],
 )
@@ -215,3 +217,10 @@ def test_the_ema_preset_differs_from_its_base_in_the_weight_average_alone() -> N
     assert base.optim.ema_decay == 0.0
     assert preset("tool-use-rnn-ema") == replace(
         base, optim=replace(base.optim, ema_decay=0.998))
+
+
+def test_the_weight_decay_preset_differs_from_its_base_in_the_decay_alone() -> None:
+    base = preset("tool-use-rnn")
+    assert base.optim.weight_decay == 0.0
+    assert preset("tool-use-rnn-weight-decay") == replace(
+        base, optim=replace(base.optim, weight_decay=0.1))

@@ -88,9 +88,11 @@ EXPERIMENTS: dict[str, Experiment] = {
         description="tool-use DAF with hidden layers and recurrent state 128 wide instead "
                     "of 256 (an ensemble of 3 such models, and one alone) or 384 wide"),
     "tool-use-ema": Experiment(
-        "tool-use-ema", {"daf-ema": "tool-use-rnn-ema"}, episodes=1000,
+        "tool-use-ema", {"daf-ema": "tool-use-rnn-ema",
+                         "daf-weight-decay": "tool-use-rnn-weight-decay"}, episodes=1000,
         description="tool-use DAF planning with a moving average of its weights (decay "
-                    "0.998), the tool-use experiment's daf otherwise"),
+                    "0.998) or trained with weight decay 0.1 (AdamW), the tool-use "
+                    "experiment's daf otherwise"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

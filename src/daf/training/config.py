@@ -49,6 +49,9 @@ class OptimConfig:
     """K: gradient updates per iteration."""
     lr: float = 1e-3
     """Adam learning rate."""
+    weight_decay: float = 0.0
+    """Decoupled weight decay lambda (AdamW: every update also scales each weight by
+    1 - lr lambda; beyond the paper; 0 = plain Adam, the presets' optimizer)."""
     grad_clip: float = 100.0
     """Gradient norm clip."""
     proposal_weight: float = 1.0
@@ -226,6 +229,9 @@ def validate(cfg: RunConfig) -> None:
     for name in ("lr", "grad_clip"):
         if not getattr(cfg.optim, name) > 0:
             raise ConfigError(f"optim.{name} must be > 0, got {getattr(cfg.optim, name)!r}")
+    wd = cfg.optim.weight_decay
+    if isinstance(wd, bool) or not isinstance(wd, int | float) or not wd >= 0:
+        raise ConfigError(f"optim.weight_decay must be a number >= 0, got {wd!r}")
     e = cfg.optim.ema_decay
     if isinstance(e, bool) or not isinstance(e, int | float) or not 0 <= e < 1:
         raise ConfigError(f"optim.ema_decay must be a number in [0, 1), got {e!r}")

@@ -122,7 +122,10 @@ class Trainer:
         with torch.random.fork_rng():
             torch.manual_seed(cfg.seed)
             self.model = build_model(self.library, self.obs_shape, cfg.model, self.state_dim)
-        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=cfg.optim.lr)
+        o = cfg.optim
+        self.optimizer: torch.optim.Optimizer = (
+            torch.optim.AdamW(self.model.parameters(), lr=o.lr, weight_decay=o.weight_decay)
+            if o.weight_decay > 0 else torch.optim.Adam(self.model.parameters(), lr=o.lr))
         self.averaged = self._averaged_model()
         """The moving average of the weights (``optim.ema_decay`` > 0), or None."""
         self.acting = self.model if self.averaged is None else self.averaged

@@ -116,6 +116,9 @@ _TOOL_USE_FOURIER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, param_octa
 # reached blue 0.90 where one model reaches 0.83, at three times the cost; the average is
 # free.
 _TOOL_USE_EMA = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, ema_decay=0.998))
+# Beyond the paper: the tool-use run with decoupled weight decay 0.1 (AdamW), the other
+# single-model regulariser against the optimistic errors of f_A that the planner finds.
+_TOOL_USE_WEIGHT_DECAY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, weight_decay=0.1))
 
 
 def _mlp(cfg: RunConfig) -> RunConfig:
@@ -329,6 +332,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-ensemble-narrow": _ensemble(_width(_TOOL_USE, 128)),
     "tool-use-rnn-wide": _width(_TOOL_USE, 384),
     "tool-use-rnn-ema": _TOOL_USE_EMA,
+    "tool-use-rnn-weight-decay": _TOOL_USE_WEIGHT_DECAY,
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
     "tool-use-rnn-archive": _archive(_TOOL_USE),
     "tool-use-rnn-epsilon-0.1": _epsilon(_TOOL_USE, 0.1),
