@@ -83,7 +83,7 @@ def main() -> None:
         opt.step()
         if averaged is not None:
             t = time.perf_counter()
-            update_average(averaged, model, decay, 1000)
+            update_average(averaged, model, decay, 1000)  # past the warm-up
             average_times.append(time.perf_counter() - t)
 
     for _ in range(5):

@@ -67,11 +67,11 @@ class OptimConfig:
     """Decay beta of an exponential moving average of the weights (Polyak averaging; beyond
     the paper; 0 = off, the weights as trained plan). When on, the averaged weights are the
     policy: they plan, explore, are evaluated and are what model files hold, while the
-    updates go on training the raw weights. After update t,
-    theta_avg <- beta_t theta_avg + (1 - beta_t) theta with beta_t = min(beta, (1 + t) /
-    (10 + t)), so the first averages are not held back by the initial weights; buffers (the
-    observation standardisation) are copied, not averaged. Aimed at what an ensemble buys
-    (plans scored by an average of models, not by one model's errors) at one model's cost."""
+    updates go on training the raw weights (the update rule and its warm-up:
+    ``daf.training.averaging``). Aimed at what an ensemble buys (plans scored by an average
+    of models, not by one model's errors) at one model's cost; measured on Tool-Use
+    (``daf experiment tool-use-ema``, 0.998, 3 seeds): blue 0.80 +- 0.07 at 1000 episodes
+    against 0.83 +- 0.02 without, so the presets leave it at 0."""
 
 
 @dataclass(frozen=True)

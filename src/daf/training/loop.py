@@ -264,7 +264,7 @@ class Trainer:
             self.model.load_state_dict(ckpt.model)
             self.optimizer.load_state_dict(ckpt.optimizer)
             self.buffer.load_arrays(ckpt.buffer)
-            if self.averaged is not None and ckpt.averaged is not None:
+            if self.averaged is not None and ckpt.averaged is not None:  # checked above
                 self.averaged.load_state_dict(ckpt.averaged)
         except (RuntimeError, ValueError, KeyError) as err:
             first = str(err).strip().splitlines()[0]

@@ -112,12 +112,13 @@ _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_fol
 _TOOL_USE_FOURIER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, param_octaves=4))
 
 # Beyond the paper: the tool-use run planning with a moving average of its weights (decay
-# 0.998, a window of about 500 updates, the last one to two iterations): the ensemble of 3
-# reached blue 0.90 where one model reaches 0.83, at three times the cost; the average is
-# free.
+# 0.998, a window of about 500 updates, the last one to two iterations), aimed at what the
+# ensemble of 3 buys (blue 0.90 where one model reaches 0.83) at 2% of an update's cost;
+# measured: blue 0.80 +- 0.07 at 1000 episodes (results/tool-use-ema/).
 _TOOL_USE_EMA = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, ema_decay=0.998))
 # Beyond the paper: the tool-use run with decoupled weight decay 0.1 (AdamW), the other
-# single-model regulariser against the optimistic errors of f_A that the planner finds.
+# single-model regulariser against the optimistic errors of f_A that the planner finds;
+# measured to 800 episodes so far: blue 0.70 +- 0.11 there (results/tool-use-ema/).
 _TOOL_USE_WEIGHT_DECAY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, weight_decay=0.1))
 
 
