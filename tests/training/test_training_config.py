@@ -224,3 +224,10 @@ def test_the_weight_decay_preset_differs_from_its_base_in_the_decay_alone() -> N
     assert base.optim.weight_decay == 0.0
     assert preset("tool-use-rnn-weight-decay") == replace(
         base, optim=replace(base.optim, weight_decay=0.1))
+
+
+def test_the_batch_preset_differs_from_its_base_in_the_batch_size_alone() -> None:
+    base = preset("tool-use-rnn")
+    assert base.optim.batch_size == 64
+    assert preset("tool-use-rnn-batch-256") == replace(
+        base, optim=replace(base.optim, batch_size=256))

@@ -93,6 +93,10 @@ EXPERIMENTS: dict[str, Experiment] = {
         description="tool-use DAF planning with a moving average of its weights (decay "
                     "0.998) or trained with weight decay 0.1 (AdamW), the tool-use "
                     "experiment's daf otherwise"),
+    "tool-use-batch": Experiment(
+        "tool-use-batch", {"daf-batch-256": "tool-use-rnn-batch-256"}, episodes=1000,
+        description="tool-use DAF with 256 training windows per update instead of 64, the "
+                    "tool-use experiment's daf otherwise"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

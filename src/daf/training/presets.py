@@ -223,6 +223,13 @@ def _width(cfg: RunConfig, width: int) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, hidden_dim=width, rnn_dim=width))
 
 
+def _batch(cfg: RunConfig, batch_size: int) -> RunConfig:
+    """Beyond the paper's unstated choice: ``batch_size`` training windows per update instead
+    of the presets' 64, with the same K updates per iteration, so each iteration fits
+    ``batch_size / 64`` times as many windows of the replay buffer."""
+    return replace(cfg, optim=replace(cfg.optim, batch_size=batch_size))
+
+
 def _archive(cfg: RunConfig) -> RunConfig:
     """Beyond the paper (domain cells): half of the training episodes first return to a
     rarely visited exploration cell by replaying the shortest path that reached it
@@ -332,6 +339,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-narrow": _width(_TOOL_USE, 128),
     "tool-use-rnn-ensemble-narrow": _ensemble(_width(_TOOL_USE, 128)),
     "tool-use-rnn-wide": _width(_TOOL_USE, 384),
+    "tool-use-rnn-batch-256": _batch(_TOOL_USE, 256),
     "tool-use-rnn-ema": _TOOL_USE_EMA,
     "tool-use-rnn-weight-decay": _TOOL_USE_WEIGHT_DECAY,
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
