@@ -51,7 +51,9 @@ class OptimConfig:
     """Adam learning rate."""
     weight_decay: float = 0.0
     """Decoupled weight decay lambda (AdamW: every update also scales each weight by
-    1 - lr lambda; beyond the paper; 0 = plain Adam, the presets' optimizer)."""
+    1 - lr lambda; beyond the paper; 0 = plain Adam, the presets' optimizer). Measured on
+    Tool-Use (``daf experiment tool-use-ema --methods daf-weight-decay``, 0.1, 3 seeds): blue
+    0.80 +- 0.07 at 1000 episodes against 0.83 +- 0.02 without, so the presets leave it at 0."""
     grad_clip: float = 100.0
     """Gradient norm clip."""
     proposal_weight: float = 1.0

@@ -118,7 +118,7 @@ _TOOL_USE_FOURIER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, param_octa
 _TOOL_USE_EMA = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, ema_decay=0.998))
 # Beyond the paper: the tool-use run with decoupled weight decay 0.1 (AdamW), the other
 # single-model regulariser against the optimistic errors of f_A that the planner finds;
-# measured to 800 episodes so far: blue 0.70 +- 0.11 there (results/tool-use-ema/).
+# measured: blue 0.80 +- 0.07 at 1000 episodes (results/tool-use-ema/), no gain.
 _TOOL_USE_WEIGHT_DECAY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, weight_decay=0.1))
 
 
