@@ -97,6 +97,11 @@ EXPERIMENTS: dict[str, Experiment] = {
         "tool-use-batch", {"daf-batch-256": "tool-use-rnn-batch-256"}, episodes=1000,
         description="tool-use DAF with 256 training windows per update instead of 64, the "
                     "tool-use experiment's daf otherwise"),
+    "tool-use-lr": Experiment(
+        "tool-use-lr", {"daf-lr-3e-4": "tool-use-rnn-lr-3e-4",
+                        "daf-lr-3e-3": "tool-use-rnn-lr-3e-3"}, episodes=1000,
+        description="tool-use DAF with the Adam learning rate 3e-4 or 3e-3 instead of 1e-3, "
+                    "the tool-use experiment's daf otherwise"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

@@ -232,6 +232,13 @@ def _batch(cfg: RunConfig, batch_size: int) -> RunConfig:
     return replace(cfg, optim=replace(cfg.optim, batch_size=batch_size))
 
 
+def _lr(cfg: RunConfig, lr: float) -> RunConfig:
+    """The Adam learning rate ``lr`` instead of ``cfg``'s (the Tool-Use presets': 1e-3, a
+    choice the paper does not state), every other field kept. Measured on Tool-Use with
+    3e-4 and 3e-3: ``daf experiment tool-use-lr``."""
+    return replace(cfg, optim=replace(cfg.optim, lr=lr))
+
+
 def _archive(cfg: RunConfig) -> RunConfig:
     """Beyond the paper (domain cells): half of the training episodes first return to a
     rarely visited exploration cell by replaying the shortest path that reached it
@@ -342,6 +349,8 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-ensemble-narrow": _ensemble(_width(_TOOL_USE, 128)),
     "tool-use-rnn-wide": _width(_TOOL_USE, 384),
     "tool-use-rnn-batch-256": _batch(_TOOL_USE, 256),
+    "tool-use-rnn-lr-3e-4": _lr(_TOOL_USE, 3e-4),
+    "tool-use-rnn-lr-3e-3": _lr(_TOOL_USE, 3e-3),
     "tool-use-rnn-ema": _TOOL_USE_EMA,
     "tool-use-rnn-weight-decay": _TOOL_USE_WEIGHT_DECAY,
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
