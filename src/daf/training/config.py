@@ -48,7 +48,9 @@ class OptimConfig:
     updates_per_iter: int = 50
     """K: gradient updates per iteration."""
     lr: float = 1e-3
-    """Adam learning rate."""
+    """Adam learning rate. Measured on Tool-Use (``daf experiment tool-use-lr``, 3 seeds): blue
+    0.80 +- 0.18 at 1000 episodes with 3e-3 and 0.58 +- 0.10 with 3e-4, against 0.83 +- 0.02
+    with 1e-3, the Tool-Use presets' rate."""
     weight_decay: float = 0.0
     """Decoupled weight decay lambda (AdamW: every update also scales each weight by
     1 - lr lambda; beyond the paper; 0 = plain Adam, the presets' optimizer). Measured on

@@ -234,8 +234,9 @@ def _batch(cfg: RunConfig, batch_size: int) -> RunConfig:
 
 def _lr(cfg: RunConfig, lr: float) -> RunConfig:
     """The Adam learning rate ``lr`` instead of ``cfg``'s (the Tool-Use presets': 1e-3, a
-    choice the paper does not state), every other field kept. Measured on Tool-Use with
-    3e-4 and 3e-3: ``daf experiment tool-use-lr``."""
+    choice the paper does not state), every other field kept. Measured on Tool-Use
+    (``daf experiment tool-use-lr``, 3 seeds): blue 0.80 +- 0.18 at 1000 episodes with 3e-3 and
+    0.58 +- 0.10 with 3e-4, against the preset's 0.83 +- 0.02."""
     return replace(cfg, optim=replace(cfg.optim, lr=lr))
 
 
