@@ -227,8 +227,8 @@ def _batch(cfg: RunConfig, batch_size: int) -> RunConfig:
     """Beyond the paper's unstated choice: ``batch_size`` training windows per update instead
     of ``cfg``'s (the presets': 64), with the same K updates per iteration, so each iteration
     fits that many times more windows of the replay buffer. Measured with 256 on
-    Tool-Use (``daf experiment tool-use-batch``, 3 seeds, stopped at 900 episodes): blue
-    0.55 +- 0.12 at 900 against the preset's 0.82."""
+    Tool-Use (``daf experiment tool-use-batch``, 3 seeds): blue 0.67 +- 0.12 at 1000 episodes
+    against the preset's 0.83 +- 0.02."""
     return replace(cfg, optim=replace(cfg.optim, batch_size=batch_size))
 
 
