@@ -233,9 +233,10 @@ def test_the_batch_preset_differs_from_its_base_in_the_batch_size_alone() -> Non
         base, optim=replace(base.optim, batch_size=256))
 
 
-@pytest.mark.parametrize("lr", [3e-4, 3e-3])
-def test_the_learning_rate_presets_differ_from_their_base_in_the_rate_alone(lr: float) -> None:
+@pytest.mark.parametrize(("name", "lr"), [("tool-use-rnn-lr-3e-4", 3e-4),
+                                         ("tool-use-rnn-lr-3e-3", 3e-3)])
+def test_the_learning_rate_presets_differ_from_their_base_in_the_rate_alone(
+        name: str, lr: float) -> None:
     base = preset("tool-use-rnn")
     assert base.optim.lr == 1e-3
-    assert preset(f"tool-use-rnn-lr-{lr:.0e}".replace("e-0", "e-")) == replace(
-        base, optim=replace(base.optim, lr=lr))
+    assert preset(name) == replace(base, optim=replace(base.optim, lr=lr))

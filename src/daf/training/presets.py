@@ -118,7 +118,7 @@ _TOOL_USE_FOURIER = replace(_TOOL_USE, model=replace(_TOOL_USE.model, param_octa
 _TOOL_USE_EMA = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, ema_decay=0.998))
 # Beyond the paper: the tool-use run with decoupled weight decay 0.1 (AdamW), the other
 # single-model regulariser against the optimistic errors of f_A that the planner finds;
-# measured: blue 0.80 +- 0.07 at 1000 episodes (results/tool-use-ema/), no gain.
+# no gain, as measured in ``OptimConfig.weight_decay``.
 _TOOL_USE_WEIGHT_DECAY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, weight_decay=0.1))
 
 
@@ -234,9 +234,8 @@ def _batch(cfg: RunConfig, batch_size: int) -> RunConfig:
 
 def _lr(cfg: RunConfig, lr: float) -> RunConfig:
     """The Adam learning rate ``lr`` instead of ``cfg``'s (the Tool-Use presets': 1e-3, a
-    choice the paper does not state), every other field kept. Measured on Tool-Use
-    (``daf experiment tool-use-lr``, 3 seeds): blue 0.80 +- 0.18 at 1000 episodes with 3e-3 and
-    0.58 +- 0.10 with 3e-4, against the preset's 0.83 +- 0.02."""
+    choice the paper does not state), every other field kept; what 3e-3 and 3e-4 measured is
+    in ``OptimConfig.lr``."""
     return replace(cfg, optim=replace(cfg.optim, lr=lr))
 
 
