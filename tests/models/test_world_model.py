@@ -169,6 +169,10 @@ def test_optional_reward_head_is_built_on_request() -> None:
         (ModelConfig(dynamics="lstm"), "dynamics"),  # type: ignore[arg-type]
         (ModelConfig(encoder="cnn"), "encoder"),  # type: ignore[arg-type]
         (ModelConfig(param_octaves=-1), "param_octaves"),
+        (ModelConfig(dropout=-0.1), "dropout"),
+        (ModelConfig(dropout=1.0), "dropout"),
+        (ModelConfig(dropout=True), "dropout"),
+        (ModelConfig(dropout="0.1"), "dropout"),  # type: ignore[arg-type]
     ],
 )
 def test_bad_model_config_names_the_field(cfg: ModelConfig, field: str) -> None:
@@ -251,3 +255,35 @@ def test_obs_norm_is_for_state_vectors_and_a_bool() -> None:
         DAFModel(LIB, (16, 16, 3), ModelConfig(encoder="resnet", obs_norm=True))
     with pytest.raises(ModelConfigError, match="model.obs_norm must be true or false"):
         DAFModel(LIB, OBS, ModelConfig(obs_norm=1))  # type: ignore[arg-type]
+
+
+def test_dropout_thins_every_hidden_layer_in_training_and_none_when_planning() -> None:
+    from torch import nn
+
+    plain = DAFModel(LIB, OBS, ModelConfig(latent_dim=8, hidden_dim=16, rnn_dim=12))
+    assert not any(isinstance(m, nn.Dropout) for m in plain.modules())
+    cfg = ModelConfig(latent_dim=8, hidden_dim=16, rnn_dim=12, dropout=0.5, reward_head=True,
+                      obs_decoder=True)
+    model = DAFModel(LIB, OBS, cfg)
+    for net in (model.encoder.net, model.affordance.net, model.proposal.net,
+                model.dynamics.decoder, model.decoder, model.reward.net):  # type: ignore[union-attr]
+        kinds = [type(m) for m in net]  # type: ignore[union-attr]
+        hidden = kinds.count(nn.ReLU)
+        assert hidden >= 1 and kinds.count(nn.Dropout) == hidden
+        for i, kind in enumerate(kinds):
+            if kind is nn.ReLU:
+                assert kinds[i + 1] is nn.Dropout
+    z = torch.randn(B, 8)
+    skill = torch.randint(LIB.num_skills, (B,))
+    params = torch.rand(B, LIB.max_params) * 2 - 1
+    model.train()
+    with torch.no_grad():
+        a, b = (model.affordance_logits(z, skill, params) for _ in range(2))
+    assert not torch.equal(a, b)  # a fresh mask per call
+    model.eval()
+    with torch.no_grad():
+        a, b = (model.affordance_logits(z, skill, params) for _ in range(2))
+        shared = model.affordance_logits(z[:1], skill, params)  # one z against B skills
+        expanded = model.affordance_logits(z[:1].expand(B, -1), skill, params)
+    assert torch.equal(a, b)
+    torch.testing.assert_close(shared, expanded)

@@ -141,6 +141,8 @@ def test_checkpoint_round_trip_restores_every_rng(tmp_path: Path) -> None:
     assert again.rng.random() == trainer.rng.random()
     assert torch.equal(torch.rand(3, generator=again.planner_gen),
                        torch.rand(3, generator=trainer.planner_gen))
+    assert torch.equal(torch.rand(3, generator=again.update_gen),
+                       torch.rand(3, generator=trainer.update_gen))
     assert len(again.buffer) == len(trainer.buffer)
     assert again.counters == trainer.counters
     opt_a, opt_b = again.optimizer.state_dict(), trainer.optimizer.state_dict()
@@ -426,3 +428,46 @@ def test_weight_decay_trains_with_adamw_and_resumes_as_if_uninterrupted(
     decayed = load_checkpoint(full / "checkpoints" / "latest.pt").model
     undecayed = load_checkpoint(plain / "checkpoints" / "latest.pt").model
     assert any(not torch.equal(decayed[k], undecayed[k]) for k in decayed)
+
+
+def test_dropout_runs_repeat_and_resume_exactly_and_leave_the_global_generator(
+    tmp_path: Path,
+) -> None:
+    """The masks come from the trainer's own generator: two runs in one process, one of
+    them stopped and resumed, log the same rows although the global generator has moved
+    on between them, and training leaves the global generator where it was."""
+    from daf.training.loop import Trainer
+
+    base = tiny()
+    cfg = replace(base, model=replace(base.model, dropout=0.2))
+    before = torch.get_rng_state()
+    full = _full_and_resumed(cfg, tmp_path)
+    assert torch.equal(torch.get_rng_state(), before)  # train() (no resume) leaves it
+    plain = tmp_path / "plain"
+    train(base, plain)
+    dropped = load_checkpoint(full / "checkpoints" / "latest.pt").model
+    undropped = load_checkpoint(plain / "checkpoints" / "latest.pt").model
+    assert dropped.keys() != undropped.keys()  # Dropout layers shift the indices
+    trainer = Trainer(cfg, tmp_path / "probe")
+    assert not trainer.model.training  # built for planning; update() trains, then plans
+    trainer.run(stop_after=12)
+    assert not trainer.model.training
+
+
+def test_a_checkpoint_without_the_updates_generator_still_resumes(tmp_path: Path) -> None:
+    """Checkpoints written before the updates had their own generator hold no state for
+    it; they load, and the generator keeps its seeded state."""
+    from daf.training.checkpoint import save_checkpoint
+    from daf.training.loop import Trainer
+
+    run = tmp_path / "run"
+    train(tiny(), run, stop_after=12)
+    path = run / "checkpoints" / "latest.pt"
+    ckpt = load_checkpoint(path)
+    save_checkpoint(path, replace(ckpt, rng=replace(ckpt.rng, updates=None)))
+    assert load_checkpoint(path).rng.updates is None
+    again = Trainer(tiny(), run)
+    seeded = again.update_gen.get_state()
+    again.restore(load_checkpoint(path), path)
+    assert torch.equal(again.update_gen.get_state(), seeded)
+    assert resume(run).episodes == 30

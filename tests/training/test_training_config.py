@@ -240,3 +240,12 @@ def test_the_learning_rate_presets_differ_from_their_base_in_the_rate_alone(
     base = preset("tool-use-rnn")
     assert base.optim.lr == 1e-3
     assert preset(name) == replace(base, optim=replace(base.optim, lr=lr))
+
+
+@pytest.mark.parametrize(("name", "rate"), [("tool-use-rnn-dropout-0.1", 0.1),
+                                           ("tool-use-rnn-dropout-0.2", 0.2)])
+def test_the_dropout_presets_differ_from_their_base_in_the_rate_alone(
+        name: str, rate: float) -> None:
+    base = preset("tool-use-rnn")
+    assert base.model.dropout == 0
+    assert preset(name) == replace(base, model=replace(base.model, dropout=rate))

@@ -36,6 +36,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "daf-batch-256": "DAF, batch 256",
                 "daf-lr-3e-4": "DAF, learning rate 3e-4",
                 "daf-lr-3e-3": "DAF, learning rate 3e-3",
+                "daf-dropout-0.1": "DAF, dropout 0.1",
+                "daf-dropout-0.2": "DAF, dropout 0.2",
                 "daf-archive": "DAF + archive starts",
                 "daf-archive-relative": "DAF + archive starts + relative features",
                 "daf-archive-obs-norm": "DAF + archive starts + standardised observations",

@@ -102,6 +102,11 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-lr-3e-3": "tool-use-rnn-lr-3e-3"}, episodes=1000,
         description="tool-use DAF with the Adam learning rate 3e-4 or 3e-3 instead of 1e-3, "
                     "the tool-use experiment's daf otherwise"),
+    "tool-use-dropout": Experiment(
+        "tool-use-dropout", {"daf-dropout-0.1": "tool-use-rnn-dropout-0.1",
+                             "daf-dropout-0.2": "tool-use-rnn-dropout-0.2"}, episodes=1000,
+        description="tool-use DAF trained with dropout 0.1 or 0.2 after every hidden layer, "
+                    "the tool-use experiment's daf otherwise"),
     "stack": Experiment(
         "stack", {"daf": "stack-rnn", "daf-no-rnn": "stack-mlp",
                   "gc-planet": "stack-gcplanet"}, episodes=1500,

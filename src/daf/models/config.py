@@ -83,6 +83,15 @@ class ModelConfig:
     ensemble_combine: Literal["mean", "min"] = "mean"
     """How the members' affordances are combined per step: "mean", their geometric mean;
     "min", the least of them."""
+    dropout: float = 0.0
+    """Dropout rate after every hidden layer of the MLPs of f_enc, f_trans (the MLP
+    dynamics, or the GRU's decoder f_dec), f_A, f_pi and the decoders, in training only
+    (beyond the paper; 0 = none, as in the paper). Planning uses the whole network, whose
+    prediction approximates the geometric mean of the thinned networks' (the weight-scaling
+    rule), the combination an ensemble's ``"mean"`` takes, at the cost of one model. Aimed
+    at the single model's optimism on the plans it ranks best, which the ensemble halves
+    (Tool-Use). The thinning draws from a generator the trainer seeds from the run's seed
+    and checkpoints, so runs repeat and resume exactly."""
     obs_norm: bool = False
     """Standardise state-vector observations before f_enc (beyond the paper; False = raw
     observations, as the paper's): o' = (o - mu) / max(sigma, OBS_NORM_MIN_STD), mu and
@@ -143,6 +152,9 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.ensemble_combine={self.ensemble_combine!r} is unknown; allowed: "
                 f"{', '.join(ENSEMBLE_COMBINES)}")
+        rate = self.dropout
+        if isinstance(rate, bool) or not isinstance(rate, int | float) or not 0 <= rate < 1:
+            raise ModelConfigError(f"model.dropout must be a number in [0, 1), got {rate!r}")
         octaves = self.param_octaves
         if isinstance(octaves, bool) or not isinstance(octaves, int) or not 0 <= octaves <= 8:
             raise ModelConfigError(f"model.param_octaves must be an int in 0..8, got {octaves!r}")

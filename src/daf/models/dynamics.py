@@ -36,7 +36,8 @@ class MLPDynamics(nn.Module):
         super().__init__()
         self.latent_dim = cfg.latent_dim
         self.state_dim = cfg.latent_dim
-        self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, cfg.latent_dim, cfg.num_layers)
+        self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, cfg.latent_dim,
+                       cfg.num_layers, cfg.dropout)
 
     def initial(self, z: torch.Tensor) -> torch.Tensor:
         return z  # (B, D)
@@ -59,7 +60,8 @@ class RecurrentDynamics(nn.Module):
         self.rnn_dim = cfg.rnn_dim
         self.state_dim = cfg.rnn_dim + cfg.latent_dim
         self.cell = nn.GRUCell(cfg.latent_dim + skill_dim, cfg.rnn_dim)
-        self.decoder = mlp(cfg.rnn_dim, cfg.hidden_dim, cfg.latent_dim, cfg.num_layers - 1)
+        self.decoder = mlp(cfg.rnn_dim, cfg.hidden_dim, cfg.latent_dim,
+                           cfg.num_layers - 1, cfg.dropout)
 
     def initial(self, z: torch.Tensor) -> torch.Tensor:
         h = z.new_zeros(z.shape[:-1] + (self.rnn_dim,))  # (B, Hd)

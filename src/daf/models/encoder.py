@@ -29,7 +29,7 @@ class MLPEncoder(nn.Module):
                 f"model.encoder='mlp' needs a state vector observation, got shape "
                 f"{tuple(obs_shape)}; use model.encoder='resnet' for images"
             )
-        self.net = mlp(obs_shape[0], cfg.hidden_dim, cfg.latent_dim, cfg.num_layers)
+        self.net = mlp(obs_shape[0], cfg.hidden_dim, cfg.latent_dim, cfg.num_layers, cfg.dropout)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.net(obs)  # type: ignore[no-any-return]  # (B, D)
@@ -141,7 +141,7 @@ class ResNetEncoder(nn.Module):
                 width = out
         self.blocks = nn.Sequential(*blocks)
         self.keypoints = SpatialSoftmax(cfg.keypoint_temperature)
-        self.head = mlp(2 * width, cfg.hidden_dim, cfg.latent_dim, cfg.num_layers)
+        self.head = mlp(2 * width, cfg.hidden_dim, cfg.latent_dim, cfg.num_layers, cfg.dropout)
         self.feature_size = cfg.feature_size(obs_shape[0], obs_shape[1])
 
     def features(self, obs: torch.Tensor) -> torch.Tensor:

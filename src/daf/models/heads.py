@@ -14,7 +14,7 @@ class AffordanceHead(nn.Module):
 
     def __init__(self, cfg: ModelConfig, skill_dim: int) -> None:
         super().__init__()
-        self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, 1, cfg.num_layers)
+        self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, 1, cfg.num_layers, cfg.dropout)
 
     def forward(self, z: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
         """Logits ``(B,)`` for skills u ``(B, .)`` and z ``(B, D)``, or z ``(M, D)`` with
@@ -42,7 +42,8 @@ class SkillProposal(nn.Module):
     def __init__(self, cfg: ModelConfig, num_skills: int, num_tasks: int = 0) -> None:
         super().__init__()
         self.num_tasks = num_tasks
-        self.net = mlp(cfg.latent_dim + num_tasks, cfg.hidden_dim, num_skills, cfg.num_layers)
+        self.net = mlp(cfg.latent_dim + num_tasks, cfg.hidden_dim, num_skills,
+                       cfg.num_layers, cfg.dropout)
 
     def forward(self, z: torch.Tensor, task: torch.Tensor | None = None) -> torch.Tensor:
         """Logits ``(B, S)`` for z ``(B, D)``; a task-conditioned f_pi needs ``task``, task
@@ -62,7 +63,7 @@ class RewardHead(nn.Module):
     def __init__(self, cfg: ModelConfig, num_tasks: int) -> None:
         super().__init__()
         self.num_tasks = num_tasks
-        self.net = mlp(cfg.latent_dim + num_tasks, cfg.hidden_dim, 1, cfg.num_layers)
+        self.net = mlp(cfg.latent_dim + num_tasks, cfg.hidden_dim, 1, cfg.num_layers, cfg.dropout)
 
     def forward(self, z: torch.Tensor, task: torch.Tensor) -> torch.Tensor:
         g = nn.functional.one_hot(task, self.num_tasks).to(z.dtype)  # (B, G)

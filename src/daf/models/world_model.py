@@ -134,7 +134,7 @@ class DAFModel(nn.Module):
         self.decoder_target = cfg.decoder_target
         self.decode_shape = self._decode_shape(cfg, state_dim)
         self.decoder = (mlp(cfg.latent_dim, cfg.hidden_dim, int(np.prod(self.decode_shape)),
-                            cfg.num_layers) if cfg.obs_decoder else None)
+                            cfg.num_layers, cfg.dropout) if cfg.obs_decoder else None)
         if cfg.obs_norm:  # registered only then: state dicts of older models still load
             size = int(np.prod(self.obs_shape))
             self.register_buffer("obs_shift", torch.zeros(size))

@@ -47,22 +47,33 @@ class RngState:
     """State of the planner's ``torch.Generator``."""
     python: tuple[Any, ...]
     """``random.getstate()``."""
+    updates: torch.Tensor | None = None
+    """State of the ``torch.Generator`` the model updates draw from (``model.dropout``);
+    None in checkpoints written before it existed."""
 
 
-def capture_rng(rng: np.random.Generator, planner: torch.Generator) -> RngState:
+def capture_rng(
+    rng: np.random.Generator, planner: torch.Generator, updates: torch.Generator
+) -> RngState:
     return RngState(
         numpy=dict(rng.bit_generator.state),
         torch_global=torch.get_rng_state(),
         planner=planner.get_state(),
         python=random.getstate(),
+        updates=updates.get_state(),
     )
 
 
-def restore_rng(state: RngState, rng: np.random.Generator, planner: torch.Generator) -> None:
+def restore_rng(
+    state: RngState, rng: np.random.Generator, planner: torch.Generator,
+    updates: torch.Generator,
+) -> None:
     rng.bit_generator.state = state.numpy
     torch.set_rng_state(state.torch_global)
     planner.set_state(state.planner)
     random.setstate(state.python)
+    if state.updates is not None:
+        updates.set_state(state.updates)
 
 
 @dataclass(frozen=True)
@@ -103,6 +114,7 @@ def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
             "torch_global": ckpt.rng.torch_global,
             "planner": ckpt.rng.planner,
             "python": json.dumps(ckpt.rng.python),
+            "updates": ckpt.rng.updates,
         },
         "counters": dict(ckpt.counters),
         "archive": "" if ckpt.archive is None else json.dumps(ckpt.archive),
@@ -156,6 +168,7 @@ def load_checkpoint(path: Path) -> Checkpoint:
                 torch_global=rng["torch_global"],
                 planner=rng["planner"],
                 python=_python_state(rng["python"]),
+                updates=rng.get("updates"),
             ),
             counters={k: int(v) for k, v in raw["counters"].items()},
             archive=json.loads(raw["archive"]) if raw.get("archive") else None,

@@ -85,6 +85,10 @@ from daf.training.evaluate import EvalResult, evaluate, evaluate_planner, task_m
 from daf.training.logger import ScalarLogger
 from daf.training.overshooting import TensorBatch, gc_planet_loss, overshooting_loss
 
+UPDATE_SEED_OFFSET = 7919
+"""Added to the run's seed to seed the model updates' generator, so that its stream is not
+the planner generator's (seeded with the run's seed itself)."""
+
 
 @dataclass(frozen=True)
 class TrainSummary:
@@ -122,6 +126,7 @@ class Trainer:
         with torch.random.fork_rng():
             torch.manual_seed(cfg.seed)
             self.model = build_model(self.library, self.obs_shape, cfg.model, self.state_dim)
+        self.model.eval()  # planning mode (no dropout); update() trains, then sets it back
         o = cfg.optim
         self.optimizer: torch.optim.Optimizer = (
             torch.optim.AdamW(self.model.parameters(), lr=o.lr, weight_decay=o.weight_decay)
@@ -136,6 +141,9 @@ class Trainer:
             state_dim=self.state_dim if self.state_targets else 0)
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
+        self.update_gen = torch.Generator().manual_seed(cfg.seed + UPDATE_SEED_OFFSET)
+        """What the model updates draw from (``model.dropout``'s masks): they run on torch's
+        global generator set to this state, so a run repeats whatever drew from it before."""
         self.start = self._scripted_start()
         self.archive = self._archive()
         self.collector = collector or SerialCollector(
@@ -236,7 +244,7 @@ class Trainer:
             model=self.model.state_dict(),
             optimizer=self.optimizer.state_dict(),
             buffer=self.buffer.state_arrays(),
-            rng=capture_rng(self.rng, self.planner_gen),
+            rng=capture_rng(self.rng, self.planner_gen, self.update_gen),
             counters=self.counters,
             archive=None if self.archive is None else self.archive.state(),
             state_dim=self.state_dim,
@@ -269,7 +277,7 @@ class Trainer:
         except (RuntimeError, ValueError, KeyError) as err:
             first = str(err).strip().splitlines()[0]
             raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
-        restore_rng(ckpt.rng, self.rng, self.planner_gen)
+        restore_rng(ckpt.rng, self.rng, self.planner_gen, self.update_gen)
         self.counters = dict(ckpt.counters)
         if self.archive is not None:
             if ckpt.archive is None:
@@ -339,21 +347,24 @@ class Trainer:
             if not member.obs_norm_fitted:
                 member.fit_obs_norm(torch.from_numpy(self.buffer.obs))
         self.model.train()
-        for i in range(o.updates_per_iter):
-            total = torch.zeros(())
-            for member in members:
-                member_total, parts = self._loss(member, self._sample_batch())
-                total = total + member_total
-                for key, value in parts.items():
-                    sums[key] = sums.get(key, 0.0) + float(value.detach()) / len(members)
-            self.optimizer.zero_grad(set_to_none=True)
-            total.backward()  # type: ignore[no-untyped-call]
-            for member in members:  # clipped per member: as if each were trained alone
-                torch.nn.utils.clip_grad_norm_(member.parameters(), o.grad_clip)
-            self.optimizer.step()
-            if self.averaged is not None:
-                update_average(self.averaged, self.model, o.ema_decay,
-                               self.counters["updates"] + i + 1)
+        with torch.random.fork_rng(devices=[]):  # the global generator is left as it was
+            torch.set_rng_state(self.update_gen.get_state())
+            for i in range(o.updates_per_iter):
+                total = torch.zeros(())
+                for member in members:
+                    member_total, parts = self._loss(member, self._sample_batch())
+                    total = total + member_total
+                    for key, value in parts.items():
+                        sums[key] = sums.get(key, 0.0) + float(value.detach()) / len(members)
+                self.optimizer.zero_grad(set_to_none=True)
+                total.backward()  # type: ignore[no-untyped-call]
+                for member in members:  # clipped per member: as if each were trained alone
+                    torch.nn.utils.clip_grad_norm_(member.parameters(), o.grad_clip)
+                self.optimizer.step()
+                if self.averaged is not None:
+                    update_average(self.averaged, self.model, o.ema_decay,
+                                   self.counters["updates"] + i + 1)
+            self.update_gen.set_state(torch.get_rng_state())
         self.counters["updates"] += o.updates_per_iter
         self.model.eval()
         return {key: value / o.updates_per_iter for key, value in sums.items()}

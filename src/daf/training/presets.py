@@ -239,6 +239,13 @@ def _lr(cfg: RunConfig, lr: float) -> RunConfig:
     return replace(cfg, optim=replace(cfg.optim, lr=lr))
 
 
+def _dropout(cfg: RunConfig, rate: float) -> RunConfig:
+    """Beyond the paper: dropout of ``rate`` after every hidden layer in training
+    (``ModelConfig.dropout``), every other field kept; one model's cost for what the
+    ensemble's geometric mean does."""
+    return replace(cfg, model=replace(cfg.model, dropout=rate))
+
+
 def _archive(cfg: RunConfig) -> RunConfig:
     """Beyond the paper (domain cells): half of the training episodes first return to a
     rarely visited exploration cell by replaying the shortest path that reached it
@@ -351,6 +358,8 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-batch-256": _batch(_TOOL_USE, 256),
     "tool-use-rnn-lr-3e-4": _lr(_TOOL_USE, 3e-4),
     "tool-use-rnn-lr-3e-3": _lr(_TOOL_USE, 3e-3),
+    "tool-use-rnn-dropout-0.1": _dropout(_TOOL_USE, 0.1),
+    "tool-use-rnn-dropout-0.2": _dropout(_TOOL_USE, 0.2),
     "tool-use-rnn-ema": _TOOL_USE_EMA,
     "tool-use-rnn-weight-decay": _TOOL_USE_WEIGHT_DECAY,
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
