@@ -9,6 +9,14 @@ The models were trained apart, on their own data, so this measures what pessimis
 independent models does to planning, not what a run that trains an ensemble reaches
 (``model.ensemble_size``, ``daf experiment tool-use-ensemble``).
 
+With ``--thinned M`` the one model given, trained with dropout (``model.dropout``), plans as
+the ensemble of M of its thinned networks (masks fixed per member,
+:func:`~daf.models.ensemble.thinned_members`, drawn from ``--mask-seed``): Monte Carlo
+dropout as an ensemble at one model's training cost.
+
+    python scripts/ablate_ensemble_planning.py --combine mean --thinned 3 --tasks blue \
+        --episodes 40 runs/tool-use-dropout/daf-dropout-0.1-seed0/checkpoints/model_001000.pt
+
     python scripts/ablate_ensemble_planning.py --combine mean --tasks blue --episodes 40 \\
         results/tool-use/snapshots/daf/model_001000.pt \\
         results/tool-use-consistency/snapshots/daf/model_001000.pt \\
@@ -26,8 +34,8 @@ from pathlib import Path
 import torch
 
 from daf.models.config import ENSEMBLE_COMBINES
-from daf.models.ensemble import EnsembleModel
-from daf.models.world_model import LatentModel
+from daf.models.ensemble import EnsembleModel, thinned_members
+from daf.models.world_model import DAFModel, LatentModel
 from daf.planning.shooting import ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.envs import make_env
@@ -43,7 +51,12 @@ def main() -> None:
     ap.add_argument("--tasks", default=None,
                     help="comma-separated tasks (default: every task of the first run)")
     ap.add_argument("--out", type=Path, default=None, help="also write the result as JSON")
+    ap.add_argument("--thinned", type=int, default=0, metavar="M",
+                    help="plan with M thinned networks of the one model (trained with dropout)")
+    ap.add_argument("--mask-seed", type=int, default=0, help="seed of the thinned masks")
     args = ap.parse_args()
+    if args.thinned < 0 or (args.thinned and len(args.models) != 1):
+        sys.exit("ablate_ensemble_planning: --thinned M takes one model and M >= 1")
     missing = [str(p) for p in args.models if not p.is_file()]
     if missing:
         sys.exit(f"ablate_ensemble_planning: no such model file: {', '.join(missing)}")
@@ -53,6 +66,12 @@ def main() -> None:
     if any(p.library.describe() != first.library.describe() for p in policies):
         sys.exit("ablate_ensemble_planning: the models were trained on different skill libraries")
     members = [load_model(p) for p in policies]
+    if args.thinned:
+        if not isinstance(members[0], DAFModel) or members[0].cfg.dropout == 0:
+            sys.exit(f"ablate_ensemble_planning: --thinned needs one model trained with "
+                     f"model.dropout > 0; {args.models[0]} was not")
+        members = thinned_members(members[0], args.thinned,  # type: ignore[assignment]
+                                  torch.Generator().manual_seed(args.mask_seed))
     model: LatentModel = (members[0] if args.combine == "single"
                           else EnsembleModel(members, args.combine))
     env = make_env(first.config.env)
@@ -70,6 +89,7 @@ def main() -> None:
     finally:
         env.close()
     record = {"combine": args.combine, "models": [str(p) for p in args.models],
+              "thinned": args.thinned, "mask_seed": args.mask_seed,
               "episodes_per_task": args.episodes, "seed": args.seed,
               "success": result.success, "wall_s": round(elapsed, 1)}
     print(json.dumps(record))

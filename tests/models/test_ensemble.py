@@ -140,3 +140,34 @@ def test_ensemble_of_nothing_or_of_other_libraries_is_refused() -> None:
         EnsembleModel([_members(1)[0], other])
     with pytest.raises(ValueError, match="allowed: mean, min"):
         EnsembleModel(_members(1), "max")
+
+
+def test_thinned_members_are_fixed_distinct_subnetworks_of_a_dropout_model() -> None:
+    from torch import nn
+
+    from daf.models.ensemble import FixedMask, thinned_members
+
+    cfg = ModelConfig(latent_dim=8, hidden_dim=16, rnn_dim=12, dropout=0.5)
+    model = DAFModel(LIB, OBS, cfg)
+    model.eval()
+    members = thinned_members(model, 3, torch.Generator().manual_seed(0))
+    assert any(isinstance(m, nn.Dropout) for m in model.modules())  # the model untouched
+    for member in members:
+        assert not any(isinstance(m, nn.Dropout) for m in member.modules())
+        masks = [m.keep for m in member.modules() if isinstance(m, FixedMask)]
+        assert masks and all(set(k.unique().tolist()) <= {0.0, 2.0} for k in masks)
+    obs = torch.randn(B, *OBS)
+    skill = torch.randint(LIB.num_skills, (B,))
+    params = torch.rand(B, LIB.max_params) * 2 - 1
+    with torch.no_grad():
+        logits = [m.affordance_logits(m.encode(obs), skill, params) for m in members]
+        again = members[0].affordance_logits(members[0].encode(obs), skill, params)
+        full = model.affordance_logits(model.encode(obs), skill, params)
+    assert torch.equal(logits[0], again)  # deterministic
+    assert not torch.equal(logits[0], logits[1]) and not torch.equal(logits[0], full)
+    ensemble = EnsembleModel(members, "mean")
+    with torch.no_grad():
+        z = ensemble.encode(obs)
+        assert ensemble.affordance_logits(z, skill, params).shape == (B,)
+    with pytest.raises(ValueError, match="model.dropout > 0"):
+        thinned_members(DAFModel(LIB, OBS, ModelConfig(hidden_dim=8)), 2, torch.Generator())

@@ -10,10 +10,15 @@ scoring each step by what the members agree on, the least of their affordances
 runs unchanged: the ensemble's latent and dynamics state are the members' concatenated,
 f_A is the combination of the members' f_A, each at its own latent, and f_pi the mixture
 of the members' proposals.
+
+A model trained with dropout (``ModelConfig.dropout``) is itself an ensemble of the thinned
+networks its masks pick: :func:`thinned_members` fixes M such masks, one per member, so that
+one trained model can be planned with as an :class:`EnsembleModel` of M of them.
 """
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 
@@ -139,3 +144,50 @@ def build_model(
     if cfg.ensemble_size == 1:
         return DAFModel(library, obs_shape, cfg, state_dim)
     return DAFEnsemble(library, obs_shape, cfg, state_dim)
+
+
+class FixedMask(nn.Module):
+    """The dropout of one thinned network: the hidden units it keeps, fixed, scaled by
+    1 / (1 - p) as in training (what :func:`thinned_members` puts in place of
+    :class:`torch.nn.Dropout`)."""
+
+    keep: torch.Tensor
+    """``(width,)``: 0 for a dropped unit, 1 / (1 - p) for a kept one."""
+
+    def __init__(self, keep: torch.Tensor) -> None:
+        super().__init__()
+        self.register_buffer("keep", keep)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x * self.keep
+
+
+def thinned_members(
+    model: DAFModel, count: int, generator: torch.Generator
+) -> list[DAFModel]:
+    """``count`` copies of a model trained with dropout, each with one fixed mask per
+    dropout layer drawn from ``generator`` (each unit kept with probability 1 - p): the
+    thinned networks of Monte Carlo dropout as ensemble members, each deterministic and the
+    same for every plan and step of a rollout. ``model`` itself is left as it is."""
+    rate = model.cfg.dropout
+    if rate == 0:
+        raise ValueError("thinned members need a model trained with model.dropout > 0")
+    if count < 1:
+        raise ValueError(f"thinned members: count must be at least 1, got {count}")
+    members = []
+    for _ in range(count):
+        member = copy.deepcopy(model)
+        member.requires_grad_(False)
+        member.eval()
+        for seq in member.modules():
+            if not isinstance(seq, nn.Sequential):
+                continue
+            for i, layer in enumerate(seq):
+                if isinstance(layer, nn.Dropout):  # after Linear, ReLU (daf.models.mlp)
+                    linear = seq[i - 2]
+                    assert isinstance(linear, nn.Linear)
+                    keep = torch.bernoulli(torch.full((linear.out_features,), 1.0 - rate),
+                                           generator=generator)
+                    seq[i] = FixedMask(keep / (1.0 - rate))
+        members.append(member)
+    return members
