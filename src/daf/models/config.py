@@ -91,7 +91,10 @@ class ModelConfig:
     rule), the combination an ensemble's ``"mean"`` takes, at the cost of one model. Aimed
     at the single model's optimism on the plans it ranks best, which the ensemble halves
     (Tool-Use). The thinning draws from a generator the trainer seeds from the run's seed
-    and checkpoints, so runs repeat and resume exactly."""
+    and checkpoints, so runs repeat and resume exactly. Measured on Tool-Use (``daf
+    experiment tool-use-dropout``, 3 seeds, 1000 episodes): at 0.1 blue 0.92 +- 0.06 and red
+    0.92 +- 0.02 (0.92 and 0.95 on 40 episodes per task; without dropout 0.83 and 1.00, on 40
+    episodes 0.84 and 0.99), at 0.2 blue 0.75 +- 0.04."""
     obs_norm: bool = False
     """Standardise state-vector observations before f_enc (beyond the paper; False = raw
     observations, as the paper's): o' = (o - mu) / max(sigma, OBS_NORM_MIN_STD), mu and
