@@ -93,8 +93,9 @@ class ModelConfig:
     (Tool-Use). The thinning draws from a generator the trainer seeds from the run's seed
     and checkpoints, so runs repeat and resume exactly. Measured on Tool-Use (``daf
     experiment tool-use-dropout``, 3 seeds, 1000 episodes): at 0.1 blue 0.92 +- 0.06 and red
-    0.92 +- 0.02 (0.92 and 0.95 on 40 episodes per task; without dropout 0.83 and 1.00, on 40
-    episodes 0.84 and 0.99), at 0.2 blue 0.75 +- 0.04."""
+    0.92 +- 0.02 (without dropout 0.83 and 1.00), but over 6 seeds blue 0.83 +- 0.12 (0.85
+    on 40 episodes per task, without dropout 0.84): no gain shown; at 0.2 blue 0.75 +- 0.04.
+    The presets leave it at 0."""
     obs_norm: bool = False
     """Standardise state-vector observations before f_enc (beyond the paper; False = raw
     observations, as the paper's): o' = (o - mu) / max(sigma, OBS_NORM_MIN_STD), mu and
