@@ -14,7 +14,7 @@ the ensemble of M of its thinned networks (masks fixed per member,
 :func:`~daf.models.ensemble.thinned_members`, drawn from ``--mask-seed``): Monte Carlo
 dropout as an ensemble at one model's training cost.
 
-    python scripts/ablate_ensemble_planning.py --combine mean --thinned 3 --tasks blue \
+    python scripts/ablate_ensemble_planning.py --combine mean --thinned 3 --tasks blue \\
         --episodes 40 runs/tool-use-dropout/daf-dropout-0.1-seed0/checkpoints/model_001000.pt
 
     python scripts/ablate_ensemble_planning.py --combine mean --tasks blue --episodes 40 \\

@@ -30,9 +30,11 @@ The learner touches the env only through the :class:`Collector` (reset, step,
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -90,6 +92,17 @@ UPDATE_SEED_OFFSET = 7919
 the planner generator's (seeded with the run's seed itself)."""
 
 
+@contextlib.contextmanager
+def _drawing_from(gen: torch.Generator) -> Iterator[None]:
+    """Run the block on torch's global generator set to ``gen``'s state (what
+    :class:`torch.nn.Dropout` draws from), advance ``gen`` by what it drew, and leave the
+    global generator as it was before the block."""
+    with torch.random.fork_rng(devices=[]):
+        torch.set_rng_state(gen.get_state())
+        yield
+        gen.set_state(torch.get_rng_state())
+
+
 @dataclass(frozen=True)
 class TrainSummary:
     """What a call to :meth:`Trainer.run` reached."""
@@ -142,8 +155,8 @@ class Trainer:
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
         self.update_gen = torch.Generator().manual_seed(cfg.seed + UPDATE_SEED_OFFSET)
-        """What the model updates draw from (``model.dropout``'s masks): they run on torch's
-        global generator set to this state, so a run repeats whatever drew from it before."""
+        """What the model updates draw from (``model.dropout``'s masks), checkpointed, so a
+        run repeats whatever else in the process drew from torch's global generator."""
         self.start = self._scripted_start()
         self.archive = self._archive()
         self.collector = collector or SerialCollector(
@@ -347,27 +360,30 @@ class Trainer:
             if not member.obs_norm_fitted:
                 member.fit_obs_norm(torch.from_numpy(self.buffer.obs))
         self.model.train()
-        with torch.random.fork_rng(devices=[]):  # the global generator is left as it was
-            torch.set_rng_state(self.update_gen.get_state())
+        with _drawing_from(self.update_gen):
             for i in range(o.updates_per_iter):
-                total = torch.zeros(())
-                for member in members:
-                    member_total, parts = self._loss(member, self._sample_batch())
-                    total = total + member_total
-                    for key, value in parts.items():
-                        sums[key] = sums.get(key, 0.0) + float(value.detach()) / len(members)
-                self.optimizer.zero_grad(set_to_none=True)
-                total.backward()  # type: ignore[no-untyped-call]
-                for member in members:  # clipped per member: as if each were trained alone
-                    torch.nn.utils.clip_grad_norm_(member.parameters(), o.grad_clip)
-                self.optimizer.step()
-                if self.averaged is not None:
-                    update_average(self.averaged, self.model, o.ema_decay,
-                                   self.counters["updates"] + i + 1)
-            self.update_gen.set_state(torch.get_rng_state())
+                self._update_step(members, sums, self.counters["updates"] + i + 1)
         self.counters["updates"] += o.updates_per_iter
         self.model.eval()
         return {key: value / o.updates_per_iter for key, value in sums.items()}
+
+    def _update_step(self, members: list[DAFModel], sums: dict[str, float], count: int) -> None:
+        """One gradient step on every member's own minibatch (the ``count``-th update of the
+        run); adds the members' mean of each loss term to ``sums``."""
+        o = self.cfg.optim
+        total = torch.zeros(())
+        for member in members:
+            member_total, parts = self._loss(member, self._sample_batch())
+            total = total + member_total
+            for key, value in parts.items():
+                sums[key] = sums.get(key, 0.0) + float(value.detach()) / len(members)
+        self.optimizer.zero_grad(set_to_none=True)
+        total.backward()  # type: ignore[no-untyped-call]
+        for member in members:  # clipped per member: as if each were trained alone
+            torch.nn.utils.clip_grad_norm_(member.parameters(), o.grad_clip)
+        self.optimizer.step()
+        if self.averaged is not None:
+            update_average(self.averaged, self.model, o.ema_decay, count)
 
     def _sample_batch(self) -> TensorBatch:
         o = self.cfg.optim

@@ -241,8 +241,7 @@ def _lr(cfg: RunConfig, lr: float) -> RunConfig:
 
 def _dropout(cfg: RunConfig, rate: float) -> RunConfig:
     """Beyond the paper: dropout of ``rate`` after every hidden layer in training
-    (``ModelConfig.dropout``), every other field kept; one model's cost for what the
-    ensemble's geometric mean does."""
+    (``ModelConfig.dropout``, where what 0.1 and 0.2 measured is), every other field kept."""
     return replace(cfg, model=replace(cfg.model, dropout=rate))
 
 
