@@ -129,6 +129,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                             "stack-rnn-decoder-goals-archive-hopeless-explore",
                         "daf-archive-centred": "stack-rnn-decoder-goals-archive-centred",
                         "daf-archive-ensemble": "stack-rnn-decoder-goals-archive-ensemble",
+                        "daf-archive-progress": "stack-rnn-decoder-goals-archive-progress",
                         "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
@@ -141,7 +142,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "daf-archive-hopeless-explore archive starts with the hopeless steps "
                     "explored, daf-archive-centred archive starts in the env with the "
                     "reference's fixed centred placement, daf-archive-ensemble archive "
-                    "starts with an ensemble of 3 models; "
+                    "starts with an ensemble of 3 models, daf-archive-progress archive "
+                    "starts weighted toward the cells further along the task's plan; "
                     "gc-planet is the stack "
                     "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(

@@ -212,8 +212,9 @@ class SerialCollector:
         cell = env.exploration_cell()
         if cell is None:
             raise ValueError(f"{type(env).__name__} defines no exploration cells")
+        progress = env.exploration_progress(cell) if self.archive.progress_weight else 0
         self.archive.observe(env.task, cell, seed, task if task is not None else env.task_name,
-                             path, env.horizon)
+                             path, env.horizon, progress or 0)
 
     @property
     def every_step(self) -> bool:

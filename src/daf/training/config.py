@@ -148,6 +148,11 @@ class LoopConfig:
     ``exploration_cell`` by replaying the shortest feasible path that reached it, then
     explores from there (Go-Explore's "return, then explore";
     :mod:`daf.training.archive`). Evaluation never uses it."""
+    archive_progress: float = 0.0
+    """rho >= 0 (beyond the paper, domain knowledge; 0 = off): archive draws are weighted
+    by ``exp(rho * progress)`` on top of rarity, progress being the milestones of the
+    task's plan a cell has reached (``SkillEnv.exploration_progress``). Needs
+    ``archive_prob`` > 0."""
     goal_labels: str = "own"
     """Goal skills labelled at the end of each training episode: "own" (the episode's goal
     after a success, the goal step) or "all" (beyond the paper: every goal skill of the
@@ -284,6 +289,12 @@ def validate(cfg: RunConfig) -> None:
                                                   and cfg.loop.scripted_start_tasks):
         raise ConfigError("loop.scripted_start_prob > 0 needs loop.scripted_start (the task "
                           "the oracle plays first) and loop.scripted_start_tasks")
+    rho = cfg.loop.archive_progress
+    if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not 0 <= rho <= 10:
+        raise ConfigError(f"loop.archive_progress must be in [0, 10], got {rho!r}")
+    if cfg.loop.archive_progress > 0 and cfg.loop.archive_prob == 0:
+        raise ConfigError("loop.archive_progress > 0 needs loop.archive_prob > 0 (it weights "
+                          "the archive's draws)")
     if cfg.loop.archive_prob > 0 and cfg.loop.scripted_start_prob > 0:
         raise ConfigError("loop.archive_prob and loop.scripted_start_prob cannot both be on: "
                           "an episode starts either from the archive or from the oracle")

@@ -208,7 +208,12 @@ class Trainer:
         if type(self.env).exploration_cell is SkillEnv.exploration_cell:
             raise ConfigError(f"loop.archive_prob > 0 needs exploration cells, which "
                               f"{type(self.env).__name__} does not define")
-        return CellArchive(self.cfg.loop.archive_prob)
+        if (self.cfg.loop.archive_progress > 0 and type(self.env).exploration_progress
+                is SkillEnv.exploration_progress):
+            raise ConfigError(f"loop.archive_progress > 0 needs the progress of exploration "
+                              f"cells, which {type(self.env).__name__} does not define")
+        return CellArchive(self.cfg.loop.archive_prob,
+                           progress_weight=self.cfg.loop.archive_progress)
 
     @property
     def state_targets(self) -> bool:

@@ -253,6 +253,15 @@ def _archive(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, archive_prob=0.5))
 
 
+def _progress(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper (domain knowledge): archive draws weighted by ``exp(0.5 * progress)``
+    on top of rarity (``loop.archive_progress``), aimed at stack's last step: with rarity
+    alone about 1.4% of training episodes returned to "blue held, red on the target", and
+    one run placed blue on red in 10 distinct tries in 700 episodes, none stacking
+    (``scripts/stack_place_outcomes.py``)."""
+    return replace(cfg, loop=replace(cfg.loop, archive_progress=0.5))
+
+
 def _epsilon(cfg: RunConfig, epsilon: float) -> RunConfig:
     """The run with another share of exploratory steps: the presets' 0.2 came with the
     feasible-walk explorer, unablated. At 0.1 (the library default) a 5-step blue episode
@@ -380,6 +389,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-rnn-decoder-goals-archive-hopeless-explore":
         _hopeless_explore(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-ensemble": _ensemble(_archive(_STACK_GOALS)),
+    "stack-rnn-decoder-goals-archive-progress": _progress(_archive(_STACK_GOALS)),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
