@@ -19,6 +19,7 @@ from daf.training import (
     train,
 )
 from daf.training.buffer import ReplayBuffer
+from daf.training.checkpoint import load_policy
 from daf.training.config import ConfigError, LoopConfig, OptimConfig
 from daf.training.evaluate import trace_episodes, write_classes
 from daf.training.logger import read_csv
@@ -126,6 +127,15 @@ def test_corrupt_checkpoint_is_reported(tmp_path: Path) -> None:
     path.write_bytes(b"not a checkpoint at all")
     with pytest.raises(CheckpointError, match="corrupt checkpoint"):
         evaluate_checkpoint(path, episodes=1, seed=0)
+
+
+def test_a_model_snapshot_is_not_taken_for_a_training_checkpoint(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    train(replace(tiny(), loop=replace(tiny().loop, total_episodes=14)), run)
+    snap = sorted((run / "checkpoints").glob("model_*.pt"))[-1]
+    with pytest.raises(CheckpointError, match=r"model-only file .* checkpoints/latest.pt"):
+        load_checkpoint(snap)
+    assert load_policy(snap).episodes > 0  # what it is for: planning
 
 
 def test_checkpoint_round_trip_restores_every_rng(tmp_path: Path) -> None:

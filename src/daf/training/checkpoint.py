@@ -154,6 +154,10 @@ def _read(path: Path) -> dict[str, Any]:
 def load_checkpoint(path: Path) -> Checkpoint:
     """Read a checkpoint; raises :class:`CheckpointError` if missing, corrupt or foreign."""
     raw = _read(path)
+    if raw.get("kind") == POLICY_KIND:
+        raise CheckpointError(f"{path} is a model-only file (a model_*.pt snapshot or an "
+                              f"export), which holds no buffer or optimiser; pass a full "
+                              f"training checkpoint, {CHECKPOINT_DIR}/{LATEST}")
     try:
         rng = raw["rng"]
         return Checkpoint(
