@@ -28,7 +28,8 @@ where progress counts the milestones of the task's plan the cell has reached
 like Go-Explore's "level"): count-based weights alone spread the returns over every rare
 detour (blue held while red is still beyond the target, say) and send few episodes to the
 cell one step before a long goal, where the last skill's narrow parameter window has to be
-found (stack: blue placed within about 1.5 cm of red's centre).
+found (stack: blue placed within about 1.5 cm of red's centre). On stack this gives more
+stacked training episodes but not more successes from the start state (``docs/results.md``).
 
 The replayed steps are real env steps of this episode and are recorded like any other
 (rows, affordance labels): the data show the whole path from the start state,

@@ -258,7 +258,8 @@ def _progress(cfg: RunConfig) -> RunConfig:
     on top of rarity (``loop.archive_progress``), aimed at stack's last step: with rarity
     alone about 1.4% of training episodes returned to "blue held, red on the target", and
     one run placed blue on red in 10 distinct tries in 700 episodes, none stacking
-    (``scripts/stack_place_outcomes.py``)."""
+    (``scripts/stack_place_outcomes.py``). Measured: more stacked training episodes, not
+    more stack successes (``docs/results.md``, Stack)."""
     return replace(cfg, loop=replace(cfg.loop, archive_progress=0.5))
 
 
