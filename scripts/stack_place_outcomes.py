@@ -20,13 +20,26 @@ from pathlib import Path
 
 import numpy as np
 
-from daf.envs.tool_use_scene import CUBE1_HALF, CUBE2_HALF, TARGET_CENTER, TARGET_HALF
+from daf.envs import tool_use_scene as S
+from daf.envs.tool_use import HELD_ORDER
+from daf.skills.tool_use import goal_holds
 from daf.training.checkpoint import CheckpointError, load_checkpoint
 
-CUBE1, CUBE2, HELD_CUBE2 = slice(7, 10), slice(14, 17), 29
-"""Cube positions and the held-cube2 flag in ToolUseEnv's state layout."""
+HELD = 7 * len(S.MOVABLE) + 5
+"""Where the held one-hot starts in ToolUseEnv's state (a pose of 7 per movable body, then
+the gripper's 5 numbers)."""
+TARGET = (np.array([*S.TARGET_CENTER, S.TARGET_HALF[2]]), np.array([0.0, 0.0, 0.0, 1.0]))
+"""The target's fixed pose, as the env places it."""
 BANDS = (0.0, 0.005, 0.01, 0.015, 0.02, 0.03, 0.05)
 """Edges of the offset bands (metres, max-norm of (dx, dy)) the outcomes are split by."""
+
+
+def _world(row: np.ndarray) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], str | None]:
+    """The poses and the held object of one state row, as ``goal_holds`` takes them."""
+    poses = {name: (row[7 * k:7 * k + 3], row[7 * k + 3:7 * k + 7])
+             for k, name in enumerate(S.MOVABLE)}
+    poses["target"] = TARGET
+    return poses, HELD_ORDER[int(np.argmax(row[HELD:HELD + len(HELD_ORDER)]))]
 
 
 def main() -> None:
@@ -39,28 +52,25 @@ def main() -> None:
         raise SystemExit(f"stack_place_outcomes: {err}") from None
     b, lib = ckpt.buffer, ckpt.library
     obs = b["frames"][b["frame_index"]]
-    c1, c2 = obs[:, CUBE1], obs[:, CUBE2]
-    target_top = 2 * TARGET_HALF[2]
-    red_on = ((np.abs(c1[:, 0] - TARGET_CENTER[0]) < TARGET_HALF[0])
-              & (np.abs(c1[:, 1] - TARGET_CENTER[1]) < TARGET_HALF[1])
-              & (np.abs(c1[:, 2] - CUBE1_HALF[2] - target_top) < 0.008))
-    on_red = ((np.abs(c2[:, 0] - c1[:, 0]) < CUBE1_HALF[0])
-              & (np.abs(c2[:, 1] - c1[:, 1]) < CUBE1_HALF[1])
-              & (np.abs(c2[:, 2] - CUBE2_HALF[2] - (c1[:, 2] + CUBE1_HALF[2])) < 0.008))
+    red_goal = lib.skills[lib.index("on_target(cube1)")]
+    stack_goal = lib.skills[lib.index("on_cube1_on_target(cube2)")]
     place = lib.index("place(cube1)")
     same_next = np.append(b["episode"][1:] == b["episode"][:-1], False)
-    rows = np.flatnonzero((b["skills"] == place) & (b["feasible"] > 0.5) & red_on
-                          & (obs[:, HELD_CUBE2] > 0.5) & same_next)
+    holding_blue = obs[:, HELD + HELD_ORDER.index("cube2")] > 0.5
+    rows = [i for i in np.flatnonzero((b["skills"] == place) & (b["feasible"] > 0.5)
+                                      & holding_blue & same_next)
+            if goal_holds(red_goal, *_world(obs[i]))]
     outcomes: Counter[str] = Counter()
     bands: dict[int, Counter[str]] = {}
     seen: set[tuple[float, ...]] = set()
     for i in rows:
-        j = i + 1
-        outcome = ("stacked" if red_on[j] and on_red[j] else
-                   "red_knocked_off" if not red_on[j] else "blue_beside")
+        after = _world(obs[i + 1])
+        outcome = ("stacked" if goal_holds(stack_goal, *after) else
+                   "blue_beside" if goal_holds(red_goal, *after) else "red_knocked_off")
         outcomes[outcome] += 1
         offset = lib.to_native(place, b["params"][i])[:2]
-        key = tuple(np.round(np.concatenate([offset, c1[i]]), 4).tolist())
+        key = tuple(np.round(np.concatenate([offset, _world(obs[i])[0]["cube1"][0]]),
+                             4).tolist())
         if key in seen:
             continue
         seen.add(key)
