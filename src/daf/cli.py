@@ -183,6 +183,9 @@ class Eval:
     """Override which plan MPC executes: best (the paper) or medoid (DAF only)."""
     goal_skills_inside: bool | None = None
     """Override whether goal skills may be sampled before a plan's end (the paper: yes)."""
+    param_proposal: float | None = None
+    """Override the share of plan steps whose theta is drawn from the learned f_theta (in
+    [0, 1]; DAF models with ``model.param_bins`` > 0 only; 0 = uniform, the paper)."""
     compile: bool = False
     """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
     first decision takes 10-40 s)."""
@@ -210,7 +213,8 @@ def run_eval(cmd: Eval) -> int:
                                    ("length_penalty", cmd.length_penalty),
                                    ("first_step_gain", cmd.first_step_gain),
                                    ("selection", cmd.selection),
-                                   ("goal_skills_inside", cmd.goal_skills_inside))
+                                   ("goal_skills_inside", cmd.goal_skills_inside),
+                                   ("param_proposal", cmd.param_proposal))
                  if v is not None}
     if cmd.compile:
         overrides["compile"] = True

@@ -75,6 +75,8 @@ EXPERIMENTS: dict[str, Experiment] = {
             "state observations standardised by the seed episodes' statistics"),
            ("tool-use-archive", "tool-use-rnn-archive",
             "archive starts (half of the training episodes return to a rare cell first)"),
+           ("tool-use-params", "tool-use-rnn-params",
+            "a learned proposal of skill parameters, 0.9 of the plan steps drawn from it"),
        )},
     "tool-use-epsilon": Experiment(
         "tool-use-epsilon", {"daf-epsilon-0.1": "tool-use-rnn-epsilon-0.1",
@@ -130,6 +132,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-archive-centred": "stack-rnn-decoder-goals-archive-centred",
                         "daf-archive-ensemble": "stack-rnn-decoder-goals-archive-ensemble",
                         "daf-archive-progress": "stack-rnn-decoder-goals-archive-progress",
+                        "daf-archive-params": "stack-rnn-decoder-goals-archive-params",
                         "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
@@ -143,7 +146,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "explored, daf-archive-centred archive starts in the env with the "
                     "reference's fixed centred placement, daf-archive-ensemble archive "
                     "starts with an ensemble of 3 models, daf-archive-progress archive "
-                    "starts weighted toward the cells further along the task's plan; "
+                    "starts weighted toward the cells further along the task's plan, "
+                    "daf-archive-params archive starts with a learned parameter proposal; "
                     "gc-planet is the stack "
                     "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(

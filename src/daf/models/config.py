@@ -74,6 +74,16 @@ class ModelConfig:
     plans for. Aimed at task mixtures whose tasks share their first skills (Kitchen: get-tea
     and get-coffee), where one f_pi(z) learns the continuation of the task solved first
     and draws the other task's candidate plans along it."""
+    param_bins: int = 0
+    """A learned proposal of skill parameters f_theta(theta | z, pi) (beyond the paper; 0 =
+    none, the paper's theta ~ U[-1, 1]): each parameter dimension of the chosen skill is
+    split into this many equal bins of [-1, 1] and f_theta gives a categorical over them
+    per dimension (factorised over the dimensions), fitted like f_pi by maximum likelihood
+    on the parameters of the executed, afforded steps. The continuous counterpart of f_pi:
+    the planner can draw theta from it (``PlannerConfig.param_proposal``) instead of
+    uniformly, so that more of its N plans carry parameters that work. In Tool-Use a
+    uniform draw makes progress in about 0.09 of the grasps of the hook and the whole stack
+    skeleton in 4.4e-5 of the plans (``scripts/probe_skeleton_steps.py``)."""
     ensemble_size: int = 1
     """Members M of an ensemble of independently initialised models trained side by side
     on the same replay buffer, each on its own minibatches (beyond the paper; 1 = one model,
@@ -159,6 +169,11 @@ class ModelConfig:
         rate = self.dropout
         if isinstance(rate, bool) or not isinstance(rate, int | float) or not 0 <= rate < 1:
             raise ModelConfigError(f"model.dropout must be a number in [0, 1), got {rate!r}")
+        bins = self.param_bins
+        if isinstance(bins, bool) or not isinstance(bins, int) or not (bins == 0
+                                                                        or 2 <= bins <= 64):
+            raise ModelConfigError(f"model.param_bins must be 0 (off) or an int in 2..64, "
+                                   f"got {bins!r}")
         octaves = self.param_octaves
         if isinstance(octaves, bool) or not isinstance(octaves, int) or not 0 <= octaves <= 8:
             raise ModelConfigError(f"model.param_octaves must be an int in 0..8, got {octaves!r}")

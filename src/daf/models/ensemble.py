@@ -52,6 +52,9 @@ class EnsembleModel:
         self.num_skills = members[0].num_skills
         self.shares_first_state = all(getattr(m, "shares_first_state", False) for m in members)
         self.task_proposal = all(getattr(m, "task_proposal", False) for m in members)
+        bins = {int(getattr(m, "param_bins", 0)) for m in members}
+        self.param_bins = bins.pop() if len(bins) == 1 else 0
+        """K of the members' f_theta (0 if a member has none or they differ)."""
         self._latent_sizes: list[int] = []
         self._state_sizes: list[int] = []
 
@@ -106,6 +109,18 @@ class EnsembleModel:
             F.log_softmax((m.proposal_logits(zm) if task is None else
                            m.proposal_logits(zm, task)).float(), dim=-1)  # type: ignore[call-arg]
             for m, zm in zip(self.members, parts, strict=True)])  # (M, B, S)
+        return torch.logsumexp(logs, dim=0) - math.log(len(self.members))
+
+
+    def param_logits(self, z: torch.Tensor, skill: torch.Tensor) -> torch.Tensor:
+        """log of the mixture of the members' f_theta per parameter dimension (equal
+        weights): ``(B, P, K)``."""
+        if not self.param_bins:
+            raise RuntimeError("these ensemble members have no common parameter proposal "
+                               "(ModelConfig.param_bins)")
+        parts = self._split(z, self._latent_sizes)
+        logs = torch.stack([F.log_softmax(m.param_logits(zm, skill).float(), dim=-1)  # type: ignore[attr-defined]
+                            for m, zm in zip(self.members, parts, strict=True)])  # (M, B, P, K)
         return torch.logsumexp(logs, dim=0) - math.log(len(self.members))
 
 

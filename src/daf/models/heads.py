@@ -57,6 +57,34 @@ class SkillProposal(nn.Module):
         return self.net(torch.cat([z, g], dim=-1))  # type: ignore[no-any-return]
 
 
+class ParamProposal(nn.Module):
+    """f_theta: logits ``(B, P, K)`` of a categorical over K equal bins of [-1, 1] for each
+    of the P parameter dimensions of skill pi at z (``ModelConfig.param_bins`` = K),
+    factorised over the dimensions: theta_p ~ Cat(softmax(logits[:, p])) then uniform
+    within the bin."""
+
+    def __init__(self, cfg: ModelConfig, num_skills: int, max_params: int) -> None:
+        super().__init__()
+        self.num_skills = num_skills
+        self.max_params = max_params
+        self.bins = cfg.param_bins
+        self.net = mlp(cfg.latent_dim + num_skills, cfg.hidden_dim, max_params * self.bins,
+                       cfg.num_layers, cfg.dropout)
+
+    def forward(self, z: torch.Tensor, skill: torch.Tensor) -> torch.Tensor:
+        """Logits ``(B, P, K)`` for skills ``(B,)`` at z ``(B, D)`` (or one shared row
+        ``(1, D)``)."""
+        one_hot = nn.functional.one_hot(skill, self.num_skills).to(z.dtype)  # (B, S)
+        z = z.expand(skill.shape[0], -1)
+        out = self.net(torch.cat([z, one_hot], dim=-1))
+        return out.view(skill.shape[0], self.max_params, self.bins)  # type: ignore[no-any-return]
+
+    @staticmethod
+    def bin_of(params: torch.Tensor, bins: int) -> torch.Tensor:
+        """The bin index ``(..., P)`` of normalised parameters in [-1, 1]."""
+        return ((params + 1.0) * (bins / 2.0)).long().clamp(0, bins - 1)
+
+
 class RewardHead(nn.Module):
     """Task-conditioned reward logit r(z, g) for the GC-PlaNet baseline (not used by DAF)."""
 

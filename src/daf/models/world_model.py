@@ -23,7 +23,7 @@ from daf.models.config import OBS_NORM_MIN_STD, ModelConfig
 from daf.models.dynamics import build_dynamics
 from daf.models.encoder import build_encoder
 from daf.models.errors import ModelConfigError
-from daf.models.heads import AffordanceHead, RewardHead, SkillProposal
+from daf.models.heads import AffordanceHead, ParamProposal, RewardHead, SkillProposal
 from daf.models.mlp import mlp
 from daf.skills.library import SkillLibrary
 
@@ -130,6 +130,10 @@ class DAFModel(nn.Module):
         self.proposal = SkillProposal(cfg, self.num_skills,
                                       len(library.tasks) if cfg.task_proposal else 0)
         self.reward = RewardHead(cfg, len(library.tasks)) if cfg.reward_head else None
+        self.param_bins = cfg.param_bins
+        """K bins per parameter dimension of f_theta (0: the model has no f_theta)."""
+        self.param_proposal = (ParamProposal(cfg, self.num_skills, self.max_params)
+                               if cfg.param_bins else None)
         self.obs_shape = tuple(obs_shape)
         self.decoder_target = cfg.decoder_target
         self.decode_shape = self._decode_shape(cfg, state_dim)
@@ -222,6 +226,14 @@ class DAFModel(nn.Module):
 
     def proposal_logits(self, z: torch.Tensor, task: torch.Tensor | None = None) -> torch.Tensor:
         return self.proposal(z, task)  # type: ignore[no-any-return]
+
+    def param_logits(self, z: torch.Tensor, skill: torch.Tensor) -> torch.Tensor:
+        """f_theta logits ``(B, P, K)`` over the K bins of each parameter dimension of
+        skills ``(B,)`` at z ``(B, D)`` or ``(1, D)``; only for models built with
+        ``param_bins > 0``."""
+        if self.param_proposal is None:
+            raise RuntimeError("this model has no parameter proposal (ModelConfig.param_bins=0)")
+        return self.param_proposal(z, skill)  # type: ignore[no-any-return]
 
     # ------------------------------------------------------- ObservationModel
     def decode_obs(self, z: torch.Tensor) -> torch.Tensor:

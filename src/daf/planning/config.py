@@ -43,6 +43,13 @@ class PlannerConfig:
     cost a step each and, where the expectation is wrong, pick the tool up. Costs a second
     rollout of the N plans per decision. If no candidate passes, the unfiltered best is
     taken."""
+    param_proposal: float = 0.0
+    """Share of the sampled plan steps whose parameters come from the model's learned
+    proposal f_theta (``ModelConfig.param_bins``; beyond the paper): for each plan and
+    position, with this probability theta is drawn bin by bin from f_theta(theta | z_i,
+    pi_i) and uniformly within each bin, otherwise theta ~ U[-1, 1] as in the paper (0).
+    The uniform share keeps every parameter reachable. The goal skills' parameters stay
+    uniform. Needs a model with f_theta."""
     refine_iters: int = 0
     """Rounds of elite perturbation of the sampled parameters after random shooting
     (beyond the paper; 0 = the paper's random shooting). Each round re-scores N plans.
@@ -107,6 +114,11 @@ class PlannerConfig:
             raise PlannerConfigError(
                 f"planner.uniform_mix must be in [0, 1], got {self.uniform_mix!r}"
             )
+        if (isinstance(self.param_proposal, bool)
+                or not isinstance(self.param_proposal, int | float)
+                or not 0.0 <= self.param_proposal <= 1.0):
+            raise PlannerConfigError(
+                f"planner.param_proposal must be in [0, 1], got {self.param_proposal!r}")
         for name in ("refine_iters",):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:

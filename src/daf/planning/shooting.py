@@ -1,8 +1,9 @@
 """PlanWithAffordance (Algorithm 2): shooting MPC over goal-directed skill plans.
 
 N plans are rolled out in parallel in the latent space: at each position i = 1..H a skill
-pi_i ~ f_pi(z_i) (mixed with a uniform distribution) and parameters theta_i ~ U[-1, 1] are
-sampled, the affordance a_i = f_A(z_i, pi_i, theta_i) is predicted and z_{i+1} =
+pi_i ~ f_pi(z_i) (mixed with a uniform distribution) and parameters theta_i ~ U[-1, 1] (or,
+with ``PlannerConfig.param_proposal``, in part from the learned f_theta(theta | z_i, pi_i))
+are sampled, the affordance a_i = f_A(z_i, pi_i, theta_i) is predicted and z_{i+1} =
 f_trans(z_i, pi_i, theta_i) is rolled forward.
 
 Goal-directed plans only (Definition 2): a plan must end with the task's goal skill g. Plans
@@ -102,6 +103,11 @@ class SkillSampler:
         if not bool(self.inside.any()):
             raise PlannerConfigError("planner.goal_skills_inside=False leaves no skill to "
                                      "sample: the library holds goal skills only")
+        self.param_bins = int(getattr(model, "param_bins", 0))
+        if cfg.param_proposal > 0 and not self.param_bins:
+            raise PlannerConfigError(
+                f"planner.param_proposal={cfg.param_proposal} needs a model with a parameter "
+                "proposal (model.param_bins > 0); this model has none")
 
     def _arithmetic(self) -> contextlib.AbstractContextManager[object]:
         """The networks' arithmetic during a rollout (``cfg.precision``)."""
@@ -115,6 +121,45 @@ class SkillSampler:
         """theta ~ U[-1, 1] for each skill, zero where the skill has no parameter."""
         u = torch.rand(skills.shape + (self.max_params,), generator=generator)
         return (2.0 * u - 1.0) * self.param_mask[skills]  # (..., P)
+
+    def _placeholder_params(self, pi: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+        """Parameters of bounded-out plans: draws as many random numbers as
+        :meth:`_sample_params` for N plans, without evaluating f_theta."""
+        if self.cfg.param_proposal == 0:
+            return self._uniform_params(pi, generator)
+        theta = self._uniform_params(pi, generator)
+        torch.rand(pi.shape[0], generator=generator)
+        torch.rand(pi.shape + (self.max_params,), generator=generator)
+        return theta
+
+    def _sample_params(
+        self, pi: torch.Tensor, z: torch.Tensor, generator: torch.Generator,
+        rows: torch.Tensor | None = None,
+    ) -> torch.Tensor:
+        """theta for the sampled skills pi ``(N,)``: uniform, or with probability
+        ``cfg.param_proposal`` per plan from f_theta(. | z, pi), a bin per dimension by
+        inverse CDF and a uniform position within it. ``z`` holds the latents of every plan
+        ``(N, D)``, one shared row ``(1, D)``, or with ``rows`` ``(R,)`` only those plans'
+        ``(R, D)``; the random numbers drawn are those of N plans whatever ``rows``."""
+        if self.cfg.param_proposal == 0:
+            return self._uniform_params(pi, generator)
+        u = torch.rand(pi.shape + (self.max_params,), generator=generator)  # (N, P)
+        pick = torch.rand(pi.shape[0], generator=generator) < self.cfg.param_proposal  # (N,)
+        v = torch.rand(pi.shape + (self.max_params,), generator=generator)  # (N, P)
+        theta = 2.0 * u - 1.0
+        sel = torch.arange(pi.shape[0]) if rows is None else rows
+        with self._arithmetic():
+            logits = self.model.param_logits(  # type: ignore[attr-defined]
+                z, pi[sel]).float()  # (R, P, K)
+        k = self.param_bins
+        probs = (logits - logits.amax(dim=-1, keepdim=True)).exp_()
+        cdf = probs.cumsum(dim=-1)  # (R, P, K)
+        target = v[sel].unsqueeze(-1) * cdf[..., -1:]  # (R, P, 1)
+        bins = torch.searchsorted(cdf.contiguous(), target.contiguous(),
+                                  right=True).squeeze(-1).clamp(max=k - 1)  # (R, P)
+        learned = -1.0 + (bins.to(u.dtype) + u[sel]) * (2.0 / k)
+        theta[sel] = torch.where(pick[sel, None], learned, theta[sel])
+        return theta * self.param_mask[pi]  # (N, P)
 
     def _sample_skills(
         self, z: torch.Tensor, n: int, generator: torch.Generator,
@@ -208,7 +253,7 @@ class ShootingPlanner(SkillSampler):
                 for _ in range(i, h - 1):  # the draws of the full rollout
                     torch.rand(n, 1, generator=generator)
                     skills.append(torch.zeros(n, dtype=torch.long))
-                    params.append(self._uniform_params(skills[-1], generator))
+                    params.append(self._placeholder_params(skills[-1], generator))
                 break
             z = self.model.latent(s)  # (N or R, D); (1, D) at i = 0 from a shared state
             if i == h - 1:
@@ -228,7 +273,7 @@ class ShootingPlanner(SkillSampler):
             else:
                 pi = torch.zeros(n, dtype=torch.long)
                 pi[rows] = self._sample_skills(z, n, generator, rows, task)
-            theta = self._uniform_params(pi, generator)  # (N, P)
+            theta = self._sample_params(pi, z1 if i == 0 else z, generator, rows)  # (N, P)
             if i == 0 and first_skill is not None:
                 pi = first_skill
                 if first_params is not None:

@@ -206,9 +206,10 @@ class RunConfig:
 
 
 METHODS = ("daf", "gc-planet")
-MODEL_PARTS = ("encoder", "dynamics", "affordance", "proposal", "reward", "decoder")
+MODEL_PARTS = ("encoder", "dynamics", "affordance", "proposal", "reward", "decoder",
+               "param_proposal")
 """The model's parts by name (f_enc, f_trans, f_A, f_pi, GC-PlaNet's reward head, the
-observation decoder): what ``RunConfig.init_fresh`` may name."""
+observation decoder, f_theta): what ``RunConfig.init_fresh`` may name."""
 
 
 SEED_LIMIT = 2**32
@@ -323,6 +324,12 @@ def validate(cfg: RunConfig) -> None:
         if cfg.model.ensemble_size > 1:
             raise ConfigError("method='gc-planet' plans with one model's reward head; "
                               "model.ensemble_size must be 1")
+    if cfg.planner.param_proposal > 0 and not cfg.model.param_bins:
+        raise ConfigError(f"planner.param_proposal={cfg.planner.param_proposal} draws theta "
+                          "from the model's parameter proposal: set model.param_bins > 0")
+    if cfg.model.param_bins and cfg.method == "gc-planet":
+        raise ConfigError("model.param_bins applies to DAF only; GC-PlaNet's return planner "
+                          "draws theta uniformly")
     if cfg.env.step_budget is not None and cfg.env.step_budget < 1:
         raise ConfigError(f"env.step_budget must be a positive int or None, "
                           f"got {cfg.env.step_budget}")

@@ -426,6 +426,8 @@ class Trainer:
             logged["loss_reconstruction"] = t.reconstruction
         if t.goal_labels is not None:
             logged["loss_goal_labels"] = t.goal_labels
+        if t.param_proposal is not None:
+            logged["loss_param_proposal"] = t.param_proposal
         return t.total, logged
 
     def evaluate(self) -> EvalResult:

@@ -46,6 +46,12 @@ Proposal targets. f_pi is fitted only to skills that were feasible where they we
 attempted (a_t = 1, including the recorded goal step), so it learns the distribution of
 afforded skill choices given z, as the paper's "feasible discrete skill choices".
 
+Parameter proposal (beyond the paper; ``ModelConfig.param_bins`` > 0). f_theta is fitted
+on the same targets as f_pi, the afforded executed steps: the NLL of the bin of each of the
+skill's parameter dimensions (:func:`param_proposal_loss`), averaged over those steps and
+added with the proposal weight. f_pi and f_theta together then give the distribution of
+afforded skills (pi, theta) at z.
+
 GC-PlaNet (:func:`gc_planet_loss`). The baseline trains the same rollout with a reward
 head instead of f_A. Its model is DAF's own (same f_enc, same deterministic recurrent or
 MLP f_trans, same f_pi), with no observation model and no stochastic state, plus a reward
@@ -78,6 +84,7 @@ from typing import cast
 import torch
 from torch.nn import functional as F
 
+from daf.models.heads import ParamProposal
 from daf.models.world_model import LatentModel, ObservationModel, RewardModel
 
 
@@ -116,6 +123,8 @@ class LossTerms:
     """The observation reconstruction term (None where its weight is 0)."""
     goal_labels: torch.Tensor | None = None
     """The goal-label term (None where the batch carries no goal labels)."""
+    param_proposal: torch.Tensor | None = None
+    """The f_theta NLL (None for a model without a parameter proposal)."""
 
 
 def rollout_latents(model: LatentModel, batch: TensorBatch) -> torch.Tensor:
@@ -204,6 +213,22 @@ def proposal_logits(model: LatentModel, flat_z: torch.Tensor, batch: TensorBatch
     return model.proposal_logits(flat_z, task)  # type: ignore[call-arg]
 
 
+def param_proposal_loss(model: LatentModel, flat_z: torch.Tensor, batch: TensorBatch,
+                        target: torch.Tensor) -> torch.Tensor:
+    """NLL of f_theta ``(B * H, P, K)`` on the bins of the recorded parameters, summed over
+    each skill's parameter dimensions (its ``param_mask``) and averaged over the steps of
+    ``target`` ``(B, H)`` (the afforded executed ones)."""
+    bins = int(getattr(model, "param_bins", 0))
+    skills = batch.skills.reshape(-1)  # (B * H,)
+    logits = model.param_logits(flat_z, skills)  # type: ignore[attr-defined]  # (B*H, P, K)
+    index = ParamProposal.bin_of(batch.params.reshape(skills.shape[0], -1), bins)  # (B*H, P)
+    nll = F.cross_entropy(logits.reshape(-1, bins).float(), index.reshape(-1),
+                          reduction="none").reshape(index.shape)
+    mask = model.param_mask[skills].to(nll.dtype)  # type: ignore[attr-defined]  # (B*H, P)
+    per_step = (nll * mask).sum(dim=-1).reshape(target.shape)
+    return (per_step * target).sum() / target.sum().clamp(min=1.0)
+
+
 def overshooting_loss(
     model: LatentModel, batch: TensorBatch, proposal_weight: float = 1.0,
     consistency_weight: float = 0.0, reconstruction_weight: float = 0.0,
@@ -230,6 +255,10 @@ def overshooting_loss(
     ).reshape(b, h)
     proposal = (nll * target).sum() / target.sum().clamp(min=1.0)
     total = affordance + proposal_weight * proposal
+    param_term = None
+    if getattr(model, "param_bins", 0):
+        param_term = param_proposal_loss(model, flat_z, batch, target)
+        total = total + proposal_weight * param_term
     consistency = None
     if consistency_weight > 0 and h > 1:
         consistency = consistency_loss(model, z, batch)
@@ -250,6 +279,7 @@ def overshooting_loss(
         consistency=consistency,
         reconstruction=reconstruction,
         goal_labels=goal_term,
+        param_proposal=param_term,
     )
 
 

@@ -263,6 +263,20 @@ def _progress(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, archive_progress=0.5))
 
 
+def _params(cfg: RunConfig, share: float = 0.9) -> RunConfig:
+    """Beyond the paper: a learned proposal of skill parameters f_theta(theta | z, pi), 16 bins
+    per dimension, fitted on the afforded executed steps like f_pi (``ModelConfig
+    .param_bins``), and ``share`` of the planner's plan steps drawing theta from it instead of
+    uniformly (``PlannerConfig.param_proposal``). Aimed at the long skeletons whose plans a
+    uniform draw hardly ever fills with working parameters (stack: 4.4e-5 of the plans make
+    progress at every step, ``scripts/probe_skeleton_steps.py``). Fitted afterwards onto a
+    trained stack model with everything else frozen (``scripts/fit_param_proposal.py``), it
+    raised that model's stack success on 40 held-out episodes from 0.20 to 0.50 at a share
+    of 0.5 and 0.625 at 0.9."""
+    return replace(cfg, model=replace(cfg.model, param_bins=16),
+                   planner=replace(cfg.planner, param_proposal=share))
+
+
 def _epsilon(cfg: RunConfig, epsilon: float) -> RunConfig:
     """The run with another share of exploratory steps: the presets' 0.2 came with the
     feasible-walk explorer, unablated. At 0.1 (the library default) a 5-step blue episode
@@ -373,6 +387,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-weight-decay": _TOOL_USE_WEIGHT_DECAY,
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
     "tool-use-rnn-archive": _archive(_TOOL_USE),
+    "tool-use-rnn-params": _params(_TOOL_USE),
     "tool-use-rnn-epsilon-0.1": _epsilon(_TOOL_USE, 0.1),
     "tool-use-rnn-epsilon-0.4": _epsilon(_TOOL_USE, 0.4),
     "stack-rnn-decoder": _decoder(_STACK),
@@ -391,6 +406,7 @@ PRESETS: dict[str, RunConfig] = {
         _hopeless_explore(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-ensemble": _ensemble(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-progress": _progress(_archive(_STACK_GOALS)),
+    "stack-rnn-decoder-goals-archive-params": _params(_archive(_STACK_GOALS)),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),

@@ -1,0 +1,165 @@
+"""The learned parameter proposal f_theta (ModelConfig.param_bins, PlannerConfig.param_proposal):
+its fit to afforded parameters, the planner's draws from it, and the errors around it."""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import replace
+
+import pytest
+import torch
+
+import daf
+from daf.envs.base import SkillEnv
+from daf.models import DAFModel, ModelConfig
+from daf.models.ensemble import EnsembleModel
+from daf.models.errors import ModelConfigError
+from daf.planning import PlannerConfig, PlannerConfigError, ShootingPlanner
+from daf.training.config import ConfigError, validate
+from daf.training.envs import obs_shape
+from daf.training.overshooting import TensorBatch, overshooting_loss
+from daf.training.presets import preset
+
+BINS = 10
+
+
+def _lock_chain() -> tuple[SkillEnv, tuple[int, ...]]:
+    env = daf.make("synthetic", num_locks=3)
+    return env, obs_shape(env)
+
+
+def _model(bins: int = BINS, seed: int = 0) -> tuple[DAFModel, SkillEnv]:
+    env, shape = _lock_chain()
+    torch.manual_seed(seed)
+    model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32,
+                                                     param_bins=bins))
+    return model, env
+
+
+def test_param_proposal_fits_the_afforded_parameters_only() -> None:
+    """Skill 1 is executed feasibly with theta_0 in [0.2, 0.4) and fails with theta_0 near
+    -0.8: f_theta puts its mass on the afforded bins, not on the failed attempts'."""
+    model, env = _model()
+    lib = env.library
+    b = 64
+    obs = torch.randn(b, *obs_shape(env))
+    gen = torch.Generator().manual_seed(0)
+    feasible = (torch.arange(b) % 2 == 0).float()[:, None]  # (B, 1)
+    good = 0.2 + 0.2 * torch.rand(b, generator=gen)
+    bad = -0.8 + 0.05 * torch.rand(b, generator=gen)
+    params = torch.zeros(b, 1, lib.max_params)
+    params[:, 0, 0] = torch.where(feasible[:, 0] > 0, good, bad)
+    skills = torch.ones(b, 1, dtype=torch.long)
+    batch = TensorBatch(obs, skills, params, feasible, torch.ones(b, 1))
+    fitted = copy.deepcopy(model)
+    adam = torch.optim.Adam(fitted.parameters(), lr=3e-3)
+    first = None
+    for _ in range(200):
+        terms = overshooting_loss(fitted, batch)
+        assert terms.param_proposal is not None
+        first = float(terms.param_proposal) if first is None else first
+        adam.zero_grad()
+        terms.total.backward()
+        adam.step()
+    with torch.no_grad():
+        probs = torch.softmax(fitted.param_logits(fitted.encode(obs[:4]), skills[:4, 0]), -1)
+    # theta in [0.2, 0.4) is bins 6 and 7 of 10 equal bins of [-1, 1]; -0.8 is bin 1
+    assert float(probs[:, 0, 6:8].sum(dim=-1).min()) > 0.9
+    assert float(probs[:, 0, 1].max()) < 0.02
+    after = overshooting_loss(fitted, batch).param_proposal
+    assert after is not None and first is not None and float(after) < first
+
+
+def test_a_model_without_param_bins_has_no_param_term() -> None:
+    model, env = _model(bins=0)
+    b = 8
+    batch = TensorBatch(torch.randn(b, *obs_shape(env)), torch.ones(b, 2, dtype=torch.long),
+                        torch.zeros(b, 2, env.library.max_params), torch.ones(b, 2),
+                        torch.ones(b, 2))
+    assert overshooting_loss(model, batch).param_proposal is None
+    with pytest.raises(RuntimeError, match="no parameter proposal"):
+        model.param_logits(torch.zeros(1, 16), torch.zeros(1, dtype=torch.long))
+
+
+def _peaked(model: DAFModel, peak: int) -> DAFModel:
+    """f_theta that puts nearly all mass on bin ``peak`` of every dimension."""
+    m = copy.deepcopy(model).eval()
+    assert m.param_proposal is not None
+    last = m.param_proposal.net[-1]
+    assert isinstance(last, torch.nn.Linear)
+    with torch.no_grad():
+        last.weight.zero_()
+        bias = torch.full((m.max_params, BINS), -20.0)
+        bias[:, peak] = 20.0
+        last.bias.copy_(bias.reshape(-1))
+    return m
+
+
+def _first_params(planner: ShootingPlanner, obs: torch.Tensor, goal: int) -> torch.Tensor:
+    s = planner.sample(obs, goal, torch.Generator().manual_seed(3))
+    return s.params[:, :, 0][s.skills < 3]  # theta_0 of every sampled open(lock) step
+
+
+@pytest.mark.parametrize("share", [0.0, 0.5, 1.0])
+def test_planner_draws_the_share_of_parameters_from_f_theta(share: float) -> None:
+    model, env = _model()
+    lib = env.library
+    m = _peaked(model, peak=7)  # theta in [0.4, 0.6)
+    obs, _ = env.reset(seed=0)
+    x = torch.as_tensor(obs["state"])[None]
+    cfg = PlannerConfig(num_samples=2000, horizon=4, param_proposal=share, bound=False)
+    theta = _first_params(ShootingPlanner(m, lib, cfg), x, lib.goal_skill("chain"))
+    in_bin = ((theta >= 0.4) & (theta < 0.6)).float().mean()
+    expected = share + (1 - share) * 0.1  # uniform draws land there one time in ten
+    assert float(in_bin) == pytest.approx(expected, abs=0.03)
+    assert float(theta.abs().max()) <= 1.0
+
+
+def test_branch_and_bound_with_param_proposal_chooses_the_full_rollouts_plan() -> None:
+    model, env = _model()
+    lib = env.library
+    m = _peaked(model, peak=2)
+    last = m.affordance.net[-1]
+    assert isinstance(last, torch.nn.Linear)
+    with torch.no_grad():
+        last.weight.mul_(20.0)
+    cfg = PlannerConfig(num_samples=256, horizon=5, param_proposal=0.5)
+    bounded = ShootingPlanner(m, lib, cfg)
+    full = ShootingPlanner(m, lib, replace(cfg, bound=False))
+    goal = lib.goal_skill("chain")
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        g1, g2 = torch.Generator().manual_seed(seed), torch.Generator().manual_seed(seed)
+        a, b = bounded.plan(obs["state"], goal, g1), full.plan(obs["state"], goal, g2)
+        assert a.skills == b.skills
+        assert a.all_params is not None and b.all_params is not None
+        torch.testing.assert_close(torch.as_tensor(a.all_params), torch.as_tensor(b.all_params))
+        assert torch.equal(g1.get_state(), g2.get_state())
+
+
+def test_ensemble_param_proposal_is_the_mixture_of_the_members() -> None:
+    model, _ = _model()
+    a, b = _peaked(model, peak=2), _peaked(model, peak=8)
+    ens = EnsembleModel([a, b])
+    obs = torch.randn(3, *a.obs_shape)
+    z = ens.encode(obs)
+    probs = torch.softmax(ens.param_logits(z, torch.ones(3, dtype=torch.long)), dim=-1)
+    assert ens.param_bins == BINS
+    torch.testing.assert_close(probs[:, :, 2], torch.full((3, a.max_params), 0.5))
+    torch.testing.assert_close(probs[:, :, 8], torch.full((3, a.max_params), 0.5))
+    assert EnsembleModel([a, _model(bins=0)[0]]).param_bins == 0
+
+
+def test_param_proposal_errors_name_the_field() -> None:
+    with pytest.raises(ModelConfigError, match="model.param_bins must be 0"):
+        ModelConfig(param_bins=1).validate()
+    with pytest.raises(PlannerConfigError, match=r"planner.param_proposal must be in \[0, 1\]"):
+        PlannerConfig(param_proposal=1.5).validate()
+    model, env = _model(bins=0)
+    with pytest.raises(PlannerConfigError, match="needs a model with a parameter proposal"):
+        ShootingPlanner(model, env.library, PlannerConfig(param_proposal=0.5))
+    cfg = preset("synthetic-fast")
+    with pytest.raises(ConfigError, match="set model.param_bins > 0"):
+        validate(replace(cfg, planner=replace(cfg.planner, param_proposal=0.5)))
+    validate(replace(cfg, model=replace(cfg.model, param_bins=8),
+                     planner=replace(cfg.planner, param_proposal=0.5)))
