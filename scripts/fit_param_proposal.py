@@ -31,6 +31,52 @@ from daf.training.loop import Trainer
 from daf.training.overshooting import param_proposal_loss, rollout_latents
 
 
+def fit(path: Path, bins: int = 16, updates: int = 3000, share: float = 0.5, seed: int = 0,
+        log_every: int = 300) -> tuple[PolicyFile, list[float]]:
+    """The checkpoint's model with an f_theta of ``bins`` bins fitted for ``updates`` steps
+    on its buffer (everything else frozen), as a policy file whose planner draws ``share``
+    of its parameters from it; and the f_theta NLL of every step (mean over members)."""
+    ckpt = load_checkpoint(path)
+    cfg = replace(ckpt.config, model=replace(ckpt.config.model, param_bins=bins),
+                  planner=replace(ckpt.config.planner, param_proposal=share))
+    losses: list[float] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        trainer = Trainer(cfg, Path(tmp))
+        missing, unexpected = trainer.model.load_state_dict(ckpt.model, strict=False)
+        if unexpected or any("param_proposal" not in k for k in missing):
+            raise SystemExit(f"weights do not match: missing {missing}, unexpected {unexpected}")
+        trainer.buffer.load_arrays(ckpt.buffer)
+        trainer.rng = np.random.default_rng(seed)
+        model = trainer.model
+        members = model.member_models() if isinstance(model, DAFEnsemble) else [model]
+        heads = [m.param_proposal for m in members]
+        params = [p for h in heads if h is not None for p in h.parameters()]
+        adam = torch.optim.Adam(params, lr=ckpt.config.optim.lr)
+        model.train()
+        start = time.perf_counter()
+        for step in range(1, updates + 1):
+            total = torch.zeros(())
+            for member in members:
+                batch = trainer._sample_batch()
+                with torch.no_grad():
+                    z = rollout_latents(member, batch)
+                b, h, d = z.shape
+                target = batch.mask * batch.feasible
+                total = total + param_proposal_loss(member, z.reshape(b * h, d), batch, target)
+            adam.zero_grad(set_to_none=True)
+            total.backward()  # type: ignore[no-untyped-call]
+            adam.step()
+            losses.append(float(total.detach()) / len(members))
+            if log_every and (step % log_every == 0 or step == updates):
+                print(f"{step} updates, {time.perf_counter() - start:.0f} s: "
+                      f"f_theta nll {losses[-1]:.4f}", flush=True)
+        model.eval()
+        trainer.env.close()
+    policy = PolicyFile(cfg, ckpt.library, ckpt.obs_shape, model.state_dict(),
+                        ckpt.counters["episodes"], ckpt.state_dim)
+    return policy, losses
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("checkpoint", type=Path)
@@ -43,43 +89,9 @@ def main() -> None:
     args = ap.parse_args()
     if args.updates < 1:
         raise SystemExit(f"--updates must be a positive int, got {args.updates}")
-    ckpt = load_checkpoint(args.checkpoint)
-    cfg = replace(ckpt.config, model=replace(ckpt.config.model, param_bins=args.bins),
-                  planner=replace(ckpt.config.planner, param_proposal=args.share))
-    with tempfile.TemporaryDirectory() as tmp:
-        trainer = Trainer(cfg, Path(tmp))
-        missing, unexpected = trainer.model.load_state_dict(ckpt.model, strict=False)
-        if unexpected or any("param_proposal" not in k for k in missing):
-            raise SystemExit(f"weights do not match: missing {missing}, unexpected {unexpected}")
-        trainer.buffer.load_arrays(ckpt.buffer)
-        trainer.rng = np.random.default_rng(args.seed)
-        model = trainer.model
-        members = model.member_models() if isinstance(model, DAFEnsemble) else [model]
-        heads = [m.param_proposal for m in members]
-        params = [p for h in heads if h is not None for p in h.parameters()]
-        adam = torch.optim.Adam(params, lr=ckpt.config.optim.lr)
-        model.train()
-        start = time.perf_counter()
-        for step in range(1, args.updates + 1):
-            total = torch.zeros(())
-            for member in members:
-                batch = trainer._sample_batch()
-                with torch.no_grad():
-                    z = rollout_latents(member, batch)
-                b, h, d = z.shape
-                target = batch.mask * batch.feasible
-                total = total + param_proposal_loss(member, z.reshape(b * h, d), batch, target)
-            adam.zero_grad(set_to_none=True)
-            total.backward()  # type: ignore[no-untyped-call]
-            adam.step()
-            if step % 300 == 0 or step == args.updates:
-                print(f"{step} updates, {time.perf_counter() - start:.0f} s: "
-                      f"f_theta nll {float(total.detach()) / len(members):.4f}", flush=True)
-        model.eval()
-        trainer.env.close()
+    policy, _ = fit(args.checkpoint, args.bins, args.updates, args.share, args.seed)
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    save_policy(args.out, PolicyFile(cfg, ckpt.library, ckpt.obs_shape, model.state_dict(),
-                                     ckpt.counters["episodes"], ckpt.state_dim))
+    save_policy(args.out, policy)
     print(f"wrote {args.out}")
 
 

@@ -1,4 +1,5 @@
-"""Heads on the latent z: affordance f_A, skill proposal f_pi, task reward (GC-PlaNet)."""
+"""Heads on the latent z: affordance f_A, skill proposal f_pi, parameter proposal f_theta
+(beyond the paper), task reward (GC-PlaNet)."""
 
 from __future__ import annotations
 
