@@ -57,7 +57,7 @@ def test_param_proposal_fits_the_afforded_parameters_only() -> None:
     for _ in range(200):
         terms = overshooting_loss(fitted, batch)
         assert terms.param_proposal is not None
-        first = float(terms.param_proposal) if first is None else first
+        first = float(terms.param_proposal.detach()) if first is None else first
         adam.zero_grad()
         terms.total.backward()
         adam.step()
@@ -67,7 +67,7 @@ def test_param_proposal_fits_the_afforded_parameters_only() -> None:
     assert float(probs[:, 0, 6:8].sum(dim=-1).min()) > 0.9
     assert float(probs[:, 0, 1].max()) < 0.02
     after = overshooting_loss(fitted, batch).param_proposal
-    assert after is not None and first is not None and float(after) < first
+    assert after is not None and first is not None and float(after.detach()) < first
 
 
 def test_a_model_without_param_bins_has_no_param_term() -> None:
