@@ -122,15 +122,24 @@ class SkillSampler:
         u = torch.rand(skills.shape + (self.max_params,), generator=generator)
         return (2.0 * u - 1.0) * self.param_mask[skills]  # (..., P)
 
+    def _param_draws(
+        self, pi: torch.Tensor, generator: torch.Generator
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The random numbers of one position's parameters with ``cfg.param_proposal`` > 0,
+        for N plans: u ``(N, P)`` (the uniform theta, or the place within a bin), whether
+        each plan draws from f_theta ``(N,)``, and v ``(N, P)`` (the bins' inverse CDF)."""
+        u = torch.rand(pi.shape + (self.max_params,), generator=generator)
+        pick = torch.rand(pi.shape[0], generator=generator) < self.cfg.param_proposal
+        v = torch.rand(pi.shape + (self.max_params,), generator=generator)
+        return u, pick, v
+
     def _placeholder_params(self, pi: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
-        """Parameters of bounded-out plans: draws as many random numbers as
-        :meth:`_sample_params` for N plans, without evaluating f_theta."""
+        """Parameters of bounded-out plans: the random numbers of :meth:`_sample_params`
+        for N plans, without evaluating f_theta."""
         if self.cfg.param_proposal == 0:
             return self._uniform_params(pi, generator)
-        theta = self._uniform_params(pi, generator)
-        torch.rand(pi.shape[0], generator=generator)
-        torch.rand(pi.shape + (self.max_params,), generator=generator)
-        return theta
+        u, _, _ = self._param_draws(pi, generator)
+        return (2.0 * u - 1.0) * self.param_mask[pi]
 
     def _sample_params(
         self, pi: torch.Tensor, z: torch.Tensor, generator: torch.Generator,
@@ -140,25 +149,27 @@ class SkillSampler:
         ``cfg.param_proposal`` per plan from f_theta(. | z, pi), a bin per dimension by
         inverse CDF and a uniform position within it. ``z`` holds the latents of every plan
         ``(N, D)``, one shared row ``(1, D)``, or with ``rows`` ``(R,)`` only those plans'
-        ``(R, D)``; the random numbers drawn are those of N plans whatever ``rows``."""
+        ``(R, D)``; the random numbers drawn are those of N plans whatever ``rows``. f_theta
+        is evaluated only for the plans that draw from it."""
         if self.cfg.param_proposal == 0:
             return self._uniform_params(pi, generator)
-        u = torch.rand(pi.shape + (self.max_params,), generator=generator)  # (N, P)
-        pick = torch.rand(pi.shape[0], generator=generator) < self.cfg.param_proposal  # (N,)
-        v = torch.rand(pi.shape + (self.max_params,), generator=generator)  # (N, P)
+        u, pick, v = self._param_draws(pi, generator)
         theta = 2.0 * u - 1.0
-        sel = torch.arange(pi.shape[0]) if rows is None else rows
-        with self._arithmetic():
-            logits = self.model.param_logits(  # type: ignore[attr-defined]
-                z, pi[sel]).float()  # (R, P, K)
-        k = self.param_bins
-        probs = (logits - logits.amax(dim=-1, keepdim=True)).exp_()
-        cdf = probs.cumsum(dim=-1)  # (R, P, K)
-        target = v[sel].unsqueeze(-1) * cdf[..., -1:]  # (R, P, 1)
-        bins = torch.searchsorted(cdf.contiguous(), target.contiguous(),
-                                  right=True).squeeze(-1).clamp(max=k - 1)  # (R, P)
-        learned = -1.0 + (bins.to(u.dtype) + u[sel]) * (2.0 / k)
-        theta[sel] = torch.where(pick[sel, None], learned, theta[sel])
+        rows = torch.arange(pi.shape[0]) if rows is None else rows
+        drawn = pick[rows]  # (R,): which of the rows z holds draw from f_theta
+        sel = rows[drawn]
+        if sel.numel():
+            zs = z if z.shape[0] == 1 else z[drawn]
+            with self._arithmetic():
+                logits = self.model.param_logits(  # type: ignore[attr-defined]
+                    zs, pi[sel]).float()  # (R', P, K)
+            k = self.param_bins
+            probs = (logits - logits.amax(dim=-1, keepdim=True)).exp_()
+            cdf = probs.cumsum(dim=-1)  # (R', P, K)
+            target = v[sel].unsqueeze(-1) * cdf[..., -1:]  # (R', P, 1)
+            bins = torch.searchsorted(cdf.contiguous(), target.contiguous(),
+                                      right=True).squeeze(-1).clamp(max=k - 1)  # (R', P)
+            theta[sel] = -1.0 + (bins.to(u.dtype) + u[sel]) * (2.0 / k)
         return theta * self.param_mask[pi]  # (N, P)
 
     def _sample_skills(

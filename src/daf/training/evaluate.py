@@ -110,9 +110,6 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
             if getattr(planner_cfg, name) != getattr(ckpt.config.planner, name):
                 raise ConfigError(f"planner.{name} applies to DAF's shooting planner only; "
                                   f"this checkpoint is {ckpt.config.method!r}")
-    if planner_cfg.param_proposal > 0 and not ckpt.config.model.param_bins:
-        raise ConfigError(f"planner.param_proposal={planner_cfg.param_proposal} needs a model "
-                          f"with a parameter proposal; {path} has none (model.param_bins=0)")
     env = make_env(ckpt.config.env)
     try:
         run_tasks = task_members(env, ckpt.config.env.task)
