@@ -46,6 +46,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "daf-archive-ensemble": "DAF ensemble of 3 + archive starts",
                 "daf-archive-progress": "DAF + archive starts weighted by progress",
                 "daf-archive-params": "DAF + archive starts + learned parameter proposal",
+                "daf-archive-ensemble-params":
+                    "DAF ensemble of 3 + archive starts + learned parameter proposal",
                 "daf-archive-goals": "DAF + archive starts + step goal labels",
                 "scratch-archive": "DAF from scratch + archive starts",
                 "scratch-archive-goals": "DAF from scratch + archive starts + step goal labels",

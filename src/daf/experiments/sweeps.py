@@ -133,6 +133,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-archive-ensemble": "stack-rnn-decoder-goals-archive-ensemble",
                         "daf-archive-progress": "stack-rnn-decoder-goals-archive-progress",
                         "daf-archive-params": "stack-rnn-decoder-goals-archive-params",
+                        "daf-archive-ensemble-params":
+                            "stack-rnn-decoder-goals-archive-ensemble-params",
                         "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
@@ -147,7 +149,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "reference's fixed centred placement, daf-archive-ensemble archive "
                     "starts with an ensemble of 3 models, daf-archive-progress archive "
                     "starts weighted toward the cells further along the task's plan, "
-                    "daf-archive-params archive starts with a learned parameter proposal; "
+                    "daf-archive-params archive starts with a learned parameter proposal, "
+                    "daf-archive-ensemble-params both with an ensemble of 3 models; "
                     "gc-planet is the stack "
                     "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(

@@ -407,6 +407,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-rnn-decoder-goals-archive-ensemble": _ensemble(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-progress": _progress(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-params": _params(_archive(_STACK_GOALS)),
+    "stack-rnn-decoder-goals-archive-ensemble-params": _params(_ensemble(_archive(_STACK_GOALS))),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
