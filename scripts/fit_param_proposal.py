@@ -27,18 +27,23 @@ import torch
 
 from daf.models.ensemble import DAFEnsemble
 from daf.training.checkpoint import PolicyFile, load_checkpoint, save_policy
+from daf.training.config import ConfigError, validate
 from daf.training.loop import Trainer
 from daf.training.overshooting import param_proposal_loss, rollout_latents
 
 
 def fit(path: Path, bins: int = 16, updates: int = 3000, share: float = 0.5, seed: int = 0,
-        log_every: int = 300) -> tuple[PolicyFile, list[float]]:
+        log_every: int = 300, goal_weight: float = 0.0) -> tuple[PolicyFile, list[float]]:
     """The checkpoint's model with an f_theta of ``bins`` bins fitted for ``updates`` steps
-    on its buffer (everything else frozen), as a policy file whose planner draws ``share``
-    of its parameters from it; and the f_theta NLL of every step (mean over members)."""
+    on its buffer (everything else frozen; a model that has an f_theta of as many bins
+    starts from it), as a policy file whose planner draws ``share`` of its parameters from
+    it; and the f_theta NLL of every step (mean over members). ``goal_weight`` is the extra
+    weight of the goal-reaching steps (``optim.param_goal_weight``)."""
     ckpt = load_checkpoint(path)
     cfg = replace(ckpt.config, model=replace(ckpt.config.model, param_bins=bins),
-                  planner=replace(ckpt.config.planner, param_proposal=share))
+                  planner=replace(ckpt.config.planner, param_proposal=share),
+                  optim=replace(ckpt.config.optim, param_goal_weight=goal_weight))
+    validate(cfg)
     losses: list[float] = []
     with tempfile.TemporaryDirectory() as tmp:
         trainer = Trainer(cfg, Path(tmp))
@@ -62,7 +67,8 @@ def fit(path: Path, bins: int = 16, updates: int = 3000, share: float = 0.5, see
                     z = rollout_latents(member, batch)
                 b, h, d = z.shape
                 target = batch.mask * batch.feasible
-                total = total + param_proposal_loss(member, z.reshape(b * h, d), batch, target)
+                total = total + param_proposal_loss(member, z.reshape(b * h, d), batch, target,
+                                                    goal_weight)
             adam.zero_grad(set_to_none=True)
             total.backward()  # type: ignore[no-untyped-call]
             adam.step()
@@ -85,11 +91,17 @@ def main() -> None:
     ap.add_argument("--share", type=float, default=0.5,
                     help="planner.param_proposal written into the model file's config")
     ap.add_argument("--seed", type=int, default=0, help="seeds the minibatch draws")
+    ap.add_argument("--goal-weight", type=float, default=0.0,
+                    help="extra weight of the goal-reaching steps (optim.param_goal_weight)")
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args()
     if args.updates < 1:
         raise SystemExit(f"--updates must be a positive int, got {args.updates}")
-    policy, _ = fit(args.checkpoint, args.bins, args.updates, args.share, args.seed)
+    try:
+        policy, _ = fit(args.checkpoint, args.bins, args.updates, args.share, args.seed,
+                        goal_weight=args.goal_weight)
+    except ConfigError as err:
+        raise SystemExit(f"error: {err}") from None
     args.out.parent.mkdir(parents=True, exist_ok=True)
     save_policy(args.out, policy)
     print(f"wrote {args.out}")

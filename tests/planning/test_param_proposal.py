@@ -17,7 +17,7 @@ from daf.models.errors import ModelConfigError
 from daf.planning import PlannerConfig, PlannerConfigError, ShootingPlanner
 from daf.training.config import ConfigError, validate
 from daf.training.envs import obs_shape
-from daf.training.overshooting import TensorBatch, overshooting_loss
+from daf.training.overshooting import TensorBatch, goal_reaching_steps, overshooting_loss
 from daf.training.presets import preset
 
 BINS = 10
@@ -68,6 +68,65 @@ def test_param_proposal_fits_the_afforded_parameters_only() -> None:
     assert float(probs[:, 0, 1].max()) < 0.02
     after = overshooting_loss(fitted, batch).param_proposal
     assert after is not None and first is not None and float(after.detach()) < first
+
+
+def test_goal_reaching_steps_are_those_after_which_a_goal_became_afforded() -> None:
+    """Step h counts when some goal label goes 0 -> 1 from o_h to o_{h+1} inside the
+    episode; unknown labels (-1), labels already 1, steps whose successor lies outside the
+    episode and the window's last step do not."""
+    goals = torch.tensor([
+        [[0, 0], [0, 1], [0, 1], [1, 1]],   # steps 0 (goal 1) and 2 (goal 0) reach a goal
+        [[-1, 0], [1, 0], [1, 0], [1, 0]],  # -1 -> 1 is not a reach; nothing else changes
+        [[0, 0], [0, 0], [1, 0], [1, 1]],   # step 1 reaches goal 0, step 2's successor is out
+    ], dtype=torch.float32)
+    mask = torch.tensor([[1, 1, 1, 1], [1, 1, 1, 1], [1, 1, 1, 0]], dtype=torch.float32)
+    b, h = mask.shape
+    batch = TensorBatch(torch.zeros(b, 3), torch.zeros(b, h, dtype=torch.long),
+                        torch.zeros(b, h, 1), torch.ones(b, h), mask, goals=goals)
+    expected = torch.tensor([[1, 0, 1, 0], [0, 0, 0, 0], [0, 1, 0, 0]], dtype=torch.float32)
+    assert torch.equal(goal_reaching_steps(batch), expected)
+    with pytest.raises(ValueError, match="goal labels of every step"):
+        goal_reaching_steps(replace(batch, goals=None))
+
+
+def _fit_param_proposal(goal_weight: float) -> torch.Tensor:
+    """f_theta of skill 1 fitted where every theta_0 is afforded, uniform over [-1, 1], but
+    only the eighth of the attempts with theta_0 in [0.6, 0.8) (bin 8 of 10) reached a goal;
+    returns its probability of bin 8."""
+    model, env = _model()
+    b = 128
+    gen = torch.Generator().manual_seed(1)
+    hit = torch.arange(b) % 8 == 0
+    theta = torch.where(hit, 0.6 + 0.2 * torch.rand(b, generator=gen),
+                        2 * torch.rand(b, generator=gen) - 1)
+    params = torch.zeros(b, 2, env.library.max_params)
+    params[:, 0, 0] = theta
+    goals = torch.zeros(b, 2, 1)
+    goals[:, 1, 0] = hit.float()
+    feasible = torch.tensor([1.0, 0.0]).expand(b, 2)  # f_theta is fitted on step 0 only
+    obs = torch.zeros(b, *obs_shape(env))
+    batch = TensorBatch(obs, torch.ones(b, 2, dtype=torch.long), params, feasible,
+                        torch.ones(b, 2), goals=goals)
+    torch.manual_seed(0)
+    adam = torch.optim.Adam(model.parameters(), lr=3e-3)
+    for _ in range(300):
+        terms = overshooting_loss(model, batch, param_goal_weight=goal_weight)
+        assert terms.param_proposal is not None
+        adam.zero_grad()
+        terms.param_proposal.backward()
+        adam.step()
+    with torch.no_grad():
+        probs = torch.softmax(model.param_logits(model.encode(obs[:1]),
+                                                 torch.ones(1, dtype=torch.long)), -1)
+    return probs[0, 0, 8]
+
+
+def test_goal_weight_moves_f_theta_to_the_parameters_that_reached_a_goal() -> None:
+    """Unweighted, f_theta learns the afforded distribution: bin 8 gets about 1/8 + 7/80 =
+    0.21. With the goal-reaching steps weighing 21, about 0.78 of the weight is on it."""
+    plain, weighted = _fit_param_proposal(0.0), _fit_param_proposal(20.0)
+    assert 0.1 < float(plain) < 0.35
+    assert float(weighted) > 0.6
 
 
 def test_a_model_without_param_bins_has_no_param_term() -> None:
@@ -163,3 +222,13 @@ def test_param_proposal_errors_name_the_field() -> None:
         validate(replace(cfg, planner=replace(cfg.planner, param_proposal=0.5)))
     validate(replace(cfg, model=replace(cfg.model, param_bins=8),
                      planner=replace(cfg.planner, param_proposal=0.5)))
+    with pytest.raises(ConfigError, match=r"optim.param_goal_weight must be a number in"):
+        validate(replace(cfg, optim=replace(cfg.optim, param_goal_weight=-1.0)))
+    binned = replace(cfg, model=replace(cfg.model, param_bins=8),
+                     optim=replace(cfg.optim, param_goal_weight=5.0))
+    with pytest.raises(ConfigError, match="needs model.param_bins > 0 and loop.goal_labels"):
+        validate(binned)  # synthetic-fast labels the own goal step only
+    with pytest.raises(ConfigError, match="needs model.param_bins > 0 and loop.goal_labels"):
+        validate(replace(binned, model=cfg.model,
+                         loop=replace(cfg.loop, goal_labels="every-step")))
+    validate(replace(binned, loop=replace(cfg.loop, goal_labels="every-step")))

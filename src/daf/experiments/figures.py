@@ -48,6 +48,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "daf-archive-params": "DAF + archive starts + learned parameter proposal",
                 "daf-archive-ensemble-params":
                     "DAF ensemble of 3 + archive starts + learned parameter proposal",
+                "daf-archive-params-goal":
+                    "DAF + archive starts + parameter proposal weighted to goal-reaching steps",
                 "daf-archive-goals": "DAF + archive starts + step goal labels",
                 "scratch-archive": "DAF from scratch + archive starts",
                 "scratch-archive-goals": "DAF from scratch + archive starts + step goal labels",

@@ -135,6 +135,7 @@ EXPERIMENTS: dict[str, Experiment] = {
                         "daf-archive-params": "stack-rnn-decoder-goals-archive-params",
                         "daf-archive-ensemble-params":
                             "stack-rnn-decoder-goals-archive-ensemble-params",
+                        "daf-archive-params-goal": "stack-rnn-decoder-goals-archive-params-goal",
                         "gc-planet": "stack-gcplanet"},
         episodes=1500, snapshot_episodes=(200, 400, 1000, 1500),
         description="tool-use + stack with an observation decoder and the goal labels of "
@@ -150,7 +151,9 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "starts with an ensemble of 3 models, daf-archive-progress archive "
                     "starts weighted toward the cells further along the task's plan, "
                     "daf-archive-params archive starts with a learned parameter proposal, "
-                    "daf-archive-ensemble-params both with an ensemble of 3 models; "
+                    "daf-archive-ensemble-params both with an ensemble of 3 models, "
+                    "daf-archive-params-goal the proposal fitted with the goal-reaching "
+                    "steps weighted; "
                     "gc-planet is the stack "
                     "experiment's baseline, which learns no affordances to label)"),
     "tool-use-v1": Experiment(

@@ -60,6 +60,11 @@ class OptimConfig:
     """Gradient norm clip."""
     proposal_weight: float = 1.0
     """Weight of the f_pi maximum-likelihood loss next to the affordance BCE."""
+    param_goal_weight: float = 0.0
+    """Extra weight w of the goal-reaching steps in the f_theta loss (beyond the paper; 0 =
+    every afforded executed step alike): a step after which some task's goal skill became
+    afforded weighs 1 + w (``daf.training.overshooting.goal_reaching_steps``). Needs
+    ``model.param_bins`` and ``loop.goal_labels="every-step"``."""
     consistency_weight: float = 0.0
     """Weight of the latent consistency term, rolled-out z_t against f_enc(o_t) (beyond the
     paper; 0 = off; DAF only; see ``daf.training.overshooting``)."""
@@ -247,6 +252,13 @@ def validate(cfg: RunConfig) -> None:
         raise ConfigError(f"optim.ema_decay must be a number in [0, 1), got {e!r}")
     if not cfg.optim.proposal_weight >= 0:
         raise ConfigError(f"optim.proposal_weight must be >= 0, got {cfg.optim.proposal_weight}")
+    pg = cfg.optim.param_goal_weight
+    if isinstance(pg, bool) or not isinstance(pg, int | float) or not 0 <= pg <= 1000:
+        raise ConfigError(f"optim.param_goal_weight must be a number in [0, 1000], got {pg!r}")
+    if pg > 0 and not (cfg.model.param_bins and cfg.loop.goal_labels == "every-step"):
+        raise ConfigError("optim.param_goal_weight > 0 needs model.param_bins > 0 and "
+                          f"loop.goal_labels='every-step'; got param_bins="
+                          f"{cfg.model.param_bins} and goal_labels={cfg.loop.goal_labels!r}")
     if not cfg.optim.consistency_weight >= 0:
         raise ConfigError(f"optim.consistency_weight must be >= 0, "
                           f"got {cfg.optim.consistency_weight}")

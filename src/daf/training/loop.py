@@ -417,7 +417,8 @@ class Trainer:
                              "reward_elsewhere": r.reward_elsewhere}
         o = self.cfg.optim
         t = overshooting_loss(model, batch, w, o.consistency_weight,
-                              o.reconstruction_weight, goal_skills=model.goal_skills)
+                              o.reconstruction_weight, goal_skills=model.goal_skills,
+                              param_goal_weight=o.param_goal_weight)
         logged = {"loss": t.total, "loss_affordance": t.affordance,
                   "loss_proposal": t.proposal, "affordance_accuracy": t.accuracy}
         if t.consistency is not None:  # a column only for runs that use it

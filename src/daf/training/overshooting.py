@@ -50,7 +50,12 @@ Parameter proposal (beyond the paper; ``ModelConfig.param_bins`` > 0). f_theta i
 on the same targets as f_pi, the afforded executed steps: the NLL of the bin of each of the
 skill's parameter dimensions (:func:`param_proposal_loss`), averaged over those steps and
 added with the proposal weight. f_pi and f_theta together then give the distribution of
-afforded skills (pi, theta) at z.
+afforded skills (pi, theta) at z. Where every value of a parameter is afforded but only a
+narrow window of it gets on (stack: any place offset is feasible, and blue rests on red
+only within about 1.5 cm of its centre), that distribution is uniform and the proposal no
+help. With ``optim.param_goal_weight`` w > 0 (and the goal labels of every step) the steps
+after which some task's goal skill became afforded weigh 1 + w (hindsight: the executed
+parameters that reached a goal are proposed more often, as self-imitation learning does).
 
 GC-PlaNet (:func:`gc_planet_loss`). The baseline trains the same rollout with a reward
 head instead of f_A. Its model is DAF's own (same f_enc, same deterministic recurrent or
@@ -213,11 +218,27 @@ def proposal_logits(model: LatentModel, flat_z: torch.Tensor, batch: TensorBatch
     return model.proposal_logits(flat_z, task)  # type: ignore[call-arg]
 
 
+def goal_reaching_steps(batch: TensorBatch) -> torch.Tensor:
+    """``(B, H)`` 1 where step h of a window made some task's goal skill afforded: its goal
+    label was 0 at o_h and 1 at o_{h+1}, both inside the window's episode (unknown labels,
+    -1, never count; the window's last step has no successor and never counts). Needs the
+    goal labels of every step (``batch.goals``)."""
+    if batch.goals is None:
+        raise ValueError("the goal-reaching steps need the goal labels of every step (goals)")
+    goals = batch.goals
+    reached = torch.zeros_like(batch.mask)
+    after = ((goals[:, :-1] == 0) & (goals[:, 1:] == 1)).any(dim=-1)  # (B, H - 1)
+    reached[:, :-1] = after.to(reached.dtype) * batch.mask[:, 1:]
+    return reached * batch.mask
+
+
 def param_proposal_loss(model: LatentModel, flat_z: torch.Tensor, batch: TensorBatch,
-                        target: torch.Tensor) -> torch.Tensor:
+                        target: torch.Tensor, goal_weight: float = 0.0) -> torch.Tensor:
     """NLL of f_theta ``(B * H, P, K)`` on the bins of the recorded parameters, summed over
     each skill's parameter dimensions (its ``param_mask``) and averaged over the steps of
-    ``target`` ``(B, H)`` (the afforded executed ones)."""
+    ``target`` ``(B, H)`` (the afforded executed ones). With ``goal_weight`` w > 0 the
+    steps that made a task's goal afforded (:func:`goal_reaching_steps`) weigh 1 + w in
+    that average, the others 1."""
     bins = int(getattr(model, "param_bins", 0))
     skills = batch.skills.reshape(-1)  # (B * H,)
     logits = model.param_logits(flat_z, skills)  # type: ignore[attr-defined]  # (B*H, P, K)
@@ -226,15 +247,19 @@ def param_proposal_loss(model: LatentModel, flat_z: torch.Tensor, batch: TensorB
                           reduction="none").reshape(index.shape)
     mask = model.param_mask[skills].to(nll.dtype)  # type: ignore[attr-defined]  # (B*H, P)
     per_step = (nll * mask).sum(dim=-1).reshape(target.shape)
+    if goal_weight > 0:
+        target = target * (1.0 + goal_weight * goal_reaching_steps(batch))
     return (per_step * target).sum() / target.sum().clamp(min=1.0)
 
 
 def overshooting_loss(
     model: LatentModel, batch: TensorBatch, proposal_weight: float = 1.0,
     consistency_weight: float = 0.0, reconstruction_weight: float = 0.0,
-    goal_skills: torch.Tensor | None = None,
+    goal_skills: torch.Tensor | None = None, param_goal_weight: float = 0.0,
 ) -> LossTerms:
-    """BCE on affordances at every step plus ``proposal_weight`` times the f_pi NLL (plus
+    """BCE on affordances at every step plus ``proposal_weight`` times the f_pi NLL (and
+    the f_theta NLL of a model with a parameter proposal, its goal-reaching steps weighted
+    by ``param_goal_weight``; plus
     ``consistency_weight`` times :func:`consistency_loss`, ``reconstruction_weight`` times
     :func:`reconstruction_loss` and, where the batch has goal labels and ``goal_skills``
     names each task's goal skill, :func:`goal_label_loss`, all beyond the paper)."""
@@ -257,7 +282,7 @@ def overshooting_loss(
     total = affordance + proposal_weight * proposal
     param_term = None
     if getattr(model, "param_bins", 0):
-        param_term = param_proposal_loss(model, flat_z, batch, target)
+        param_term = param_proposal_loss(model, flat_z, batch, target, param_goal_weight)
         total = total + proposal_weight * param_term
     consistency = None
     if consistency_weight > 0 and h > 1:

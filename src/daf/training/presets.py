@@ -277,6 +277,17 @@ def _params(cfg: RunConfig, share: float = 0.9) -> RunConfig:
                    planner=replace(cfg.planner, param_proposal=share))
 
 
+def _params_goal(cfg: RunConfig, weight: float = 10.0) -> RunConfig:
+    """Beyond the paper: :func:`_params`, its f_theta fitted with the steps after which a
+    task's goal skill became afforded weighing 1 + ``weight`` (``optim.param_goal_weight``;
+    hindsight, as in self-imitation). Aimed at stack's last place, where every offset is
+    afforded, so plain f_theta stays uniform, but blue rests on red only within about
+    1.5 cm of its centre: at 700 episodes, 3 of one run's 37 distinct places of blue over
+    red were that close (``scripts/stack_place_outcomes.py``)."""
+    cfg = _params(cfg)
+    return replace(cfg, optim=replace(cfg.optim, param_goal_weight=weight))
+
+
 def _epsilon(cfg: RunConfig, epsilon: float) -> RunConfig:
     """The run with another share of exploratory steps: the presets' 0.2 came with the
     feasible-walk explorer, unablated. At 0.1 (the library default) a 5-step blue episode
@@ -408,6 +419,7 @@ PRESETS: dict[str, RunConfig] = {
     "stack-rnn-decoder-goals-archive-progress": _progress(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-params": _params(_archive(_STACK_GOALS)),
     "stack-rnn-decoder-goals-archive-ensemble-params": _params(_ensemble(_archive(_STACK_GOALS))),
+    "stack-rnn-decoder-goals-archive-params-goal": _params_goal(_archive(_STACK_GOALS)),
     "stack-gcplanet": _gc_planet(_STACK),
     "tool-use-rnn-v1": _v1(_TOOL_USE),
     "tool-use-mlp-v1": _v1(_mlp(_TOOL_USE)),
