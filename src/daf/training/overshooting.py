@@ -51,9 +51,9 @@ on the same targets as f_pi, the afforded executed steps: the NLL of the bin of 
 skill's parameter dimensions (:func:`param_proposal_loss`), averaged over those steps and
 added with the proposal weight. f_pi and f_theta together then give the distribution of
 afforded skills (pi, theta) at z. Where every value of a parameter is afforded but only a
-narrow window of it gets on (stack: any place offset is feasible, and blue rests on red
-only within about 1.5 cm of its centre), that distribution is uniform and the proposal no
-help. With ``optim.param_goal_weight`` w > 0 (and the goal labels of every step) the steps
+narrow window of it leads to the goal (stack: any place offset is feasible, and blue rests
+on red only within about 1.5 cm of its centre), that distribution is uniform and the
+proposal no help. With ``optim.param_goal_weight`` w > 0 (and the goal labels of every step) the steps
 after which some task's goal skill became afforded weigh 1 + w (hindsight: the executed
 parameters that reached a goal are proposed more often, as self-imitation learning does).
 
