@@ -53,9 +53,10 @@ added with the proposal weight. f_pi and f_theta together then give the distribu
 afforded skills (pi, theta) at z. Where every value of a parameter is afforded but only a
 narrow window of it leads to the goal (stack: any place offset is feasible, and blue rests
 on red only within about 1.5 cm of its centre), that distribution is uniform and the
-proposal no help. With ``optim.param_goal_weight`` w > 0 (and the goal labels of every step) the steps
-after which some task's goal skill became afforded weigh 1 + w (hindsight: the executed
-parameters that reached a goal are proposed more often, as self-imitation learning does).
+proposal no help. With ``optim.param_goal_weight`` w > 0 (and the goal labels of every
+step) the steps after which some task's goal skill became afforded weigh 1 + w (hindsight:
+the executed parameters that reached a goal are proposed more often, as self-imitation
+learning does).
 
 GC-PlaNet (:func:`gc_planet_loss`). The baseline trains the same rollout with a reward
 head instead of f_A. Its model is DAF's own (same f_enc, same deterministic recurrent or
