@@ -221,16 +221,17 @@ def proposal_logits(model: LatentModel, flat_z: torch.Tensor, batch: TensorBatch
 
 def goal_reaching_steps(batch: TensorBatch) -> torch.Tensor:
     """``(B, H)`` 1 where step h of a window made some task's goal skill afforded: its goal
-    label was 0 at o_h and 1 at o_{h+1}, both inside the window's episode (unknown labels,
-    -1, never count; the window's last step has no successor and never counts). Needs the
-    goal labels of every step (``batch.goals``)."""
+    label was 0 at o_h and 1 at o_{h+1}, and o_{h+1} lies inside the window's episode (so
+    does o_h then: a window's mask is a prefix). Unknown labels, -1, never count; the
+    window's last step has no successor and never counts. Needs the goal labels of every
+    step (``batch.goals``)."""
     if batch.goals is None:
         raise ValueError("the goal-reaching steps need the goal labels of every step (goals)")
     goals = batch.goals
     reached = torch.zeros_like(batch.mask)
     after = ((goals[:, :-1] == 0) & (goals[:, 1:] == 1)).any(dim=-1)  # (B, H - 1)
     reached[:, :-1] = after.to(reached.dtype) * batch.mask[:, 1:]
-    return reached * batch.mask
+    return reached
 
 
 def param_proposal_loss(model: LatentModel, flat_z: torch.Tensor, batch: TensorBatch,
