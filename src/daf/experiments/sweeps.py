@@ -78,6 +78,13 @@ EXPERIMENTS: dict[str, Experiment] = {
            ("tool-use-params", "tool-use-rnn-params",
             "a learned proposal of skill parameters, 0.9 of the plan steps drawn from it"),
        )},
+    "tool-use-goals": Experiment(
+        "tool-use-goals", {"daf-goals": "tool-use-rnn-goals",
+                           "daf-params-goal": "tool-use-rnn-params-goal"}, episodes=1000,
+        description="tool-use DAF with the goal labels of every step (daf-goals), and with "
+                    "a learned parameter proposal fitted with the goal-reaching steps "
+                    "weighted on top (daf-params-goal; both beyond the paper), the "
+                    "tool-use experiment's daf otherwise"),
     "tool-use-epsilon": Experiment(
         "tool-use-epsilon", {"daf-epsilon-0.1": "tool-use-rnn-epsilon-0.1",
                              "daf-epsilon-0.4": "tool-use-rnn-epsilon-0.4"}, episodes=1000,

@@ -399,6 +399,8 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
     "tool-use-rnn-archive": _archive(_TOOL_USE),
     "tool-use-rnn-params": _params(_TOOL_USE),
+    "tool-use-rnn-goals": _step_goals(_TOOL_USE),
+    "tool-use-rnn-params-goal": _params_goal(_step_goals(_TOOL_USE)),
     "tool-use-rnn-epsilon-0.1": _epsilon(_TOOL_USE, 0.1),
     "tool-use-rnn-epsilon-0.4": _epsilon(_TOOL_USE, 0.4),
     "stack-rnn-decoder": _decoder(_STACK),
