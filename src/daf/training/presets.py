@@ -399,6 +399,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-obs-norm": _obs_norm(_TOOL_USE),
     "tool-use-rnn-archive": _archive(_TOOL_USE),
     "tool-use-rnn-params": _params(_TOOL_USE),
+    # measured in results/tool-use-goals/: blue 0.83 and 0.67 at 1000 episodes (the preset 0.83)
     "tool-use-rnn-goals": _step_goals(_TOOL_USE),
     "tool-use-rnn-params-goal": _params_goal(_step_goals(_TOOL_USE)),
     "tool-use-rnn-epsilon-0.1": _epsilon(_TOOL_USE, 0.1),
