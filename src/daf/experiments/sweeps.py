@@ -64,6 +64,8 @@ EXPERIMENTS: dict[str, Experiment] = {
            ("tool-use-consistency", "tool-use-rnn-consistency", "the latent consistency term"),
            ("tool-use-follow-ups", "tool-use-rnn-follow-ups",
             "follow-up probes of each plan's second step"),
+           ("tool-use-probes", "tool-use-rnn-probes",
+            "4 affordance probes per recorded state"),
            ("tool-use-fourier", "tool-use-rnn-fourier",
             "Fourier features of the skill parameters"),
            ("tool-use-decoder", "tool-use-rnn-decoder", "an observation decoder"),

@@ -14,6 +14,12 @@ a buffer built with ``num_tasks = G > 0`` holds, per row, G labels: whether the 
 each library task was afforded at the row's observation (1, 0, or -1 where unknown: an
 episode collected without them, or a buffer saved before the field existed).
 
+Affordance probes (``probe_skills``, ``probe_params``, ``probe_labels``, beyond the paper;
+``loop.affordance_probes``): a buffer built with ``num_probes = Q > 0`` holds, per row, Q
+(skill, theta) put to the env's feasibility checker at the row's observation and their
+labels (1, 0, or -1 where no probe was made: a rejected proposal's row, whose state is the
+next row's, or an episode collected without them).
+
 Layout. Observations are stored once per distinct frame: ``frames`` holds the unique
 observations in the order they arrived and each row holds ``frame_index``, the index of
 its observation in ``frames``. Infeasible attempts and the rejected probes a feasible walk
@@ -81,6 +87,13 @@ class Episode:
     """``(T, S)`` float32: the env's state vector at o_t (``SkillEnv.state_vector``, the
     target of a decoder of the state; privileged in an image run); None where not
     recorded."""
+    probe_skills: np.ndarray | None = None
+    """``(T, Q)`` int64: the skills of the affordance probes at o_t (beyond the paper);
+    None where not recorded."""
+    probe_params: np.ndarray | None = None
+    """``(T, Q, P)`` float32: their theta in [-1, 1]."""
+    probe_labels: np.ndarray | None = None
+    """``(T, Q)`` float32: whether each was afforded at o_t (-1: no probe at this row)."""
 
     def __len__(self) -> int:
         return int(self.skills.shape[0])
@@ -111,9 +124,17 @@ class Batch:
     states: np.ndarray | None = None
     """``(B, H, S)`` float32 state vectors of every step, as ``window_obs``; None for a
     buffer without them (``state_dim = 0``)."""
+    probe_skills: np.ndarray | None = None
+    """``(B, H, Q)`` int64 skills of the affordance probes of every step; None for a buffer
+    without them (``num_probes = 0``), as are the two fields below."""
+    probe_params: np.ndarray | None = None
+    """``(B, H, Q, P)`` float32."""
+    probe_labels: np.ndarray | None = None
+    """``(B, H, Q)`` float32 (-1: no probe)."""
 
 
-_ROW_FIELDS = ("skills", "params", "feasible", "episode", "task", "goals", "states")
+_ROW_FIELDS = ("skills", "params", "feasible", "episode", "task", "goals", "states",
+               "probe_skills", "probe_params", "probe_labels")
 OBS_DTYPES = (np.dtype(np.uint8), np.dtype(np.float32))
 _MIN_ROOM = 16
 """Smallest allocation (rows or frames) of a non-empty store."""
@@ -226,17 +247,19 @@ class ReplayBuffer:
     ``obs_dtype`` (uint8 or float32) fixes how observations are stored; None (the default)
     takes it from the first episodes added or the arrays loaded. ``num_tasks`` is the
     number G of goal labels per row (0: none kept), ``state_dim`` the length S of the state
-    vector kept per row (0: none).
+    vector kept per row (0: none), ``num_probes`` the number Q of affordance probes kept per
+    row (0: none).
     """
 
     def __init__(self, obs_shape: tuple[int, ...], max_params: int, capacity: int,
                  obs_dtype: DTypeLike | None = None, num_tasks: int = 0,
-                 state_dim: int = 0) -> None:
+                 state_dim: int = 0, num_probes: int = 0) -> None:
         self.obs_shape = obs_shape
         self.max_params = max_params
         self.capacity = capacity
         self.num_tasks = num_tasks
         self.state_dim = state_dim
+        self.num_probes = num_probes
         self._fixed_dtype = obs_dtype is not None
         dtype = np.dtype(np.float32 if obs_dtype is None else obs_dtype)
         if dtype not in OBS_DTYPES:
@@ -251,6 +274,9 @@ class ReplayBuffer:
             "task": ((), np.dtype(np.int64)),
             "goals": ((num_tasks,), np.dtype(np.float32)),
             "states": ((state_dim,), np.dtype(np.float32)),
+            "probe_skills": ((num_probes,), np.dtype(np.int64)),
+            "probe_params": ((num_probes, max_params), np.dtype(np.float32)),
+            "probe_labels": ((num_probes,), np.dtype(np.float32)),
         })
         # A row's "frame" is the frame's serial number (frames ever stored, from 0); the
         # frame sits at position frame - self._frame_base of the frame array.
@@ -312,6 +338,21 @@ class ReplayBuffer:
         return self._rows.view("states")
 
     @property
+    def probe_skills(self) -> np.ndarray:
+        """``(rows, Q)`` int64 skills of the affordance probes (Q = 0: none kept)."""
+        return self._rows.view("probe_skills")
+
+    @property
+    def probe_params(self) -> np.ndarray:
+        """``(rows, Q, P)`` float32 their theta."""
+        return self._rows.view("probe_params")
+
+    @property
+    def probe_labels(self) -> np.ndarray:
+        """``(rows, Q)`` float32 their labels (-1: no probe)."""
+        return self._rows.view("probe_labels")
+
+    @property
     def obs_dtype(self) -> np.dtype:
         """The dtype observations are stored (and sampled) in."""
         return self._frames.arrays["frames"].dtype
@@ -351,6 +392,15 @@ class ReplayBuffer:
                 raise ValueError(f"this replay buffer keeps state vectors of size "
                                  f"{self.state_dim}; got an episode without them")
             checks.append(("states", np.asarray(e.states), (t, self.state_dim)))
+        probes = (e.probe_skills, e.probe_params, e.probe_labels)
+        if any(a is not None for a in probes):
+            if any(a is None for a in probes):
+                raise ValueError("an episode's probe_skills, probe_params and probe_labels "
+                                 "come together")
+            q = self.num_probes
+            checks += [("probe_skills", np.asarray(e.probe_skills), (t, q)),
+                       ("probe_params", np.asarray(e.probe_params), (t, q, self.max_params)),
+                       ("probe_labels", np.asarray(e.probe_labels), (t, q))]
         for name, array, shape in checks:
             if tuple(array.shape) != shape:
                 raise ValueError(f"episode {name} has shape {array.shape}, expected {shape}")
@@ -386,6 +436,11 @@ class ReplayBuffer:
             rows.arrays["goals"][r] = -1.0 if e.goals is None else e.goals
             if self.state_dim:
                 rows.arrays["states"][r] = e.states
+            if self.num_probes:
+                unlabelled = e.probe_labels is None
+                rows.arrays["probe_skills"][r] = 0 if unlabelled else e.probe_skills
+                rows.arrays["probe_params"][r] = 0.0 if unlabelled else e.probe_params
+                rows.arrays["probe_labels"][r] = -1.0 if unlabelled else e.probe_labels
             rows.end += t
         self.num_episodes += len(episodes)
         self._evict()
@@ -436,6 +491,9 @@ class ReplayBuffer:
             task=self.task[start],
             goals=self.goals[idx] if self.num_tasks else None,
             states=self.states[idx] if self.state_dim else None,
+            probe_skills=self.probe_skills[idx] if self.num_probes else None,
+            probe_params=self.probe_params[idx] if self.num_probes else None,
+            probe_labels=self.probe_labels[idx] if self.num_probes else None,
         )
 
     # --------------------------------------------------------------- checkpoint
@@ -454,7 +512,8 @@ class ReplayBuffer:
         place of ``frames`` and ``frame_index``): repeated observations of consecutive rows
         of an episode are merged into one frame, as :meth:`add` does. Arrays saved before
         ``task`` existed load with task -1 (unknown) on every row, and without ``goals`` with
-        every goal label -1 (unknown). The obs keep their saved
+        every goal label -1 (unknown), and without the affordance probes with none (label -1).
+        The obs keep their saved
         dtype if it is uint8 (else become float32; buffers saved before uint8 storage hold
         float32), unless ``obs_dtype`` was given, in which case they are converted to it
         (float32 to uint8 only if the values are whole 0..255).
@@ -466,6 +525,11 @@ class ReplayBuffer:
             arrays = {**arrays, "goals": np.full((n, self.num_tasks), -1.0, dtype=np.float32)}
         if "states" not in arrays and self.state_dim == 0:  # saved before states existed
             arrays = {**arrays, "states": np.zeros((n, 0), dtype=np.float32)}
+        if "probe_labels" not in arrays:  # saved before the affordance probes existed
+            q, d = self.num_probes, self.max_params
+            arrays = {**arrays, "probe_skills": np.zeros((n, q), dtype=np.int64),
+                      "probe_params": np.zeros((n, q, d), dtype=np.float32),
+                      "probe_labels": np.full((n, q), -1.0, dtype=np.float32)}
         flat = "frames" not in arrays
         obs_name = "obs" if flat else "frames"
         obs = np.asarray(arrays[obs_name])
@@ -477,6 +541,9 @@ class ReplayBuffer:
             "task": (n,),
             "goals": (n, self.num_tasks),
             "states": (n, self.state_dim),
+            "probe_skills": (n, self.num_probes),
+            "probe_params": (n, self.num_probes, self.max_params),
+            "probe_labels": (n, self.num_probes),
         }
         if flat:
             expected["obs"] = (n, *self.obs_shape)

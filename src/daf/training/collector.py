@@ -50,6 +50,18 @@ world is unchanged by it, as by any infeasible step). Feasible follow-ups are no
 they were not executed, and a recorded feasible step would claim a change that never
 happened. Without probes ``"then"`` is dropped.
 
+Affordance probes (``affordance_probes`` Q > 0, beyond the paper). The follow-up probes
+above record refuted steps as rows, so they change the windows and say only "not
+afforded". Probes instead ride on the rows, as the goal labels of every step do: at every
+state the episode records (before each executed step, and at the final observation), Q
+(skill, theta) are drawn uniformly from the library's non-goal skills and their parameter
+boxes, put to ``env.is_feasible`` (no env step; the world unchanged) and kept, both
+outcomes, as side labels of that row; overshooting trains f_A on them at the row's
+rolled-out latent (:func:`~daf.training.overshooting.probe_label_loss`). The rows of
+rejected proposals share the next row's state and carry none (label -1). The draws come
+from a generator of their own, seeded by the episode's seed, so turning probes on changes
+no other draw of the episode.
+
 Archive starts (``archive``, beyond the paper; :mod:`daf.training.archive`). Every state a
 training episode passes through is offered to the archive with the feasible skills that
 led there; an episode the archive sends home resets to the archived episode's seed and
@@ -83,6 +95,8 @@ class Collector(Protocol):
 
     follow_ups: int
     refuted: int
+    probes: int
+    probes_afforded: int
 
     def collect(
         self, policy: Policy, seeds: Sequence[int], task: str | None = None
@@ -99,7 +113,7 @@ class SerialCollector:
     def __init__(self, env: SkillEnv, record_goal_step: bool = True,
                  goal_labels: str = "own", probe_follow_ups: bool = False,
                  start: ScriptedStart | None = None, archive: CellArchive | None = None,
-                 record_states: bool = False) -> None:
+                 record_states: bool = False, affordance_probes: int = 0) -> None:
         if goal_labels not in GOAL_LABELS:
             raise ValueError(f"goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                              f"got {goal_labels!r}")
@@ -119,6 +133,18 @@ class SerialCollector:
         """Follow-up steps probed during the last :meth:`collect`."""
         self.refuted = 0
         """Of those, the ones found infeasible (and recorded)."""
+        self.affordance_probes = affordance_probes
+        """Affordance probes per recorded state (0: none)."""
+        lib = env.library
+        goal_skills = {lib.goal_skill(t) for t in lib.tasks}
+        self._probe_skills = np.array([i for i in range(lib.num_skills)
+                                       if i not in goal_skills], dtype=np.int64)
+        if affordance_probes and not len(self._probe_skills):
+            raise ValueError("affordance probes need a skill library with non-goal skills")
+        self.probes = 0
+        """Affordance probes put to the checker during the last :meth:`collect`."""
+        self.probes_afforded = 0
+        """Of those, the ones found afforded."""
 
     def is_feasible(self, action: dict[str, object]) -> bool:
         """The feasibility checker of the env the current episode runs in."""
@@ -127,7 +153,7 @@ class SerialCollector:
     def collect(
         self, policy: Policy, seeds: Sequence[int], task: str | None = None
     ) -> list[Episode]:
-        self.follow_ups = self.refuted = 0
+        self.follow_ups = self.refuted = self.probes = self.probes_afforded = 0
         if self.start is not None:
             self.start.reset_counts()
         if self.archive is not None:
@@ -152,6 +178,7 @@ class SerialCollector:
         if not replay:
             begin_episode(policy, obs)
         rows = _Rows()
+        probe_rng = np.random.default_rng([seed, PROBE_STREAM])
         success, done = False, False
         while not done:
             replayed = bool(replay)
@@ -159,11 +186,12 @@ class SerialCollector:
             goals = self._goal_labels_now()  # of the state before the step, as the obs
             state = self._state_now()
             for probe in action.pop("rejected", ()):
-                rows.add(obs_array(obs), probe, 0.0, goals, state)
+                rows.add(obs_array(obs), probe, 0.0, goals, state, self._no_probes())
             follow_up = action.pop("then", None)
+            probes = self._probes_now(probe_rng)
             before = obs_array(obs)  # taken before the step: an env may reuse its arrays
             obs, _, terminated, truncated, info = env.step(action)
-            rows.add(before, action, float(info["feasible"]), goals, state)
+            rows.add(before, action, float(info["feasible"]), goals, state, probes)
             success = bool(info["success"])
             done = terminated or truncated
             if info["feasible"]:
@@ -182,15 +210,18 @@ class SerialCollector:
                 if not env.is_feasible(follow_up):
                     self.refuted += 1
                     rows.add(obs_array(obs), follow_up, 0.0, self._goal_labels_now(),
-                             self._state_now())
+                             self._state_now(), self._no_probes())
         env_steps = env.steps
         if self.record_goal_step:
             rng, mask = np.random.default_rng(seed), lib.param_mask()
             goals, state = self._goal_labels_now(), self._state_now()
-            for goal in self._goal_steps(success):
+            for i, goal in enumerate(self._goal_steps(success)):
                 theta = (rng.uniform(-1.0, 1.0, lib.max_params) * mask[goal]).astype(np.float32)
                 step = {"skill": goal, "params": theta}
-                rows.add(obs_array(obs), step, float(env.is_feasible(step)), goals, state)
+                # the final state's probes ride on its first goal step (its only row)
+                probes = self._probes_now(probe_rng) if i == 0 else self._no_probes()
+                rows.add(obs_array(obs), step, float(env.is_feasible(step)), goals, state,
+                         probes)
         return Episode(
             obs=_stack_obs(rows.obs),
             skills=np.asarray(rows.skills, dtype=np.int64),
@@ -202,6 +233,7 @@ class SerialCollector:
             goals=np.asarray(rows.goals, dtype=np.float32) if self.every_step else None,
             states=(np.stack([s for s in rows.states if s is not None]).astype(np.float32)
                     if self.record_states else None),
+            **rows.probe_arrays(self.affordance_probes, lib.max_params),
         )
 
     def _offer(self, seed: int, task: str | None, path: list[tuple[int, list[float]]]) -> None:
@@ -233,6 +265,31 @@ class SerialCollector:
         """``(S,)`` the env's state vector now (None unless ``record_states``)."""
         return self.env.state_vector() if self.record_states else None
 
+    def _probes_now(self, rng: np.random.Generator) -> _Probes | None:
+        """The affordance probes of the current state: Q uniformly drawn non-goal skills and
+        parameters, each labelled by the env's checker (None when probes are off)."""
+        q = self.affordance_probes
+        if not q:
+            return None
+        lib = self.env.library
+        skills = rng.choice(self._probe_skills, size=q)
+        params = (rng.uniform(-1.0, 1.0, (q, lib.max_params))
+                  * lib.param_mask()[skills]).astype(np.float32)
+        labels = np.array([self.env.is_feasible({"skill": int(k), "params": th})
+                           for k, th in zip(skills, params, strict=True)], dtype=np.float32)
+        self.probes += q
+        self.probes_afforded += int(labels.sum())
+        return _Probes(skills.astype(np.int64), params, labels)
+
+    def _no_probes(self) -> _Probes | None:
+        """A row without probes (labels -1), or None when probes are off."""
+        q = self.affordance_probes
+        if not q:
+            return None
+        d = self.env.library.max_params
+        return _Probes(np.zeros(q, np.int64), np.zeros((q, d), np.float32),
+                       np.full(q, -1.0, np.float32))
+
     def _goal_steps(self, success: bool) -> list[int]:
         """Goal skills attempted after the episode: the own one after a success, and with
         ``goal_labels="all"`` every other goal skill of the library too."""
@@ -242,6 +299,20 @@ class SerialCollector:
             return own
         others = sorted({lib.goal_skill(t) for t in lib.tasks} - set(own))
         return own + others
+
+
+PROBE_STREAM = 0x9B0BE5
+"""Second entropy word of the affordance probes' generator (the first is the episode's
+seed), so their draws are a stream of their own."""
+
+
+@dataclass(frozen=True)
+class _Probes:
+    """The affordance probes of one row: skills ``(Q,)``, theta ``(Q, P)``, labels ``(Q,)``."""
+
+    skills: np.ndarray
+    params: np.ndarray
+    labels: np.ndarray
 
 
 @dataclass
@@ -254,17 +325,33 @@ class _Rows:
     feasible: list[float] = field(default_factory=list)
     goals: list[np.ndarray | None] = field(default_factory=list)
     states: list[np.ndarray | None] = field(default_factory=list)
+    probes: list[_Probes | None] = field(default_factory=list)
 
     def add(self, obs: np.ndarray, step: Mapping[str, Any], feasible: float,
-            goals: np.ndarray | None = None, state: np.ndarray | None = None) -> None:
+            goals: np.ndarray | None = None, state: np.ndarray | None = None,
+            probes: _Probes | None = None) -> None:
         """Record the attempt of ``step`` (skill and params) at ``obs`` with label a_t (and
-        the goal labels of every task and the state vector at ``obs``, if kept)."""
+        the goal labels of every task, the state vector and the affordance probes at
+        ``obs``, if kept)."""
         self.obs.append(obs)
         self.skills.append(int(step["skill"]))
         self.params.append(np.asarray(step["params"], dtype=np.float32))
         self.feasible.append(feasible)
         self.goals.append(goals)
         self.states.append(state)
+        self.probes.append(probes)
+
+    def probe_arrays(self, q: int, max_params: int) -> dict[str, np.ndarray | None]:
+        """The Episode fields of the probes: ``probe_skills`` ``(T, Q)``, ``probe_params``
+        ``(T, Q, P)``, ``probe_labels`` ``(T, Q)``; all None when ``q`` is 0."""
+        if not q:
+            return {"probe_skills": None, "probe_params": None, "probe_labels": None}
+        rows = [p for p in self.probes if p is not None]
+        if len(rows) != len(self.probes):
+            raise ValueError("with affordance probes on, every row needs its probes")
+        return {"probe_skills": np.stack([p.skills for p in rows]).reshape(-1, q),
+                "probe_params": np.stack([p.params for p in rows]).reshape(-1, q, max_params),
+                "probe_labels": np.stack([p.labels for p in rows]).reshape(-1, q)}
 
 
 def _stack_obs(rows: list[np.ndarray]) -> np.ndarray:

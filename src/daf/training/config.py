@@ -138,6 +138,16 @@ class LoopConfig:
     ``daf.training.collector``). Measured on Tool-Use (``daf experiment tool-use-follow-ups``,
     3 seeds): blue 0.72 +- 0.12 at 1000 episodes against 0.83 +- 0.02 without, so the
     presets leave it off."""
+    affordance_probes: int = 0
+    """Affordance probes (beyond the paper; 0 = off, Algorithm 1's data): at every state a
+    training episode records, this many (skill, theta) drawn uniformly from the library's
+    non-goal skills and their parameter boxes are put to the env's feasibility checker
+    (``env.is_feasible``: preconditions, workspace, collisions, motion plan, decided before
+    execution; no env step, the world unchanged) and kept as side labels of that row, which
+    overshooting trains f_A on at the row's rolled-out latent. So the latent f_trans
+    imagines after a grasp of the hook that closes on nothing is told that poke is not
+    afforded there, although the planner never attempts it (see ``daf.training.collector``).
+    DAF only."""
     scripted_start: str = ""
     """Scripted starts (beyond the paper, privileged; "" = off): the task whose skeleton the
     domain's oracle plays at the start of ``scripted_start_prob`` of the training episodes
@@ -217,6 +227,8 @@ MODEL_PARTS = ("encoder", "dynamics", "affordance", "proposal", "reward", "decod
 observation decoder, f_theta): what ``RunConfig.init_fresh`` may name."""
 
 
+MAX_PROBES = 64
+"""Most affordance probes per recorded state (``loop.affordance_probes``)."""
 SEED_LIMIT = 2**32
 """Seeds (run, env and evaluation seeds) lie in [0, SEED_LIMIT), what numpy and Gymnasium take."""
 
@@ -314,6 +326,13 @@ def validate(cfg: RunConfig) -> None:
     if not isinstance(cfg.loop.probe_follow_ups, bool):
         raise ConfigError(f"loop.probe_follow_ups must be true or false, "
                           f"got {cfg.loop.probe_follow_ups!r}")
+    _positive("loop", cfg.loop, ("affordance_probes",), allow_zero=True)
+    if cfg.loop.affordance_probes > MAX_PROBES:
+        raise ConfigError(f"loop.affordance_probes must be at most {MAX_PROBES}, "
+                          f"got {cfg.loop.affordance_probes}")
+    if cfg.loop.affordance_probes > 0 and cfg.method != "daf":
+        raise ConfigError(f"loop.affordance_probes applies to DAF only (f_A learns from them); "
+                          f"this run's method is {cfg.method!r}")
     if not 0.0 <= cfg.loop.explore_epsilon <= 1.0:
         raise ConfigError(f"loop.explore_epsilon must be in [0, 1], got {cfg.loop.explore_epsilon}")
     unknown_parts = [p for p in cfg.init_fresh if p not in MODEL_PARTS]

@@ -151,7 +151,8 @@ class Trainer:
         self.buffer = ReplayBuffer(
             self.obs_shape, self.library.max_params, cfg.loop.buffer_capacity,
             num_tasks=len(self.library.tasks) if cfg.loop.goal_labels == "every-step" else 0,
-            state_dim=self.state_dim if self.state_targets else 0)
+            state_dim=self.state_dim if self.state_targets else 0,
+            num_probes=cfg.loop.affordance_probes)
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
         self.update_gen = torch.Generator().manual_seed(cfg.seed + UPDATE_SEED_OFFSET)
@@ -162,7 +163,8 @@ class Trainer:
         self.collector = collector or SerialCollector(
             self.env, goal_labels=cfg.loop.goal_labels,
             probe_follow_ups=cfg.loop.probe_follow_ups, start=self.start,
-            archive=self.archive, record_states=self.state_targets)
+            archive=self.archive, record_states=self.state_targets,
+            affordance_probes=cfg.loop.affordance_probes)
         self.planner = make_planner(cfg.method, self.acting, self.library, cfg.planner)
         self.counters = _counters()
         self.chained = 0
@@ -402,7 +404,10 @@ class Trainer:
             feasible=tensor(b.feasible), mask=tensor(b.mask), task=tensor(b.task),
             window_obs=None if b.window_obs is None else tensor(b.window_obs),
             goals=None if b.goals is None else tensor(b.goals),
-            states=tensor(b.states) if decode and self.state_targets else None)
+            states=tensor(b.states) if decode and self.state_targets else None,
+            probe_skills=None if b.probe_skills is None else tensor(b.probe_skills),
+            probe_params=None if b.probe_params is None else tensor(b.probe_params),
+            probe_labels=None if b.probe_labels is None else tensor(b.probe_labels))
 
     def _loss(
         self, model: DAFModel, batch: TensorBatch
@@ -429,6 +434,8 @@ class Trainer:
             logged["loss_goal_labels"] = t.goal_labels
         if t.param_proposal is not None:
             logged["loss_param_proposal"] = t.param_proposal
+        if t.probe_labels is not None:
+            logged["loss_probe_labels"] = t.probe_labels
         return t.total, logged
 
     def evaluate(self) -> EvalResult:
@@ -486,6 +493,9 @@ class Trainer:
                 if self.cfg.loop.probe_follow_ups:
                     stats["follow_ups"] = self.collector.follow_ups
                     stats["follow_ups_refuted"] = self.collector.refuted
+                if self.cfg.loop.affordance_probes:
+                    stats["probes"] = self.collector.probes
+                    stats["probes_afforded"] = self.collector.probes_afforded
                 stats["buffer_steps"] = len(self.buffer)
                 stats["wall_s"] = time.perf_counter() - start
                 logger.log("train", c["episodes"], stats)

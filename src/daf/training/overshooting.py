@@ -112,6 +112,13 @@ class TensorBatch:
     states: torch.Tensor | None = None
     """``(B, H, S)`` the env's state vector at every step; the reconstruction term of a
     decoder of the state only."""
+    probe_skills: torch.Tensor | None = None
+    """``(B, H, Q)`` long skills of the affordance probes of every step; the probe term
+    only, as are the two fields below."""
+    probe_params: torch.Tensor | None = None
+    """``(B, H, Q, P)``."""
+    probe_labels: torch.Tensor | None = None
+    """``(B, H, Q)`` (-1: no probe)."""
 
 
 @dataclass(frozen=True)
@@ -131,6 +138,8 @@ class LossTerms:
     """The goal-label term (None where the batch carries no goal labels)."""
     param_proposal: torch.Tensor | None = None
     """The f_theta NLL (None for a model without a parameter proposal)."""
+    probe_labels: torch.Tensor | None = None
+    """The affordance-probe term (None where the batch carries no probes)."""
 
 
 def rollout_latents(model: LatentModel, batch: TensorBatch) -> torch.Tensor:
@@ -206,6 +215,24 @@ def goal_label_loss(
     return (bce * valid).sum() / valid.sum().clamp(min=1.0)
 
 
+def probe_label_loss(model: LatentModel, z: torch.Tensor, batch: TensorBatch) -> torch.Tensor:
+    """BCE of f_A of the affordance probes (``batch.probe_skills``, ``probe_params``) at
+    every latent z_h against their labels ``batch.probe_labels`` ``(B, H, Q)``, over valid
+    steps and made (>= 0) probes (``loop.affordance_probes``, beyond the paper)."""
+    if batch.probe_skills is None or batch.probe_params is None or batch.probe_labels is None:
+        raise ValueError("the probe term needs the affordance probes of every step")
+    b, h, d = z.shape
+    q = int(batch.probe_skills.shape[-1])
+    flat_z = z[:, :, None, :].expand(b, h, q, d).reshape(b * h * q, d)
+    logits = model.affordance_logits(
+        flat_z, batch.probe_skills.reshape(-1), batch.probe_params.reshape(b * h * q, -1)
+    ).reshape(b, h, q)
+    labels = batch.probe_labels.to(z.dtype)
+    valid = batch.mask[..., None] * (labels >= 0).to(z.dtype)  # (B, H, Q)
+    bce = F.binary_cross_entropy_with_logits(logits, labels.clamp(min=0.0), reduction="none")
+    return (bce * valid).sum() / valid.sum().clamp(min=1.0)
+
+
 def proposal_logits(model: LatentModel, flat_z: torch.Tensor, batch: TensorBatch,
                     h: int) -> torch.Tensor:
     """f_pi logits ``(B * H, S)`` of the rolled-out latents; a task-conditioned f_pi
@@ -264,7 +291,8 @@ def overshooting_loss(
     by ``param_goal_weight``; plus
     ``consistency_weight`` times :func:`consistency_loss`, ``reconstruction_weight`` times
     :func:`reconstruction_loss` and, where the batch has goal labels and ``goal_skills``
-    names each task's goal skill, :func:`goal_label_loss`, all beyond the paper)."""
+    names each task's goal skill, :func:`goal_label_loss`, and where it has affordance
+    probes, :func:`probe_label_loss`, all beyond the paper)."""
     z = rollout_latents(model, batch)  # (B, H, D)
     b, h, d = z.shape
     flat_z = z.reshape(b * h, d)
@@ -298,6 +326,10 @@ def overshooting_loss(
     if batch.goals is not None and goal_skills is not None:
         goal_term = goal_label_loss(model, z, batch, goal_skills)
         total = total + goal_term
+    probe_term = None
+    if batch.probe_labels is not None:
+        probe_term = probe_label_loss(model, z, batch)
+        total = total + probe_term
     return LossTerms(
         total=total,
         affordance=affordance,
@@ -307,6 +339,7 @@ def overshooting_loss(
         reconstruction=reconstruction,
         goal_labels=goal_term,
         param_proposal=param_term,
+        probe_labels=probe_term,
     )
 
 

@@ -106,6 +106,10 @@ _TOOL_USE_CONSISTENCY = replace(_TOOL_USE, optim=replace(_TOOL_USE.optim, consis
 # after each planned step, recorded when infeasible), aimed at the same gap: after a grasp
 # that misses the hook, the data then says that poke is not afforded.
 _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_follow_ups=True))
+# Beyond the paper: the tool-use run with 4 affordance probes per recorded state (uniform
+# skills and parameters put to the env's checker, kept as side labels of f_A at the row's
+# rolled-out latent), aimed at the same gap with both outcomes labelled and no row added.
+_TOOL_USE_PROBES = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, affordance_probes=4))
 # Beyond the paper: the tool-use run with Fourier features of the skill parameters (4
 # octaves): the 1000-episode models believe grasps of the hook hold it in a band about three
 # times wider than the graspable one.
@@ -382,6 +386,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-gcplanet": _gc_planet(_TOOL_USE),
     "tool-use-rnn-consistency": _TOOL_USE_CONSISTENCY,
     "tool-use-rnn-follow-ups": _TOOL_USE_FOLLOW_UPS,
+    "tool-use-rnn-probes": _TOOL_USE_PROBES,
     "tool-use-rnn-fourier": _TOOL_USE_FOURIER,
     "tool-use-rnn-decoder": _decoder(_TOOL_USE),
     "tool-use-rnn-relative": _relative(_TOOL_USE),
