@@ -10,6 +10,7 @@ import daf
 from daf.planning import RandomSkillPolicy
 from daf.training.buffer import Batch, Episode, ReplayBuffer, step_goal_labels
 from daf.training.collector import SerialCollector
+from daf.training.envs import obs_shape
 
 
 def _episode(ep_id: int, length: int, p: int = 2) -> Episode:
@@ -421,3 +422,41 @@ def test_recorded_states_are_the_state_before_each_attempt() -> None:
     np.testing.assert_array_equal(ep.skills, ref.skills)
     assert ep.states is not None
     np.testing.assert_array_equal(ep.states, ref.obs)
+
+
+def test_affordance_probes_are_kept_per_row_sampled_and_restored() -> None:
+    env = daf.make("synthetic", num_locks=3)
+    lib = env.library
+    policy = RandomSkillPolicy(lib, np.random.default_rng(0))
+    episodes = SerialCollector(env, affordance_probes=2).collect(policy, [0, 1, 2])
+    (plain,) = SerialCollector(env).collect(policy, [3])
+    shape = obs_shape(env)
+    buf = ReplayBuffer(shape, lib.max_params, capacity=40, num_probes=2)
+    buf.add(episodes + [plain])  # an episode without probes: none at its rows
+    labels = np.concatenate([e.probe_labels for e in episodes if e.probe_labels is not None]
+                            + [np.full((len(plain), 2), -1.0, np.float32)])[-len(buf):]
+    np.testing.assert_array_equal(buf.probe_labels, labels)  # evicted with their rows
+    assert buf.probe_params.shape == (len(buf), 2, lib.max_params)
+    # a window's probes are those of its rows, as its skills are
+    b = buf.sample(8, 3, np.random.default_rng(1))
+    start = np.random.default_rng(1).integers(len(buf), size=8)
+    assert b.probe_labels is not None and b.probe_skills is not None
+    assert b.probe_params is not None and b.probe_params.shape == (8, 3, 2, lib.max_params)
+    np.testing.assert_array_equal(b.probe_labels[:, 0], buf.probe_labels[start])
+    np.testing.assert_array_equal(b.probe_skills[:, 0], buf.probe_skills[start])
+    back = ReplayBuffer(shape, lib.max_params, capacity=40, num_probes=2)
+    back.load_arrays({k: np.array(v) for k, v in buf.state_arrays().items()})
+    for name in ("probe_skills", "probe_params", "probe_labels"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(buf, name))
+    # arrays saved before the probes existed load with none made (label -1)
+    old = {k: v for k, v in buf.state_arrays().items() if not k.startswith("probe_")}
+    back.load_arrays(old)
+    assert (back.probe_labels == -1).all() and back.probe_labels.shape == (len(buf), 2)
+    none = ReplayBuffer(shape, lib.max_params, capacity=40)
+    none.load_arrays(old)
+    assert none.probe_labels.shape == (len(buf), 0)
+    assert none.sample(4, 2, np.random.default_rng(0)).probe_labels is None
+    with pytest.raises(ValueError, match="probe_skills has shape"):
+        none.add(episodes[:1])
+    with pytest.raises(ValueError, match="come together"):
+        buf.add([replace(episodes[0], probe_skills=None)])

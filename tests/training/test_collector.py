@@ -179,3 +179,56 @@ def test_every_step_goal_labels_of_a_task_mixture() -> None:
                     if lib.goal_skill(name) == ep.skills[t])
         assert ep.goals[t, task] == ep.feasible[t]
     env.close()
+
+
+def test_affordance_probes_are_labelled_by_the_checker_at_each_rows_state() -> None:
+    from daf.planning.explore import FeasibleWalk
+
+    env = daf.make("synthetic", num_locks=3)
+    lib = env.library
+    collector = SerialCollector(env, affordance_probes=3)
+    walk = FeasibleWalk(lib, np.random.default_rng(0), collector.is_feasible)
+    episodes = collector.collect(walk, [1, 2, 3])
+    plain = SerialCollector(env).collect(
+        FeasibleWalk(lib, np.random.default_rng(0), env.is_feasible), [1, 2, 3])
+    goal = lib.goal_skill("chain")
+    made = afforded = 0
+    for seed, ep, same in zip([1, 2, 3], episodes, plain, strict=True):
+        # probes ride on the rows: the episode is the one recorded without them
+        np.testing.assert_array_equal(ep.skills, same.skills)
+        np.testing.assert_array_equal(ep.obs, same.obs)
+        np.testing.assert_array_equal(ep.feasible, same.feasible)
+        assert ep.probe_skills is not None and ep.probe_params is not None
+        assert ep.probe_labels is not None and ep.probe_labels.shape == (len(ep), 3)
+        assert not (ep.probe_skills == goal).any()
+        assert np.abs(ep.probe_params).max() <= 1.0
+        np.testing.assert_array_equal(ep.probe_params * (1 - lib.param_mask()[ep.probe_skills]),
+                                      0.0)
+        # replay: every executed step's row (and only those, plus the final state's first
+        # goal step) carries probes, each labelled as the checker answers in that state
+        env.reset(seed=seed)
+        tail = len(ep) - int(ep.success)  # goal_labels="own": one goal step after a success
+        probed = ep.probe_labels[:, 0] >= 0
+        assert int(probed[:tail].sum()) == ep.env_steps
+        for t in range(len(ep)):
+            if not probed[t]:
+                assert (ep.probe_labels[t] == -1).all()
+                continue
+            for k, theta, label in zip(ep.probe_skills[t], ep.probe_params[t],
+                                       ep.probe_labels[t], strict=True):
+                assert float(env.is_feasible({"skill": int(k), "params": theta})) == label
+            if t < tail:
+                env.step({"skill": int(ep.skills[t]), "params": ep.params[t]})
+        made += int(probed.sum()) * 3
+        afforded += int(ep.probe_labels[probed].sum())
+    assert (collector.probes, collector.probes_afforded) == (made, afforded)
+    assert 0 < afforded < made  # both outcomes are kept
+    assert plain[0].probe_labels is None
+    # after a success the final state's probes ride on the goal step (its only row)
+    assert isinstance(env, LockChainEnv)
+    (won,) = collector.collect(ChainOracle(env), [5])
+    assert won.success and won.probe_labels is not None and won.probe_skills is not None
+    assert (won.probe_labels >= 0).all() and len(won) == won.env_steps + 1
+    for k, theta, label in zip(won.probe_skills[-1], won.probe_params[-1],  # type: ignore[index]
+                               won.probe_labels[-1], strict=True):
+        assert float(env.is_feasible({"skill": int(k), "params": theta})) == label

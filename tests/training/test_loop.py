@@ -481,3 +481,25 @@ def test_a_checkpoint_without_the_updates_generator_still_resumes(tmp_path: Path
     again.restore(load_checkpoint(path), path)
     assert torch.equal(again.update_gen.get_state(), seeded)
     assert resume(run).episodes == 30
+
+
+def test_affordance_probes_reach_the_buffer_the_loss_and_the_log_and_resume(
+    tmp_path: Path,
+) -> None:
+    cfg = tiny()
+    probed = replace(cfg, loop=replace(cfg.loop, affordance_probes=3))
+    full = _full_and_resumed(probed, tmp_path)
+    rows = read_csv(full / "train.csv")
+    assert all(float(r["loss_probe_labels"]) > 0 for r in rows)
+    made = [int(r["probes"]) for r in rows]
+    afforded = [int(r["probes_afforded"]) for r in rows]
+    assert all(0 <= a <= m for a, m in zip(afforded, made, strict=True)) and sum(afforded) > 0
+    assert all(m >= 3 * 4 for m in made)  # at least one state of each of the 4 episodes
+    ckpt = load_checkpoint(full / "checkpoints" / "latest.pt")
+    labels = ckpt.buffer["probe_labels"]
+    assert labels.shape == (len(ckpt.buffer["skills"]), 3)
+    assert set(labels.ravel()) <= {-1.0, 0.0, 1.0} and (labels >= 0).any()
+    plain = tmp_path / "plain"
+    train(cfg, plain)
+    assert "loss_probe_labels" not in read_csv(plain / "train.csv")[0]
+    assert load_checkpoint(plain / "checkpoints" / "latest.pt").buffer["probe_labels"].shape[1] == 0

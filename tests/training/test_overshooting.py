@@ -19,6 +19,7 @@ from daf.training.overshooting import (
     TensorBatch,
     goal_label_loss,
     overshooting_loss,
+    probe_label_loss,
     rollout_latents,
 )
 
@@ -290,3 +291,68 @@ def test_with_obs_norm_the_reconstruction_error_is_in_standardised_units() -> No
         want = (sq * batch.mask).sum() / batch.mask.sum()
     assert got is not None
     torch.testing.assert_close(got.detach(), want)
+
+
+def _probe_batch() -> tuple[DAFModel, TensorBatch]:
+    """Windows with 4 affordance probes per row: oracle and random lock-chain episodes."""
+    env = daf.make("synthetic", num_locks=3)
+    assert isinstance(env, LockChainEnv)
+    collector = SerialCollector(env, affordance_probes=4)
+    episodes = collector.collect(lambda obs: dict(env.open_action()), list(range(15)))
+    episodes += collector.collect(RandomSkillPolicy(env.library, np.random.default_rng(0)),
+                                  list(range(15, 30)))
+    shape = obs_shape(env)
+    buf = ReplayBuffer(shape, env.library.max_params, capacity=10_000, num_probes=4)
+    buf.add(episodes)
+    b = buf.sample(128, 4, np.random.default_rng(0))
+    torch.manual_seed(0)
+    model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32))
+    t = torch.from_numpy
+    assert b.probe_skills is not None and b.probe_params is not None
+    assert b.probe_labels is not None
+    batch = TensorBatch(obs=t(b.obs), skills=t(b.skills), params=t(b.params),
+                        feasible=t(b.feasible), mask=t(b.mask), task=t(b.task),
+                        probe_skills=t(b.probe_skills), probe_params=t(b.probe_params),
+                        probe_labels=t(b.probe_labels))
+    return model, batch
+
+
+def test_probe_term_trains_f_a_on_the_probes_at_every_rollout_position() -> None:
+    model, batch = _probe_batch()
+    assert batch.probe_labels is not None
+    bare = replace(batch, probe_skills=None, probe_params=None, probe_labels=None)
+    off = overshooting_loss(model, bare)
+    assert off.probe_labels is None  # no probes in the batch: no term
+    first = overshooting_loss(model, batch)
+    assert first.probe_labels is not None and float(first.probe_labels.detach()) > 0
+    torch.testing.assert_close(first.total, off.total + first.probe_labels)
+    # probes not made (-1) and steps outside the window's episode do not count
+    labels = batch.probe_labels
+    hidden = torch.where((batch.mask[..., None] > 0) | (labels < 0), labels, 1 - labels)
+    unknown = labels.clone()
+    unknown[labels >= 0] = torch.where(torch.rand(int((labels >= 0).sum())) < 0.5, -1.0,
+                                       labels[labels >= 0])
+    for probe_labels, same in ((hidden, True), (unknown, False),
+                               (torch.where(labels >= 0, 1 - labels, labels), False)):
+        other = replace(batch, probe_labels=probe_labels)
+        with torch.no_grad():
+            value = float(probe_label_loss(model, rollout_latents(model, other), other))
+        assert (value == pytest.approx(float(first.probe_labels.detach()))) == same
+    none = replace(batch, probe_labels=torch.full_like(labels, -1.0))
+    with torch.no_grad():
+        assert float(probe_label_loss(model, rollout_latents(model, none), none)) == 0.0
+    imagined = (labels[:, 1:] >= 0) & (batch.mask[:, 1:, None] == 1)
+    assert int((labels[:, 1:][imagined] == 1).sum()) >= 20  # both outcomes at imagined steps
+    assert int((labels[:, 1:][imagined] == 0).sum()) >= 20
+
+    def imagined_error(m: DAFModel) -> float:
+        """The probe BCE on the imagined steps h >= 2 alone."""
+        with torch.no_grad():
+            later = replace(batch, probe_labels=torch.cat(
+                [torch.full_like(labels[:, :1], -1.0), labels[:, 1:]], dim=1))
+            return float(probe_label_loss(m, rollout_latents(m, later), later))
+
+    trained = _fit(model, batch, 80)
+    untrained = _fit(model, bare, 80)
+    assert imagined_error(trained) < 0.25 * imagined_error(untrained)
+    assert imagined_error(trained) < 0.3

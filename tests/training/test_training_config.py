@@ -249,3 +249,17 @@ def test_the_dropout_presets_differ_from_their_base_in_the_rate_alone(
     base = preset("tool-use-rnn")
     assert base.model.dropout == 0
     assert preset(name) == replace(base, model=replace(base.model, dropout=rate))
+
+
+def test_affordance_probes_are_a_bounded_count_for_daf() -> None:
+    from daf.training.config import MAX_PROBES, LoopConfig
+
+    for bad in (-1, 1.5, True, MAX_PROBES + 1):
+        with pytest.raises(ConfigError, match="loop.affordance_probes must be"):
+            validate(RunConfig(loop=LoopConfig(affordance_probes=bad)))  # type: ignore[arg-type]
+    gc = preset("tool-use-gcplanet")
+    with pytest.raises(ConfigError, match="affordance_probes applies to DAF only"):
+        validate(replace(gc, loop=replace(gc.loop, affordance_probes=2)))
+    base, probed = preset("tool-use-rnn"), preset("tool-use-rnn-probes")
+    assert base.loop.affordance_probes == 0
+    assert probed == replace(base, loop=replace(base.loop, affordance_probes=4))
