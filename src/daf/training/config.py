@@ -147,7 +147,9 @@ class LoopConfig:
     overshooting trains f_A on at the row's rolled-out latent. So the latent f_trans
     imagines after a grasp of the hook that closes on nothing is told that poke is not
     afforded there, although the planner never attempts it (see ``daf.training.collector``).
-    DAF only."""
+    DAF only. Measured on Tool-Use with 4 (``daf experiment tool-use-probes``, 3 seeds): blue
+    0.82 +- 0.06 at 1000 episodes (0.80 on 40 episodes per task) against 0.83 +- 0.02 (0.84)
+    without, so the presets leave it off."""
     scripted_start: str = ""
     """Scripted starts (beyond the paper, privileged; "" = off): the task whose skeleton the
     domain's oracle plays at the start of ``scripted_start_prob`` of the training episodes

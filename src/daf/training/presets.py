@@ -109,6 +109,8 @@ _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_fol
 # Beyond the paper: the tool-use run with 4 affordance probes per recorded state (uniform
 # skills and parameters put to the env's checker, kept as side labels of f_A at the row's
 # rolled-out latent), aimed at the same gap with both outcomes labelled and no row added.
+# Measured in `daf experiment tool-use-probes` (3 seeds): blue 0.82 +- 0.06 at 1000 episodes,
+# 0.80 on 40 episodes per task, against the preset's 0.83 and 0.84.
 _TOOL_USE_PROBES = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, affordance_probes=4))
 # Beyond the paper: the tool-use run with Fourier features of the skill parameters (4
 # octaves): the 1000-episode models believe grasps of the hook hold it in a band about three
