@@ -12,7 +12,7 @@ import daf
 from daf.envs.synthetic import LockChainEnv
 from daf.models import DAFModel, ModelConfig
 from daf.planning import RandomSkillPolicy
-from daf.training.buffer import ReplayBuffer
+from daf.training.buffer import Episode, ReplayBuffer
 from daf.training.collector import SerialCollector
 from daf.training.envs import obs_shape
 from daf.training.overshooting import (
@@ -180,14 +180,20 @@ def test_reconstruction_term_teaches_the_dynamics_the_observed_state() -> None:
     assert affordance < 0.5 * float(first.affordance)  # f_A still learns
 
 
+def _oracle_and_random_episodes(env: LockChainEnv, collector: SerialCollector) -> list[Episode]:
+    """15 oracle and 15 random-skill lock-chain episodes, collected by ``collector``."""
+    episodes = collector.collect(lambda obs: dict(env.open_action()), list(range(15)))
+    episodes += collector.collect(RandomSkillPolicy(env.library, np.random.default_rng(0)),
+                                  list(range(15, 30)))
+    return episodes
+
+
 def _goal_batch() -> tuple[DAFModel, TensorBatch, torch.Tensor]:
     """Windows with the goal labels of every step: oracle and random lock-chain episodes."""
     env = daf.make("synthetic", num_locks=2)
     assert isinstance(env, LockChainEnv)
     collector = SerialCollector(env, goal_labels="every-step")
-    episodes = collector.collect(lambda obs: dict(env.open_action()), list(range(15)))
-    episodes += collector.collect(RandomSkillPolicy(env.library, np.random.default_rng(0)),
-                                  list(range(15, 30)))
+    episodes = _oracle_and_random_episodes(env, collector)
     shape = obs_shape(env)
     buf = ReplayBuffer(shape, env.library.max_params, capacity=10_000, num_tasks=1)
     buf.add(episodes)
@@ -298,9 +304,7 @@ def _probe_batch() -> tuple[DAFModel, TensorBatch]:
     env = daf.make("synthetic", num_locks=3)
     assert isinstance(env, LockChainEnv)
     collector = SerialCollector(env, affordance_probes=4)
-    episodes = collector.collect(lambda obs: dict(env.open_action()), list(range(15)))
-    episodes += collector.collect(RandomSkillPolicy(env.library, np.random.default_rng(0)),
-                                  list(range(15, 30)))
+    episodes = _oracle_and_random_episodes(env, collector)
     shape = obs_shape(env)
     buf = ReplayBuffer(shape, env.library.max_params, capacity=10_000, num_probes=4)
     buf.add(episodes)

@@ -136,9 +136,9 @@ class SerialCollector:
         self.affordance_probes = affordance_probes
         """Affordance probes per recorded state (0: none)."""
         lib = env.library
-        goal_skills = {lib.goal_skill(t) for t in lib.tasks}
-        self._probe_skills = np.array([i for i in range(lib.num_skills)
-                                       if i not in goal_skills], dtype=np.int64)
+        self._probe_skills = np.array([i for i, s in enumerate(lib.skills) if not s.is_goal],
+                                      dtype=np.int64)
+        self._param_mask = lib.param_mask()
         if affordance_probes and not len(self._probe_skills):
             raise ValueError("affordance probes need a skill library with non-goal skills")
         self.probes = 0
@@ -274,7 +274,7 @@ class SerialCollector:
         lib = self.env.library
         skills = rng.choice(self._probe_skills, size=q)
         params = (rng.uniform(-1.0, 1.0, (q, lib.max_params))
-                  * lib.param_mask()[skills]).astype(np.float32)
+                  * self._param_mask[skills]).astype(np.float32)
         labels = np.array([self.env.is_feasible({"skill": int(k), "params": th})
                            for k, th in zip(skills, params, strict=True)], dtype=np.float32)
         self.probes += q
