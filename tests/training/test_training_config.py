@@ -226,11 +226,12 @@ def test_the_weight_decay_preset_differs_from_its_base_in_the_decay_alone() -> N
         base, optim=replace(base.optim, weight_decay=0.1))
 
 
-def test_the_batch_preset_differs_from_its_base_in_the_batch_size_alone() -> None:
+@pytest.mark.parametrize("size", [256, 32, 16])
+def test_the_batch_presets_differ_from_their_base_in_the_batch_size_alone(size: int) -> None:
     base = preset("tool-use-rnn")
     assert base.optim.batch_size == 64
-    assert preset("tool-use-rnn-batch-256") == replace(
-        base, optim=replace(base.optim, batch_size=256))
+    assert preset(f"tool-use-rnn-batch-{size}") == replace(
+        base, optim=replace(base.optim, batch_size=size))
 
 
 @pytest.mark.parametrize(("name", "lr"), [("tool-use-rnn-lr-3e-4", 3e-4),

@@ -105,9 +105,11 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "0.998) or trained with weight decay 0.1 (AdamW), the tool-use "
                     "experiment's daf otherwise"),
     "tool-use-batch": Experiment(
-        "tool-use-batch", {"daf-batch-256": "tool-use-rnn-batch-256"}, episodes=1000,
-        description="tool-use DAF with 256 training windows per update instead of 64, the "
-                    "tool-use experiment's daf otherwise"),
+        "tool-use-batch", {"daf-batch-256": "tool-use-rnn-batch-256",
+                           "daf-batch-32": "tool-use-rnn-batch-32",
+                           "daf-batch-16": "tool-use-rnn-batch-16"}, episodes=1000,
+        description="tool-use DAF with 256, 32 or 16 training windows per update instead "
+                    "of 64, the tool-use experiment's daf otherwise"),
     "tool-use-lr": Experiment(
         "tool-use-lr", {"daf-lr-3e-4": "tool-use-rnn-lr-3e-4",
                         "daf-lr-3e-3": "tool-use-rnn-lr-3e-3"}, episodes=1000,

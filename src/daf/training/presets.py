@@ -397,6 +397,8 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-ensemble-narrow": _ensemble(_width(_TOOL_USE, 128)),
     "tool-use-rnn-wide": _width(_TOOL_USE, 384),
     "tool-use-rnn-batch-256": _batch(_TOOL_USE, 256),
+    "tool-use-rnn-batch-32": _batch(_TOOL_USE, 32),
+    "tool-use-rnn-batch-16": _batch(_TOOL_USE, 16),
     "tool-use-rnn-lr-3e-4": _lr(_TOOL_USE, 3e-4),
     "tool-use-rnn-lr-3e-3": _lr(_TOOL_USE, 3e-3),
     "tool-use-rnn-dropout-0.1": _dropout(_TOOL_USE, 0.1),
