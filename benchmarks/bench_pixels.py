@@ -124,8 +124,7 @@ def training_update(model: DAFModel, buf: ReplayBuffer, batch_size: int, horizon
 
     def update() -> None:  # what Trainer._update does per update
         s = buf.sample(batch_size, horizon, rng)
-        batch = TensorBatch(*(torch.from_numpy(x) for x in
-                              (s.obs, s.skills, s.params, s.feasible, s.mask, s.task)))
+        batch = TensorBatch.from_batch(s)
         terms = overshooting_loss(model, batch, o.proposal_weight)
         opt.zero_grad(set_to_none=True)
         terms.total.backward()  # type: ignore[no-untyped-call]

@@ -74,8 +74,7 @@ def main() -> None:
 
     def update() -> None:
         s = buf.sample(b, h, rng)
-        batch = TensorBatch(*(torch.from_numpy(x) for x in
-                              (s.obs, s.skills, s.params, s.feasible, s.mask)))
+        batch = TensorBatch.from_batch(s)
         terms = overshooting_loss(model, batch, cfg.optim.proposal_weight)
         opt.zero_grad(set_to_none=True)
         terms.total.backward()

@@ -201,10 +201,8 @@ def _goal_batch() -> tuple[DAFModel, TensorBatch, torch.Tensor]:
     assert b.goals is not None
     torch.manual_seed(0)
     model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32))
-    t = torch.from_numpy
-    batch = TensorBatch(obs=t(b.obs), skills=t(b.skills), params=t(b.params),
-                        feasible=t(b.feasible), mask=t(b.mask), task=t(b.task),
-                        goals=t(b.goals))
+    batch = TensorBatch.from_batch(b)
+    assert batch.goals is not None and batch.probe_skills is None
     return model, batch, model.goal_skills
 
 
@@ -311,13 +309,9 @@ def _probe_batch() -> tuple[DAFModel, TensorBatch]:
     b = buf.sample(128, 4, np.random.default_rng(0))
     torch.manual_seed(0)
     model = DAFModel(env.library, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32))
-    t = torch.from_numpy
-    assert b.probe_skills is not None and b.probe_params is not None
-    assert b.probe_labels is not None
-    batch = TensorBatch(obs=t(b.obs), skills=t(b.skills), params=t(b.params),
-                        feasible=t(b.feasible), mask=t(b.mask), task=t(b.task),
-                        probe_skills=t(b.probe_skills), probe_params=t(b.probe_params),
-                        probe_labels=t(b.probe_labels))
+    batch = TensorBatch.from_batch(b)
+    assert batch.probe_skills is not None and batch.probe_params is not None
+    assert batch.probe_labels is not None and batch.goals is None
     return model, batch
 
 
@@ -360,3 +354,17 @@ def test_probe_term_trains_f_a_on_the_probes_at_every_rollout_position() -> None
     untrained = _fit(model, bare, 80)
     assert imagined_error(trained) < 0.25 * imagined_error(untrained)
     assert imagined_error(trained) < 0.3
+
+
+def test_a_tensor_batch_from_a_batch_carries_every_field_and_shares_its_memory() -> None:
+    _, _, buf = _setup()
+    b = buf.sample(8, 3, np.random.default_rng(0), window_obs=True)
+    batch = TensorBatch.from_batch(b)
+    for name in ("obs", "skills", "params", "feasible", "mask", "task", "window_obs"):
+        array, tensor = getattr(b, name), getattr(batch, name)
+        assert tensor is not None and np.shares_memory(array, tensor.numpy()), name
+    for name in ("goals", "states", "probe_skills", "probe_params", "probe_labels"):
+        assert (getattr(batch, name) is None) == (getattr(b, name) is None), name
+    with_states = replace(b, states=np.zeros((8, 3, 2), np.float32))
+    assert TensorBatch.from_batch(with_states).states is not None
+    assert TensorBatch.from_batch(with_states, states=False).states is None

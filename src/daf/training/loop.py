@@ -398,16 +398,7 @@ class Trainer:
         b = self.buffer.sample(o.batch_size, o.overshoot, self.rng,
                                window_obs=o.consistency_weight > 0
                                or (decode and not self.state_targets))
-        tensor = torch.from_numpy
-        return TensorBatch(
-            obs=tensor(b.obs), skills=tensor(b.skills), params=tensor(b.params),
-            feasible=tensor(b.feasible), mask=tensor(b.mask), task=tensor(b.task),
-            window_obs=None if b.window_obs is None else tensor(b.window_obs),
-            goals=None if b.goals is None else tensor(b.goals),
-            states=tensor(b.states) if decode and self.state_targets else None,
-            probe_skills=None if b.probe_skills is None else tensor(b.probe_skills),
-            probe_params=None if b.probe_params is None else tensor(b.probe_params),
-            probe_labels=None if b.probe_labels is None else tensor(b.probe_labels))
+        return TensorBatch.from_batch(b, states=decode and self.state_targets)
 
     def _loss(
         self, model: DAFModel, batch: TensorBatch

@@ -87,11 +87,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import cast
 
+import numpy as np
 import torch
 from torch.nn import functional as F
 
 from daf.models.heads import ParamProposal
 from daf.models.world_model import LatentModel, ObservationModel, RewardModel
+from daf.training.buffer import Batch
 
 
 @dataclass(frozen=True)
@@ -119,6 +121,23 @@ class TensorBatch:
     """``(B, H, Q, P)``."""
     probe_labels: torch.Tensor | None = None
     """``(B, H, Q)`` (-1: no probe)."""
+
+    @classmethod
+    def from_batch(cls, batch: Batch, states: bool = True) -> TensorBatch:
+        """``batch`` as tensors, sharing its memory: every field it carries, the state
+        vectors only with ``states`` (what only a decoder of the state reads)."""
+
+        def tensor(array: np.ndarray | None) -> torch.Tensor | None:
+            return None if array is None else torch.from_numpy(array)
+
+        return cls(
+            obs=torch.from_numpy(batch.obs), skills=torch.from_numpy(batch.skills),
+            params=torch.from_numpy(batch.params), feasible=torch.from_numpy(batch.feasible),
+            mask=torch.from_numpy(batch.mask), task=tensor(batch.task),
+            window_obs=tensor(batch.window_obs), goals=tensor(batch.goals),
+            states=tensor(batch.states) if states else None,
+            probe_skills=tensor(batch.probe_skills), probe_params=tensor(batch.probe_params),
+            probe_labels=tensor(batch.probe_labels))
 
 
 @dataclass(frozen=True)
