@@ -42,7 +42,9 @@ class OptimConfig:
     """Model fitting (the inner loop of Algorithm 1)."""
 
     batch_size: int = 64
-    """B: windows per update."""
+    """B: windows per update. The Tool-Use presets' 64 is the best of the four sizes
+    measured there (``daf experiment tool-use-batch``, 3 seeds each, blue at 1000 episodes:
+    16 0.63, 32 0.78, 64 0.83, 256 0.67)."""
     overshoot: int = 6
     """H: length of each training window (overshooting length)."""
     updates_per_iter: int = 50

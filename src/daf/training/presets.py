@@ -232,9 +232,9 @@ def _width(cfg: RunConfig, width: int) -> RunConfig:
 def _batch(cfg: RunConfig, batch_size: int) -> RunConfig:
     """Beyond the paper's unstated choice: ``batch_size`` training windows per update instead
     of ``cfg``'s (the presets': 64), with the same K updates per iteration, so each iteration
-    fits that many times more windows of the replay buffer. Measured with 256 on
-    Tool-Use (``daf experiment tool-use-batch``, 3 seeds): blue 0.67 +- 0.12 at 1000 episodes
-    against the preset's 0.83 +- 0.02."""
+    fits that many times more (or fewer) windows of the replay buffer. Measured on Tool-Use
+    (``daf experiment tool-use-batch``, 3 seeds each), blue at 1000 episodes against the
+    preset's 0.83 +- 0.02: 256 0.67 +- 0.12, 32 0.78 +- 0.05, 16 0.63 +- 0.21."""
     return replace(cfg, optim=replace(cfg.optim, batch_size=batch_size))
 
 
