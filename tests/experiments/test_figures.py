@@ -8,8 +8,13 @@ import torch
 
 import daf
 from daf.errors import DafError
-from daf.experiments.figures import learning_curves, plot_experiment, reference_success
-from daf.experiments.sweeps import collect_snapshots, nearest_snapshots
+from daf.experiments.figures import (
+    PAPER_LABELS,
+    learning_curves,
+    plot_experiment,
+    reference_success,
+)
+from daf.experiments.sweeps import EXPERIMENTS, collect_snapshots, nearest_snapshots
 from daf.models import DAFModel
 from daf.training import preset
 from daf.training.checkpoint import PolicyFile, load_policy, save_policy
@@ -31,6 +36,12 @@ def _results(tmp_path: Path) -> Path:
         (agents / f"{agent}_{task}.json").write_text(json.dumps(
             {"episodes": 100, "success_rate": rate, "success_by_task": {task: rate}}))
     return folder
+
+
+def test_every_method_of_every_experiment_has_a_legend_label() -> None:
+    unlabelled = sorted(f"{e.name}: {m}" for e in EXPERIMENTS.values() for m in e.methods
+                        if m not in PAPER_LABELS)
+    assert unlabelled == []
 
 
 def test_reference_lines_come_from_the_agent_files(tmp_path: Path) -> None:
