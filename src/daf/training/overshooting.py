@@ -133,7 +133,7 @@ class TensorBatch:
         return cls(
             obs=torch.from_numpy(batch.obs), skills=torch.from_numpy(batch.skills),
             params=torch.from_numpy(batch.params), feasible=torch.from_numpy(batch.feasible),
-            mask=torch.from_numpy(batch.mask), task=tensor(batch.task),
+            mask=torch.from_numpy(batch.mask), task=torch.from_numpy(batch.task),
             window_obs=tensor(batch.window_obs), goals=tensor(batch.goals),
             states=tensor(batch.states) if states else None,
             probe_skills=tensor(batch.probe_skills), probe_params=tensor(batch.probe_params),
