@@ -216,7 +216,10 @@ def _scripted(cfg: RunConfig) -> RunConfig:
 def _ensemble(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: an ensemble of 3 models trained side by side, each plan step scored
     by the geometric mean of their affordances; aimed at the winner's curse of ranking 9000
-    candidates by one model's f_A (plans that only one model believes in rank lower)."""
+    candidates by one model's f_A (plans that only one model believes in rank lower).
+    Measured on Tool-Use (``daf experiment tool-use-ensemble`` and seeds 3-5 apart,
+    ``results/tool-use-ensemble/``): blue 0.89 ± 0.07 at 1000 episodes over 6 seeds, against
+    the single model's 0.83 ± 0.02 over 3, at about 3 times its iteration time."""
     return replace(cfg, model=replace(cfg.model, ensemble_size=3, ensemble_combine="mean"))
 
 
