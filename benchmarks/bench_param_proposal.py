@@ -18,18 +18,17 @@ import argparse
 import json
 import platform
 import statistics
-import time
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from daf.models.world_model import obs_array
 from daf.planning import ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.envs import make_env
 from daf.training.evaluate import load_model
+from paired_decisions import paired_decision_times
 
 
 def main() -> None:
@@ -51,16 +50,7 @@ def main() -> None:
     planners = {share: ShootingPlanner(model, env.library,
                                        replace(policy.config.planner, param_proposal=share))
                 for share in (0.0, args.share)}
-    times: dict[float, list[float]] = {share: [] for share in planners}
-    for k in range(args.decisions + 2):  # the first two warm up
-        obs, _ = env.reset(seed=k)
-        x = obs_array(obs)
-        for share, planner in planners.items():
-            gen = torch.Generator().manual_seed(k)
-            start = time.perf_counter()
-            planner.plan(x, goal, gen)
-            if k >= 2:
-                times[share].append(time.perf_counter() - start)
+    times = paired_decision_times(env, goal, planners, args.decisions)
     env.close()
     base, drawn = times[0.0], times[args.share]
     ratios = [b / a for a, b in zip(base, drawn, strict=True)]
