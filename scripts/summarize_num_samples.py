@@ -1,6 +1,9 @@
 """Tabulate what ``scripts/ablate_num_samples.sh`` measured: success per model, task,
 held-out seed set and N, then per group of models (the name before ``-seed``) and N the
 mean over the models measured on every seed set, each model's own mean over the sets first.
+Also writes those means as ``summary.json`` in the folder, in the experiments' format
+(``{"<group>-n<N>": {task: [{"episodes": 1000, "success", "std", "seeds"}]}}``, std over
+the models' means).
 
     python scripts/summarize_num_samples.py [results/tool-use/num_samples]
 """
@@ -50,6 +53,18 @@ def group_means(cells: Cells) -> list[tuple[str, str, int, float, list[str]]]:
     return out
 
 
+def summary(cells: Cells, episodes: int = 1000) -> dict[str, dict[str, list[dict[str, float]]]]:
+    """:func:`group_means` in the experiments' ``summary.json`` format."""
+    out: dict[str, dict[str, list[dict[str, float]]]] = {}
+    for group, task, n, mean, models in group_means(cells):
+        sets = sorted({s for (_, t), row in cells.items() if t == task for s, _ in row})
+        per_model = [statistics.mean(cells[(mo, task)][(s, n)] for s in sets) for mo in models]
+        out.setdefault(f"{group}-n{n}", {})[task] = [{
+            "episodes": episodes, "success": mean,
+            "std": statistics.pstdev(per_model), "seeds": len(models)}]
+    return out
+
+
 def main() -> None:
     folder = Path(sys.argv[1] if len(sys.argv) > 1 else "results/tool-use/num_samples")
     if not folder.is_dir():
@@ -64,6 +79,7 @@ def main() -> None:
     for group, task, n, mean, models in group_means(cells):
         print(f"{group} {task} N={n}: {mean:.3f}, mean of {len(models)} "
               f"model{'s' if len(models) > 1 else ''} ({', '.join(models)}) over every seed set")
+    (folder / "summary.json").write_text(json.dumps(summary(cells), indent=1) + "\n")
 
 
 if __name__ == "__main__":

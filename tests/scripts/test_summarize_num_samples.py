@@ -31,3 +31,15 @@ def test_group_means_average_each_model_over_the_seed_sets_first(tmp_path: Path)
                                                 ["ensemble-seed0", "ensemble-seed3"])
     assert ("ensemble", "blue", 3000) not in rows
     assert rows[("preset", "blue", 3000)] == (pytest.approx(0.8), ["preset-seed0"])
+
+
+def test_summary_is_in_the_experiments_format(tmp_path: Path) -> None:
+    summarize = load_script("summarize_num_samples")
+    for seed, success in ((1, 0.5), (2, 1.0)):
+        _write(tmp_path, "preset-seed0", "red", seed, 3000, success)
+        _write(tmp_path, "preset-seed1", "red", seed, 3000, 0.25)
+    out = summarize.summary(summarize.read_cells(tmp_path))
+    assert list(out) == ["preset-n3000"]
+    (entry,) = out["preset-n3000"]["red"]
+    assert entry == {"episodes": 1000, "success": pytest.approx(0.5),
+                     "std": pytest.approx(0.25), "seeds": 2}
