@@ -34,9 +34,10 @@ def read_cells(folder: Path) -> Cells:
     return dict(cells)
 
 
-def group_means(cells: Cells) -> list[tuple[str, str, int, float, list[str]]]:
-    """(group, task, N, mean, models) for every group, task and N: the mean over the
-    group's models measured at N on every seed set any model of the task was measured on."""
+def group_means(cells: Cells) -> list[tuple[str, str, int, dict[str, float]]]:
+    """(group, task, N, {model: mean over the seed sets}) for every group, task and N, with
+    the group's models measured at N on every seed set any model of the task was measured
+    on; the group's figure is the mean of those models' means."""
     out = []
     for task in sorted({t for _, t in cells}):
         sets = sorted({s for (_, t), row in cells.items() if t == task for s, _ in row})
@@ -45,23 +46,22 @@ def group_means(cells: Cells) -> list[tuple[str, str, int, float, list[str]]]:
             models = sorted(mo for mo, t in cells
                             if t == task and mo.rsplit("-seed", 1)[0] == group)
             for n in sorted({n for mo in models for _, n in cells[(mo, task)]}):
-                full = [mo for mo in models if all((s, n) in cells[(mo, task)] for s in sets)]
-                if full:
-                    mean = statistics.mean(statistics.mean(cells[(mo, task)][(s, n)]
-                                                           for s in sets) for mo in full)
-                    out.append((group, task, n, mean, full))
+                per_model = {mo: statistics.mean(cells[(mo, task)][(s, n)] for s in sets)
+                             for mo in models
+                             if all((s, n) in cells[(mo, task)] for s in sets)}
+                if per_model:
+                    out.append((group, task, n, per_model))
     return out
 
 
 def summary(cells: Cells, episodes: int = 1000) -> dict[str, dict[str, list[dict[str, float]]]]:
-    """:func:`group_means` in the experiments' ``summary.json`` format."""
+    """:func:`group_means` in the experiments' ``summary.json`` format (std over models)."""
     out: dict[str, dict[str, list[dict[str, float]]]] = {}
-    for group, task, n, mean, models in group_means(cells):
-        sets = sorted({s for (_, t), row in cells.items() if t == task for s, _ in row})
-        per_model = [statistics.mean(cells[(mo, task)][(s, n)] for s in sets) for mo in models]
+    for group, task, n, per_model in group_means(cells):
+        values = list(per_model.values())
         out.setdefault(f"{group}-n{n}", {})[task] = [{
-            "episodes": episodes, "success": mean,
-            "std": statistics.pstdev(per_model), "seeds": len(models)}]
+            "episodes": episodes, "success": statistics.mean(values),
+            "std": statistics.pstdev(values), "seeds": len(values)}]
     return out
 
 
@@ -76,8 +76,10 @@ def main() -> None:
         print(f"{model} {task} | " + " | ".join(
             f"{row[c]:.3f}" if c in row else "-" for c in columns))
     print()
-    for group, task, n, mean, models in group_means(cells):
-        print(f"{group} {task} N={n}: {mean:.3f}, mean of {len(models)} "
+    for group, task, n, per_model in group_means(cells):
+        models = list(per_model)
+        print(f"{group} {task} N={n}: {statistics.mean(per_model.values()):.3f}, "
+              f"mean of {len(models)} "
               f"model{'s' if len(models) > 1 else ''} ({', '.join(models)}) over every seed set")
     (folder / "summary.json").write_text(json.dumps(summary(cells), indent=1) + "\n")
 

@@ -25,12 +25,14 @@ def test_group_means_average_each_model_over_the_seed_sets_first(tmp_path: Path)
     _write(tmp_path, "preset-seed0", "blue", 1, 3000, 0.9)
     _write(tmp_path, "preset-seed0", "blue", 2, 3000, 0.7)
     (tmp_path / "notes.json").write_text("{}")  # not a measurement: ignored
-    rows = {(g, t, n): (mean, models)
-            for g, t, n, mean, models in summarize.group_means(summarize.read_cells(tmp_path))}
-    assert rows[("ensemble", "blue", 1000)] == (pytest.approx(0.5),
-                                                ["ensemble-seed0", "ensemble-seed3"])
+    rows = {(g, t, n): per_model
+            for g, t, n, per_model in summarize.group_means(summarize.read_cells(tmp_path))}
+    assert rows[("ensemble", "blue", 1000)] == {"ensemble-seed0": pytest.approx(0.75),
+                                                "ensemble-seed3": pytest.approx(0.25)}
     assert ("ensemble", "blue", 3000) not in rows
-    assert rows[("preset", "blue", 3000)] == (pytest.approx(0.8), ["preset-seed0"])
+    assert rows[("preset", "blue", 3000)] == {"preset-seed0": pytest.approx(0.8)}
+    summary = summarize.summary(summarize.read_cells(tmp_path))
+    assert summary["ensemble-n1000"]["blue"][0]["success"] == pytest.approx(0.5)
 
 
 def test_summary_is_in_the_experiments_format(tmp_path: Path) -> None:

@@ -24,9 +24,8 @@ class PlannerConfig:
     planning with N = 3000 at evaluation (``daf eval --num-samples 3000``) raised blue from
     0.83 to 0.91 with affordance probes (3 seeds), from 0.84 to 0.91 for the ensemble (4) and
     from 0.70 to 0.77 for the preset (3, one of which had not learned blue by 1000: 0.45
-    to 0.46);
-    N = 10000 added nothing more. A decision costs
-    about N / 1000 times as much (``benchmarks/bench_num_samples.py``)."""
+    to 0.46); N = 10000 added nothing more. A decision costs about N / 1000 times as much
+    (``benchmarks/bench_num_samples.py``)."""
     horizon: int = 9
     """H: planning horizon, the longest plan (goal skill included) that is considered."""
     uniform_mix: float = 0.1
