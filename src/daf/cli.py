@@ -170,7 +170,8 @@ class Eval:
     """Evaluate only these of the run's tasks (default: all of them)."""
     json: bool = False
     num_samples: int | None = None
-    """Override the run's planner N (a planner ablation on the same model)."""
+    """Override the run's planner N (a planner ablation on the same model; default: the
+    run's evaluation N, ``loop.eval_num_samples`` where set)."""
     refine_iters: int | None = None
     """Override the run's rounds of parameter refinement (DAF only; 0 = random shooting)."""
     precision: str | None = None

@@ -503,3 +503,40 @@ def test_affordance_probes_reach_the_buffer_the_loss_and_the_log_and_resume(
     train(cfg, plain)
     assert "loss_probe_labels" not in read_csv(plain / "train.csv")[0]
     assert load_checkpoint(plain / "checkpoints" / "latest.pt").buffer["probe_labels"].shape[1] == 0
+
+
+def test_the_evaluation_n_plans_the_evaluations_and_daf_eval_but_not_collection(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import importlib
+
+    import daf.training.loop as loop_module
+
+    # the package re-exports the function evaluate, which shadows the module of that name
+    evaluate_module = importlib.import_module("daf.training.evaluate")
+    seen: list[int] = []
+    real = evaluate_module.evaluate_planner
+
+    def spy(planner, *args, **kwargs):  # type: ignore[no-untyped-def]
+        seen.append(planner.cfg.num_samples)
+        return real(planner, *args, **kwargs)
+
+    monkeypatch.setattr(evaluate_module, "evaluate_planner", spy)
+    cfg = tiny()
+    cfg = replace(cfg, loop=replace(cfg.loop, eval_num_samples=48))
+    run = tmp_path / "run"
+    trainer_planners: list[int] = []
+    real_init = loop_module.Trainer.__init__
+
+    def init(self, *args, **kwargs):  # type: ignore[no-untyped-def]
+        real_init(self, *args, **kwargs)
+        trainer_planners.append(self.planner.cfg.num_samples)
+
+    monkeypatch.setattr(loop_module.Trainer, "__init__", init)
+    train(cfg, run)
+    assert trainer_planners == [32]  # collection plans with planner.num_samples
+    assert seen and set(seen) == {48}  # every evaluation with loop.eval_num_samples
+    seen.clear()
+    evaluate_checkpoint(run / "checkpoints" / "latest.pt", episodes=1, seed=5)
+    evaluate_checkpoint(run / "checkpoints" / "latest.pt", episodes=1, seed=5,
+                        planner_overrides={"num_samples": 20})
+    assert seen == [48, 20]  # daf eval defaults to the run's evaluation N

@@ -264,3 +264,17 @@ def test_affordance_probes_are_a_bounded_count_for_daf() -> None:
     base, probed = preset("tool-use-rnn"), preset("tool-use-rnn-probes")
     assert base.loop.affordance_probes == 0
     assert probed == replace(base, loop=replace(base.loop, affordance_probes=4))
+
+
+def test_the_evaluation_n_is_a_positive_count_that_replaces_the_planners_alone() -> None:
+    from daf.training.config import LoopConfig, eval_planner_config
+
+    for bad in (0, -5, 2.5, True, "3000"):
+        with pytest.raises(ConfigError, match="loop.eval_num_samples must be"):
+            validate(RunConfig(loop=LoopConfig(eval_num_samples=bad)))  # type: ignore[arg-type]
+    base, wide = preset("tool-use-rnn-probes"), preset("tool-use-rnn-probes-eval-3000")
+    assert wide == replace(base, loop=replace(base.loop, eval_num_samples=3000))
+    assert eval_planner_config(base) == base.planner
+    assert eval_planner_config(wide) == replace(base.planner, num_samples=3000)
+    assert wide.planner.num_samples == 1000  # collection keeps its N
+    assert config_from_dict(config_to_dict(wide)) == wide

@@ -38,6 +38,7 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                 "daf-batch-16": "DAF, batch 16",
                 "daf-epsilon-0.1": "DAF, explore epsilon 0.1",
                 "daf-epsilon-0.4": "DAF, explore epsilon 0.4",
+                "daf-probes-eval-3000": "DAF + affordance probes, 3000 plans at evaluation",
                 "daf-goals": "DAF + goal labels of every step",
                 "daf-params-goal": "DAF + goal labels + goal-weighted parameter proposal",
                 "daf-lr-3e-4": "DAF, learning rate 3e-4",

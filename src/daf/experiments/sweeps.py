@@ -87,6 +87,12 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "a learned parameter proposal fitted with the goal-reaching steps "
                     "weighted on top (daf-params-goal; both beyond the paper), the "
                     "tool-use experiment's daf otherwise"),
+    "tool-use-eval-3000": Experiment(
+        "tool-use-eval-3000", {"daf-probes-eval-3000": "tool-use-rnn-probes-eval-3000"},
+        episodes=1000,
+        description="tool-use DAF with 4 affordance probes per recorded state, evaluated "
+                    "with 3000 plans per decision instead of the 1000 it collects with "
+                    "(the tool-use-probes experiment's daf otherwise)"),
     "tool-use-epsilon": Experiment(
         "tool-use-epsilon", {"daf-epsilon-0.1": "tool-use-rnn-epsilon-0.1",
                              "daf-epsilon-0.4": "tool-use-rnn-epsilon-0.4"}, episodes=1000,

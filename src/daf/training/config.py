@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 from daf.models.config import ModelConfig
@@ -186,6 +186,10 @@ class LoopConfig:
     """Held-out evaluation episodes per task."""
     eval_seed: int = 1_000_000
     """First seed of the fixed held-out evaluation episodes."""
+    eval_num_samples: int | None = None
+    """Beyond the paper: N, the plans per decision of the greedy planner at evaluation
+    (None: ``planner.num_samples``, the collection's N). More plans at evaluation alone
+    leave training and its data as they are; ``daf eval`` plans with it too."""
     checkpoint_every: int = 200
     """Write a checkpoint every this many episodes (and always at the end)."""
     buffer_capacity: int = 1_000_000
@@ -306,6 +310,11 @@ def validate(cfg: RunConfig) -> None:
             raise ConfigError(f"loop.{name} must be one of {', '.join(allowed)}, "
                               f"got {getattr(cfg.loop, name)!r}")
     _positive("loop", cfg.loop, ("walk_tries",))
+    n_eval = cfg.loop.eval_num_samples
+    if n_eval is not None and (isinstance(n_eval, bool) or not isinstance(n_eval, int)
+                               or n_eval < 1):
+        raise ConfigError(f"loop.eval_num_samples must be a positive int or None (the "
+                          f"planner's num_samples), got {n_eval!r}")
     if cfg.loop.goal_labels not in GOAL_LABELS:
         raise ConfigError(f"loop.goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                           f"got {cfg.loop.goal_labels!r}")
@@ -382,6 +391,13 @@ def check_horizon(cfg: RunConfig, skeleton_lengths: Mapping[str, int]) -> None:
 
 def config_to_dict(cfg: RunConfig) -> dict[str, Any]:
     return dataclasses.asdict(cfg)
+
+
+def eval_planner_config(cfg: RunConfig) -> PlannerConfig:
+    """The planner config of the run's greedy evaluation: ``cfg.planner`` with
+    ``loop.eval_num_samples`` plans per decision where that is set."""
+    n = cfg.loop.eval_num_samples
+    return cfg.planner if n is None else replace(cfg.planner, num_samples=n)
 
 
 def config_from_dict(d: Mapping[str, Any]) -> RunConfig:

@@ -20,7 +20,7 @@ from daf.planning.policy import Planner, PlannerPolicy
 from daf.planning.shooting import ShootingPlanner
 from daf.training.checkpoint import PolicyFile, load_policy
 from daf.training.collector import Collector, SerialCollector
-from daf.training.config import ConfigError
+from daf.training.config import ConfigError, eval_planner_config
 from daf.training.envs import make_env
 
 
@@ -94,13 +94,14 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
 
     ``path`` is a full training checkpoint or a model-only policy file, of either method
     (DAF plans with :class:`ShootingPlanner`, GC-PlaNet with its return planner).
-    ``planner_overrides`` replace fields of the run's planner config (a planner ablation on
-    a fixed model). ``tasks`` picks some of the run's tasks (default: all of them).
+    ``planner_overrides`` replace fields of the run's evaluation planner config
+    (:func:`eval_planner_config`; a planner ablation on a fixed model). ``tasks`` picks
+    some of the run's tasks (default: all of them).
     """
     from daf.planning.methods import make_planner
 
     ckpt = load_policy(path)
-    planner_cfg = replace(ckpt.config.planner, **dict(planner_overrides or {}))
+    planner_cfg = replace(eval_planner_config(ckpt.config), **dict(planner_overrides or {}))
     try:
         planner_cfg.validate()
     except ValueError as err:

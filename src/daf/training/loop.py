@@ -79,6 +79,7 @@ from daf.training.config import (
     RunConfig,
     check_horizon,
     config_to_dict,
+    eval_planner_config,
     validate,
 )
 from daf.training.curriculum import ScriptedStart
@@ -430,11 +431,13 @@ class Trainer:
         return t.total, logged
 
     def evaluate(self) -> EvalResult:
-        loop = self.cfg.loop
+        loop, planner_cfg = self.cfg.loop, eval_planner_config(self.cfg)
         if self.cfg.method != "daf":
-            return evaluate_planner(self.planner, self.env, self.tasks, loop.eval_episodes,
+            planner = (self.planner if planner_cfg == self.cfg.planner else
+                       make_planner(self.cfg.method, self.acting, self.library, planner_cfg))
+            return evaluate_planner(planner, self.env, self.tasks, loop.eval_episodes,
                                     loop.eval_seed)
-        return evaluate(self.acting, self.env, self.cfg.planner, self.tasks,
+        return evaluate(self.acting, self.env, planner_cfg, self.tasks,
                         loop.eval_episodes, loop.eval_seed)
 
     # ------------------------------------------------------------------- loop

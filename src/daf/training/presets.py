@@ -112,6 +112,11 @@ _TOOL_USE_FOLLOW_UPS = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, probe_fol
 # Measured in `daf experiment tool-use-probes` (3 seeds): blue 0.82 +- 0.06 at 1000 episodes,
 # 0.80 on 40 episodes per task, against the preset's 0.83 and 0.84.
 _TOOL_USE_PROBES = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, affordance_probes=4))
+# Beyond the paper: the probes run evaluated with N = 3000 plans per decision (collection
+# keeps N = 1000): on the probes models of 3 seeds, 3000 plans at evaluation gave blue
+# 0.83 -> 0.91 over 80 held-out episodes per model (scripts/ablate_num_samples.sh).
+_TOOL_USE_PROBES_EVAL_3000 = replace(
+    _TOOL_USE_PROBES, loop=replace(_TOOL_USE_PROBES.loop, eval_num_samples=3000))
 # Beyond the paper: the tool-use run with Fourier features of the skill parameters (4
 # octaves): the 1000-episode models believe grasps of the hook hold it in a band about three
 # times wider than the graspable one.
@@ -392,6 +397,7 @@ PRESETS: dict[str, RunConfig] = {
     "tool-use-rnn-consistency": _TOOL_USE_CONSISTENCY,
     "tool-use-rnn-follow-ups": _TOOL_USE_FOLLOW_UPS,
     "tool-use-rnn-probes": _TOOL_USE_PROBES,
+    "tool-use-rnn-probes-eval-3000": _TOOL_USE_PROBES_EVAL_3000,
     "tool-use-rnn-fourier": _TOOL_USE_FOURIER,
     "tool-use-rnn-decoder": _decoder(_TOOL_USE),
     "tool-use-rnn-relative": _relative(_TOOL_USE),
