@@ -120,6 +120,9 @@ def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--first-step-gain", "2"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "planner.first_step_gain must be in [0, 1]" in err[0]
+    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--ensemble-combine", "min"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "applies to ensemble checkpoints only" in err[0]
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--threads", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--threads must be at least 1, got 0" in err[0]

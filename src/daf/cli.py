@@ -187,6 +187,9 @@ class Eval:
     param_proposal: float | None = None
     """Override the share of plan steps whose theta is drawn from the learned f_theta (in
     [0, 1]; DAF models with ``model.param_bins`` > 0 only; 0 = uniform, the paper)."""
+    ensemble_combine: str | None = None
+    """Override how an ensemble checkpoint combines its members' f_A per step: mean (their
+    geometric mean) or min (the least of them); ensemble checkpoints only."""
     compile: bool = False
     """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
     first decision takes 10-40 s)."""
@@ -220,8 +223,11 @@ def run_eval(cmd: Eval) -> int:
     if cmd.compile:
         overrides["compile"] = True
     result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,
-                                 planner_overrides=overrides, tasks=cmd.tasks or None)
+                                 planner_overrides=overrides, tasks=cmd.tasks or None,
+                                 ensemble_combine=cmd.ensemble_combine)
     out = {"checkpoint": str(cmd.checkpoint), **result.to_dict(), "planner_overrides": overrides}
+    if cmd.ensemble_combine is not None:
+        out["ensemble_combine"] = cmd.ensemble_combine
     if cmd.json:
         print(json.dumps(out))
     else:

@@ -330,6 +330,31 @@ def test_an_ensemble_run_trains_every_member_and_resumes_as_if_uninterrupted(
         float(read_csv(full / "eval.csv")[-1]["success/chain"]))
 
 
+
+def test_daf_eval_can_replace_an_ensembles_combine_rule(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import importlib
+
+    evaluate_module = importlib.import_module("daf.training.evaluate")
+    base = tiny()
+    run = tmp_path / "run"
+    train(replace(base, model=replace(base.model, ensemble_size=2)), run)
+    seen: list[str] = []
+    real = evaluate_module.evaluate_planner
+
+    def spy(planner, *args, **kwargs):  # type: ignore[no-untyped-def]
+        seen.append(planner.model.combine)
+        return real(planner, *args, **kwargs)
+
+    monkeypatch.setattr(evaluate_module, "evaluate_planner", spy)
+    ckpt = run / "checkpoints" / "latest.pt"
+    evaluate_checkpoint(ckpt, episodes=1, seed=5)
+    evaluate_checkpoint(ckpt, episodes=1, seed=5, ensemble_combine="min")
+    assert seen == ["mean", "min"]
+    with pytest.raises(ConfigError, match="ensemble combine 'max' is unknown; allowed: mean, min"):
+        evaluate_checkpoint(ckpt, episodes=1, seed=5, ensemble_combine="max")
+
+
 def test_an_image_run_with_a_state_decoder_records_states_and_resumes(tmp_path: Path) -> None:
     """model.decoder_target="state": the image run's rows carry the env's state vector, the
     decoder's target, through checkpoints; the model files keep its size for planning."""
