@@ -24,6 +24,14 @@ declare -A path=(
   [ensemble-seed3]=runs/tool-use-ensemble-extra/daf-seed3/checkpoints/model_001000.pt
   [ensemble-seed4]=runs/tool-use-ensemble-extra/daf-seed4/checkpoints/model_001000.pt
   [ensemble-seed5]=runs/tool-use-ensemble-extra/daf-seed5/checkpoints/model_001000.pt
+  # tool-use-rnn-probes-eval-3000 (daf experiment tool-use-eval-3000): the probes preset
+  # trained again, evaluated by its loop with N = 3000; seeds 3-5 the extra seeds
+  [probes-eval3000-seed0]=runs/tool-use-eval-3000/daf-probes-eval-3000-seed0/checkpoints/model_001000.pt
+  [probes-eval3000-seed1]=runs/tool-use-eval-3000/daf-probes-eval-3000-seed1/checkpoints/model_001000.pt
+  [probes-eval3000-seed2]=runs/tool-use-eval-3000/daf-probes-eval-3000-seed2/checkpoints/model_001000.pt
+  [probes-eval3000-seed3]=runs/tool-use-eval-3000/daf-probes-eval-3000-seed3/checkpoints/model_001000.pt
+  [probes-eval3000-seed4]=runs/tool-use-eval-3000/daf-probes-eval-3000-seed4/checkpoints/model_001000.pt
+  [probes-eval3000-seed5]=runs/tool-use-eval-3000/daf-probes-eval-3000-seed5/checkpoints/model_001000.pt
 )
 for model in ${MODELS:-preset-seed0 preset-seed1 preset-seed2}; do
   for task in ${TASKS:-blue red}; do

@@ -196,3 +196,30 @@ def test_eval_refuses_shooting_options_for_gc_planet(tmp_path: Path, override: d
     env.close()
     with pytest.raises(ConfigError, match=f"{field} applies to DAF's shooting planner only"):
         evaluate_checkpoint(path, episodes=1, seed=0, planner_overrides=override)
+
+
+def test_a_gc_planet_run_evaluates_with_its_evaluation_n(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import importlib
+
+    evaluate_module = importlib.import_module("daf.training.evaluate")
+    seen: list[tuple[str, int]] = []
+    real = evaluate_module.evaluate_planner
+
+    def spy(planner, *args, **kwargs):  # type: ignore[no-untyped-def]
+        seen.append((type(planner).__name__, planner.cfg.num_samples))
+        return real(planner, *args, **kwargs)
+
+    monkeypatch.setattr(evaluate_module, "evaluate_planner", spy)
+    monkeypatch.setattr(importlib.import_module("daf.training.loop"), "evaluate_planner", spy)
+    cfg = preset("synthetic-gcplanet")
+    cfg = replace(
+        cfg,
+        optim=replace(cfg.optim, batch_size=16, updates_per_iter=4),
+        planner=PlannerConfig(num_samples=32, horizon=4),
+        loop=LoopConfig(seed_episodes=10, rollouts_per_iter=4, total_episodes=14,
+                        explore_epsilon=0.3, explorer="feasible-walk", eval_every=4,
+                        eval_episodes=2, checkpoint_every=8, eval_num_samples=40),
+    )
+    train(cfg, tmp_path / "run")
+    assert seen and set(seen) == {("ReturnPlanner", 40)}

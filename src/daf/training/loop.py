@@ -11,7 +11,8 @@ random skills or feasible walks (``loop.seed_policy``). The planner itself also 
 (beyond the paper) a step whose chosen plan is predicted to complete with probability below
 it goes to the explorer (``loop.unsure_explorer``, by default ``loop.explorer``) with
 probability ``loop.unsure_epsilon`` (:class:`~daf.planning.policy.EpsilonExplore`).
-Every E episodes the greedy planner is evaluated on fixed held-out seeds, per task.
+Every E episodes the greedy planner is evaluated on fixed held-out seeds, per task (with
+``loop.eval_num_samples`` plans per decision where that is set).
 With ``optim.ema_decay`` > 0 (beyond the paper) a moving average of the weights is the
 policy (:attr:`Trainer.acting`): it plans, explores, is evaluated and saved as the model
 file, while the updates train the raw weights (:attr:`Trainer.model`).
