@@ -117,7 +117,7 @@ _TOOL_USE_PROBES = replace(_TOOL_USE, loop=replace(_TOOL_USE_LOOP, affordance_pr
 # 0.83 -> 0.91 over 80 held-out episodes per model (scripts/ablate_num_samples.sh).
 # Measured in `daf experiment tool-use-eval-3000` (3 seeds, training bit-identical to the
 # probes runs): red 0.98 +- 0.02, blue 0.92 +- 0.06 at 1000 episodes (at N = 1000: 1.00, 0.82);
-# seeds 3-5: red 0.93, blue 0.85, so over six seeds 0.96 and 0.88.
+# seeds 3-5: red 0.93, blue 0.85, and 0.95, 0.92 on 80 held-out episodes per task and model.
 _TOOL_USE_PROBES_EVAL_3000 = replace(
     _TOOL_USE_PROBES, loop=replace(_TOOL_USE_PROBES.loop, eval_num_samples=3000))
 # Beyond the paper: the tool-use run with Fourier features of the skill parameters (4
