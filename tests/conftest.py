@@ -41,6 +41,28 @@ def count_calls(monkeypatch: pytest.MonkeyPatch) -> CountCalls:
     return wrap
 
 
+@pytest.fixture
+def evaluated_planners(monkeypatch: pytest.MonkeyPatch) -> list[object]:
+    """The planners that greedy evaluations run, in order: every call of
+    ``evaluate_planner`` (through ``daf.training.evaluate`` or the loop's import of it) is
+    recorded here and still runs the real function."""
+    import importlib
+
+    # the package re-exports the function evaluate, which shadows the module of that name
+    evaluate_module = importlib.import_module("daf.training.evaluate")
+    real = evaluate_module.evaluate_planner
+    planners: list[object] = []
+
+    def recorded(planner: object, *args: object, **kwargs: object) -> object:
+        planners.append(planner)
+        return real(planner, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(evaluate_module, "evaluate_planner", recorded)
+    monkeypatch.setattr(importlib.import_module("daf.training.loop"), "evaluate_planner",
+                        recorded)
+    return planners
+
+
 StateTrace = Callable[[SkillEnv, int, Sequence[tuple[str, Sequence[float] | None]]], np.ndarray]
 
 

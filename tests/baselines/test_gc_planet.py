@@ -2,6 +2,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -16,7 +17,7 @@ from daf.planning.explore import FeasibleWalk
 from daf.training import ConfigError, preset, train
 from daf.training.buffer import ReplayBuffer
 from daf.training.collector import SerialCollector
-from daf.training.config import LoopConfig, validate
+from daf.training.config import LoopConfig, RunConfig, validate
 from daf.training.logger import read_csv
 from daf.training.overshooting import TensorBatch, gc_planet_loss, reward_targets
 
@@ -154,16 +155,20 @@ def test_gc_planet_config_needs_reward_head_and_an_f_a_free_explorer() -> None:
                        loop=replace(p.loop, goal_labels=daf_p.loop.goal_labels)) == daf_p
 
 
-def test_tiny_gc_planet_run_trains_and_evaluates_through_the_loop(tmp_path: Path) -> None:
+def _tiny_gc_planet(**loop: Any) -> RunConfig:
+    """The synthetic GC-PlaNet preset at CI size, N = 32, with these loop fields."""
     cfg = preset("synthetic-gcplanet")
-    cfg = replace(
+    return replace(
         cfg,
         optim=replace(cfg.optim, batch_size=16, updates_per_iter=4),
         planner=PlannerConfig(num_samples=32, horizon=4),
-        loop=LoopConfig(seed_episodes=10, rollouts_per_iter=4, total_episodes=22,
-                        explore_epsilon=0.3, explorer="feasible-walk", eval_every=8,
-                        eval_episodes=3, checkpoint_every=8),
+        loop=LoopConfig(seed_episodes=10, rollouts_per_iter=4, explore_epsilon=0.3,
+                        explorer="feasible-walk", checkpoint_every=8, **loop),
     )
+
+
+def test_tiny_gc_planet_run_trains_and_evaluates_through_the_loop(tmp_path: Path) -> None:
+    cfg = _tiny_gc_planet(total_episodes=22, eval_every=8, eval_episodes=3)
     run = tmp_path / "run"
     summary = train(cfg, run)
     assert summary.episodes == 22 and summary.last_eval is not None
@@ -199,27 +204,9 @@ def test_eval_refuses_shooting_options_for_gc_planet(tmp_path: Path, override: d
 
 
 def test_a_gc_planet_run_evaluates_with_its_evaluation_n(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import importlib
-
-    evaluate_module = importlib.import_module("daf.training.evaluate")
-    seen: list[tuple[str, int]] = []
-    real = evaluate_module.evaluate_planner
-
-    def spy(planner, *args, **kwargs):  # type: ignore[no-untyped-def]
-        seen.append((type(planner).__name__, planner.cfg.num_samples))
-        return real(planner, *args, **kwargs)
-
-    monkeypatch.setattr(evaluate_module, "evaluate_planner", spy)
-    monkeypatch.setattr(importlib.import_module("daf.training.loop"), "evaluate_planner", spy)
-    cfg = preset("synthetic-gcplanet")
-    cfg = replace(
-        cfg,
-        optim=replace(cfg.optim, batch_size=16, updates_per_iter=4),
-        planner=PlannerConfig(num_samples=32, horizon=4),
-        loop=LoopConfig(seed_episodes=10, rollouts_per_iter=4, total_episodes=14,
-                        explore_epsilon=0.3, explorer="feasible-walk", eval_every=4,
-                        eval_episodes=2, checkpoint_every=8, eval_num_samples=40),
-    )
+        tmp_path: Path, evaluated_planners: list[Any]) -> None:
+    cfg = _tiny_gc_planet(total_episodes=14, eval_every=4, eval_episodes=2,
+                          eval_num_samples=40)
     train(cfg, tmp_path / "run")
-    assert seen and set(seen) == {("ReturnPlanner", 40)}
+    seen = {(type(p).__name__, p.cfg.num_samples) for p in evaluated_planners}
+    assert evaluated_planners and seen == {("ReturnPlanner", 40)}

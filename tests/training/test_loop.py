@@ -3,6 +3,7 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import pytest
 import torch
@@ -332,25 +333,15 @@ def test_an_ensemble_run_trains_every_member_and_resumes_as_if_uninterrupted(
 
 
 def test_daf_eval_can_replace_an_ensembles_combine_rule(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import importlib
-
-    evaluate_module = importlib.import_module("daf.training.evaluate")
+        tmp_path: Path, evaluated_planners: list[Any]) -> None:
     base = tiny()
     run = tmp_path / "run"
     train(replace(base, model=replace(base.model, ensemble_size=2)), run)
-    seen: list[str] = []
-    real = evaluate_module.evaluate_planner
-
-    def spy(planner, *args, **kwargs):  # type: ignore[no-untyped-def]
-        seen.append(planner.model.combine)
-        return real(planner, *args, **kwargs)
-
-    monkeypatch.setattr(evaluate_module, "evaluate_planner", spy)
+    evaluated_planners.clear()
     ckpt = run / "checkpoints" / "latest.pt"
     evaluate_checkpoint(ckpt, episodes=1, seed=5)
     evaluate_checkpoint(ckpt, episodes=1, seed=5, ensemble_combine="min")
-    assert seen == ["mean", "min"]
+    assert [p.model.combine for p in evaluated_planners] == ["mean", "min"]
     with pytest.raises(ConfigError, match="ensemble combine 'max' is unknown; allowed: mean, min"):
         evaluate_checkpoint(ckpt, episodes=1, seed=5, ensemble_combine="max")
 
@@ -531,21 +522,9 @@ def test_affordance_probes_reach_the_buffer_the_loss_and_the_log_and_resume(
 
 
 def test_the_evaluation_n_plans_the_evaluations_and_daf_eval_but_not_collection(
-        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import importlib
-
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, evaluated_planners: list[Any]) -> None:
     import daf.training.loop as loop_module
 
-    # the package re-exports the function evaluate, which shadows the module of that name
-    evaluate_module = importlib.import_module("daf.training.evaluate")
-    seen: list[int] = []
-    real = evaluate_module.evaluate_planner
-
-    def spy(planner, *args, **kwargs):  # type: ignore[no-untyped-def]
-        seen.append(planner.cfg.num_samples)
-        return real(planner, *args, **kwargs)
-
-    monkeypatch.setattr(evaluate_module, "evaluate_planner", spy)
     cfg = tiny()
     cfg = replace(cfg, loop=replace(cfg.loop, eval_num_samples=48))
     run = tmp_path / "run"
@@ -559,9 +538,11 @@ def test_the_evaluation_n_plans_the_evaluations_and_daf_eval_but_not_collection(
     monkeypatch.setattr(loop_module.Trainer, "__init__", init)
     train(cfg, run)
     assert trainer_planners == [32]  # collection plans with planner.num_samples
+    seen = [p.cfg.num_samples for p in evaluated_planners]
     assert seen and set(seen) == {48}  # every evaluation with loop.eval_num_samples
-    seen.clear()
+    evaluated_planners.clear()
     evaluate_checkpoint(run / "checkpoints" / "latest.pt", episodes=1, seed=5)
     evaluate_checkpoint(run / "checkpoints" / "latest.pt", episodes=1, seed=5,
                         planner_overrides={"num_samples": 20})
-    assert seen == [48, 20]  # daf eval defaults to the run's evaluation N
+    # daf eval defaults to the run's evaluation N
+    assert [p.cfg.num_samples for p in evaluated_planners] == [48, 20]
