@@ -39,3 +39,42 @@ def test_plan_skeleton_baseline_rarely_succeeds() -> None:
     summary = run_episodes(env, PlanSkeletonAgent(SKELETONS, seed=0), episodes=6, seed=0)
     env.close()
     assert summary.success_rate < 0.5
+
+
+class _Library:
+    def index(self, name: str) -> int:
+        return "ab".index(name)
+
+    def from_native(self, skill: int, params: object) -> object:
+        return params
+
+
+class _Stuck:
+    """An env where no step is feasible and the goal never holds."""
+
+    library = _Library()
+
+    def is_feasible(self, action: object) -> bool:
+        return False
+
+    def goal_reached(self, task: str) -> bool:
+        return False
+
+
+def test_best_effort_steps_stay_on_the_skeleton_past_its_end() -> None:
+    """When the search finds nothing the oracle proposes best-effort steps; steps whose
+    effect it takes for done (here all) must not walk it past the skeleton's last skill,
+    as happened when an oracle's steps were interleaved with random walk steps."""
+    from daf.agents.skeleton_search import SkeletonSearchOracle
+
+    class Always(SkeletonSearchOracle):
+        def propose(self, k: int) -> object:  # type: ignore[override]
+            return k
+
+        def progress(self, k: int) -> bool:
+            return True
+
+    oracle = Always(max_trials=0)
+    oracle.env, oracle._skeleton, oracle._task = _Stuck(), ("a", "b"), "t"
+    chosen = [oracle.act({}, {})["skill"] for _ in range(5)]
+    assert chosen == [0, 1, 1, 1, 1]

@@ -71,7 +71,7 @@ class SkeletonSearchOracle(ABC):
 
     def _search(self, k: int) -> list[dict[str, Any]] | None:
         env, lib = self.env, self.env.library
-        if k == len(self._skeleton) - 1:
+        if k >= len(self._skeleton) - 1:  # the goal step, or beyond it after best-effort steps
             return [] if env.goal_reached(self._task) else None
         skill = lib.index(self._skeleton[k])
         for _ in range(self.candidates):
@@ -101,7 +101,7 @@ class SkeletonSearchOracle(ABC):
             if not found:  # nothing found within the budget: a best-effort proposal
                 k = min(self._k, len(self._skeleton) - 1)
                 skill = lib.index(self._skeleton[k])
-                self._k += 1
+                self._k = k + 1  # never past the skeleton's end
                 return {"skill": skill, "params": lib.from_native(skill, self.propose(k))}
             self._plan = found
         action = self._plan.pop(0)

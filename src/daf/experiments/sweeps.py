@@ -231,10 +231,16 @@ EXPERIMENTS: dict[str, Experiment] = {
                                     "hopeless-explore",
                                 "daf-archive-goals-state-decoder-hopeless-explore-afforded":
                                     "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
-                                    "hopeless-explore-afforded"},
+                                    "hopeless-explore-afforded",
+                                "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
+                                "presence":
+                                    "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
+                                    "hopeless-explore-afforded-presence"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="kitchen-pixels with the frames from the high camera, which shows the "
-                    "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS)"),
+                    "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS); "
+                    "-presence: the encoder's MLP also reads each channel's mean "
+                    "activation (model.keypoint_presence)"),
     "kitchen-transfer": Experiment(
         "kitchen-transfer", {"get-tea": "kitchen-tea-features",
                              "scratch": "kitchen-coffee-features",

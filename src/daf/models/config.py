@@ -133,6 +133,14 @@ class ModelConfig:
     """Stride of the stem conv (128x128 frames: 4, then stage strides 2, 1, 1 give 16x16)."""
     keypoint_temperature: float = 1.0
     """Initial temperature of the spatial softmax (learned during training)."""
+    keypoint_presence: bool = False
+    """Also give the MLP each last-stage channel's mean activation over the feature map
+    beside its expected coordinates (beyond the paper; False = the paper's keypoints
+    alone). The spatial softmax says *where* a channel fires, not *how much*: how many
+    beads a mug holds (a few to 20 pixels of a 128 x 128 frame) reaches the keypoints only
+    as a shift of expected coordinates, while a channel's mean activation grows with the
+    area of what it detects. Adds ``conv_channels[-1]`` inputs to the MLP, nothing to the
+    convolutions."""
 
     def __post_init__(self) -> None:
         # configs read back from JSON carry lists where tuples were written
@@ -151,7 +159,8 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.dynamics={self.dynamics!r} is unknown; allowed: {', '.join(DYNAMICS)}"
             )
-        for name in ("reward_head", "obs_decoder", "task_proposal", "obs_norm"):
+        for name in ("reward_head", "obs_decoder", "task_proposal", "obs_norm",
+                     "keypoint_presence"):
             if not isinstance(getattr(self, name), bool):
                 raise ModelConfigError(
                     f"model.{name} must be true or false, got {getattr(self, name)!r}")

@@ -106,8 +106,10 @@ class ResNetEncoder(nn.Module):
     with stride ``stem_stride`` to ``conv_channels[0]`` channels (GroupNorm, ReLU), then one
     stage per entry of ``conv_channels`` of ``blocks_per_stage`` residual blocks, the first
     block of stage i with stride ``conv_strides[i]``; a spatial softmax over the last
-    feature map gives 2 * ``conv_channels[-1]`` keypoint coordinates, and an MLP
-    (``hidden_dim``, ``num_layers``) maps them to z of size ``latent_dim``.
+    feature map gives 2 * ``conv_channels[-1]`` keypoint coordinates (with
+    ``keypoint_presence`` also each channel's mean activation, 3 * ``conv_channels[-1]``
+    numbers), and an MLP (``hidden_dim``, ``num_layers``) maps them to z of size
+    ``latent_dim``.
 
     Sizing for CPU (defaults): stem 5x5 stride 4, stages of 16/32/32 channels with strides
     2/1/1, so 128x128 frames become 32x32 after the stem and 16x16 (32 channels, 64
@@ -141,7 +143,9 @@ class ResNetEncoder(nn.Module):
                 width = out
         self.blocks = nn.Sequential(*blocks)
         self.keypoints = SpatialSoftmax(cfg.keypoint_temperature)
-        self.head = mlp(2 * width, cfg.hidden_dim, cfg.latent_dim, cfg.num_layers, cfg.dropout)
+        self.presence = cfg.keypoint_presence
+        head_in = (3 if self.presence else 2) * width
+        self.head = mlp(head_in, cfg.hidden_dim, cfg.latent_dim, cfg.num_layers, cfg.dropout)
         self.feature_size = cfg.feature_size(obs_shape[0], obs_shape[1])
 
     def features(self, obs: torch.Tensor) -> torch.Tensor:
@@ -154,7 +158,11 @@ class ResNetEncoder(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         lead = obs.shape[:-3]
         frames = obs.reshape(-1, *obs.shape[-3:])  # (B, H, W, 3)
-        z = self.head(self.keypoints(self.features(frames)))  # (B, D)
+        features = self.features(frames)  # (B, C, H', W')
+        summary = self.keypoints(features)  # (B, 2C)
+        if self.presence:
+            summary = torch.cat([summary, features.mean(dim=(2, 3))], dim=-1)  # (B, 3C)
+        z = self.head(summary)  # (B, D)
         return z.reshape(*lead, -1)  # type: ignore[no-any-return]
 
 

@@ -202,6 +202,15 @@ def _afforded_params(cfg: RunConfig) -> RunConfig:
     return replace(cfg, loop=replace(cfg.loop, explore_params="afforded"))
 
 
+def _presence(cfg: RunConfig) -> RunConfig:
+    """Beyond the paper: the image encoder's MLP also reads each last-stage channel's mean
+    activation beside its spatial-softmax keypoints (``model.keypoint_presence``). Aimed at
+    the joint Kitchen setting from pixels, where the state decoder's loss stays near 2
+    against 0.2 on the hand-defined features: the keypoints say where a channel fires, not
+    how many beads fill the mug (``scripts/probe_encoder_readout.py``)."""
+    return replace(cfg, model=replace(cfg.model, keypoint_presence=True))
+
+
 def _relative(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: the run on the Tool-Use state with object-relative features
     appended (poses in the gripper's, the tool's and the target's frames,
@@ -498,6 +507,9 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded":
         _afforded_params(_hopeless_explore(_decoder(
             _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state"))),
+    "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-presence":
+        _presence(_afforded_params(_hopeless_explore(_decoder(
+            _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")))),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
