@@ -510,6 +510,11 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-presence":
         _presence(_afforded_params(_hopeless_explore(_decoder(
             _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")))),
+    # the state decoder weighed 10x (0.5): does a latent held harder to the bead counts,
+    # predicted latents included, let f_A learn what the coffee chain's steps need?
+    "kitchen-pixels-high-rnn-archive-goals-heavy-state-decoder-hopeless-explore-afforded":
+        _afforded_params(_hopeless_explore(_decoder(
+            _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, 10 * KITCHEN_RECONSTRUCTION_WEIGHT, "state"))),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
