@@ -123,6 +123,14 @@ def fit(variant: str, frames: np.ndarray, states: np.ndarray, train: np.ndarray,
     return out
 
 
+def mean_baseline(states: np.ndarray, train: np.ndarray, test: np.ndarray) -> dict[str, float]:
+    """The held-out loss of predicting every test row by the training rows' mean state."""
+    err = (states[test] - states[train].mean(0)) ** 2
+    return {"test_loss": float(err.sum(-1).mean()),
+            "test_loss_poses": float(err[:, :POSE_FEATURES].sum(-1).mean()),
+            "test_loss_counts": float(err[:, POSE_FEATURES:].sum(-1).mean())}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=40)
@@ -157,10 +165,14 @@ def main() -> None:
                "train_rows": int(len(train)), "test_rows": int(len(test)),
                "camera": args.camera, "updates": args.updates, "batch": args.batch,
                "lr": args.lr, "seed": args.seed,
+               "train_mean_baseline": mean_baseline(states, train, test),
                "variants": [fit(v, frames, states, train, test, args.updates, args.batch,
                                 args.lr, s) for v in args.variants for s in args.fit_seeds]}
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.with_suffix(".json").write_text(json.dumps(results, indent=2) + "\n")
+    b = results["train_mean_baseline"]
+    print(f"the training rows' mean state: test loss {b['test_loss']:.3f} (poses "
+          f"{b['test_loss_poses']:.3f}, counts {b['test_loss_counts']:.3f})")
     for r in results["variants"]:
         mug = r["counts"].get("mug/bean", {})
         print(f"{r['variant']} (fit seed {r['fit_seed']}): test loss {r['test_loss']:.3f} (poses "
