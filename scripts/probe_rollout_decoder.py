@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from torch.nn import functional as F
 
 from daf.envs.kitchen import POSE_FEATURES, count_column
 from daf.training.buffer import ReplayBuffer
@@ -44,6 +45,24 @@ def decode_errors(model: Any, batch: TensorBatch) -> tuple[np.ndarray, np.ndarra
         frames = batch.window_obs.reshape(b * h, *batch.window_obs.shape[2:])
         read = model.decode_obs(model.encode(frames)).reshape(b, h, -1)
     return (((decoded - batch.states) ** 2).numpy(), ((read - batch.states) ** 2).numpy())
+
+
+def affordance_bce(model: Any, batch: TensorBatch) -> tuple[np.ndarray, np.ndarray]:
+    """f_A's BCE ``(B, H)`` on the recorded skill of every step and whether it was feasible,
+    from the rollout's z_h and from the encoder's f_enc(o_h) of the same step."""
+    if batch.window_obs is None:
+        raise ValueError("the batch needs the frames of every step")
+    with torch.no_grad():
+        z = rollout_latents(model, batch)  # (B, H, D)
+        b, h, d = z.shape
+        frames = batch.window_obs.reshape(b * h, *batch.window_obs.shape[2:])
+        out = []
+        for latent in (z.reshape(b * h, d), model.encode(frames)):
+            logits = model.affordance_logits(latent, batch.skills.reshape(-1),
+                                             batch.params.reshape(b * h, -1)).reshape(b, h)
+            out.append(F.binary_cross_entropy_with_logits(
+                logits, batch.feasible, reduction="none").numpy())
+    return out[0], out[1]
 
 
 def main() -> None:
@@ -73,12 +92,15 @@ def main() -> None:
     buffer.load_arrays(ckpt.buffer)
     rng = np.random.default_rng(args.seed)
     mug = count_column("mug", "bean")
-    sq, enc_sq, mask, states = [], [], [], []
+    sq, enc_sq, mask, states, bce, enc_bce = [], [], [], [], [], []
     model.eval()
     for _ in range(max(1, args.windows // args.batch)):
         batch = TensorBatch.from_batch(buffer.sample(args.batch, horizon, rng,
                                                      window_obs=True))
         rollout, read = decode_errors(model, batch)
+        rollout_bce, read_bce = affordance_bce(model, batch)
+        bce.append(rollout_bce)
+        enc_bce.append(read_bce)
         sq.append(rollout)
         enc_sq.append(read)
         mask.append(batch.mask.numpy())
@@ -86,12 +108,14 @@ def main() -> None:
         states.append(batch.states.numpy())
     err, valid = np.concatenate(sq), np.concatenate(mask) > 0  # (N, H, S), (N, H)
     enc_err = np.concatenate(enc_sq)
+    aff, enc_aff = np.concatenate(bce), np.concatenate(enc_bce)
     mug_t = np.concatenate(states)[..., mug]
     mug_e, enc_mug_e = np.sqrt(err[..., mug]), np.sqrt(enc_err[..., mug])
     rows = []
     print(f"{args.model}: {len(err)} windows of {horizon} steps; each row: the rollout's "
           "g(z_h), then the encoder's g(f_enc(o_h)) on the same steps")
-    print("h  steps  loss (enc)  poses (enc)  counts (enc)  mug-beans MAE where >= 3 (enc)")
+    print("h  steps  loss (enc)  poses (enc)  counts (enc)  mug-beans MAE where >= 3 (enc)"
+          "  f_A BCE (enc)")
     for h in range(horizon):
         v = valid[:, h]
         e, r = err[v, h], enc_err[v, h]
@@ -104,13 +128,16 @@ def main() -> None:
                "enc_counts": float(r[:, POSE_FEATURES:].sum(-1).mean()),
                "mug_bean_rows": int(full.sum()),
                "mug_bean_mae": float(mug_e[full, h].mean()) if full.any() else None,
-               "enc_mug_bean_mae": float(enc_mug_e[full, h].mean()) if full.any() else None}
+               "enc_mug_bean_mae": float(enc_mug_e[full, h].mean()) if full.any() else None,
+               "affordance_bce": float(aff[v, h].mean()),
+               "enc_affordance_bce": float(enc_aff[v, h].mean())}
         rows.append(row)
         mae = ("n/a" if row["mug_bean_mae"] is None else
                f"{row['mug_bean_mae']:.2f} ({row['enc_mug_bean_mae']:.2f})")
         print(f"{h + 1}  {row['steps']:5d}  {row['loss']:.3f} ({row['enc_loss']:.3f})  "
               f"{row['poses']:.3f} ({row['enc_poses']:.3f})  {row['counts']:.3f} "
-              f"({row['enc_counts']:.3f})  {mae}, {row['mug_bean_rows']} rows")
+              f"({row['enc_counts']:.3f})  {mae}, {row['mug_bean_rows']} rows  "
+              f"{row['affordance_bce']:.4f} ({row['enc_affordance_bce']:.4f})")
     every = err[valid].sum(-1).mean()
     print(f"all positions: {every:.3f} (the loss_reconstruction of train.csv, unweighted)")
     if args.out is not None:

@@ -187,6 +187,9 @@ class Eval:
     param_proposal: float | None = None
     """Override the share of plan steps whose theta is drawn from the learned f_theta (in
     [0, 1]; DAF models with ``model.param_bins`` > 0 only; 0 = uniform, the paper)."""
+    history_steps: int | None = None
+    """Override how many of the episode's last executed skills MPC plans through (>= 0;
+    0 = the paper, plan from the current observation; DAF only)."""
     ensemble_combine: str | None = None
     """Override how an ensemble checkpoint combines its members' f_A per step: mean (their
     geometric mean) or min (the least of them); ensemble checkpoints only."""
@@ -218,7 +221,8 @@ def run_eval(cmd: Eval) -> int:
                                    ("first_step_gain", cmd.first_step_gain),
                                    ("selection", cmd.selection),
                                    ("goal_skills_inside", cmd.goal_skills_inside),
-                                   ("param_proposal", cmd.param_proposal))
+                                   ("param_proposal", cmd.param_proposal),
+                                   ("history_steps", cmd.history_steps))
                  if v is not None}
     if cmd.compile:
         overrides["compile"] = True

@@ -186,7 +186,8 @@ def test_tiny_gc_planet_run_trains_and_evaluates_through_the_loop(tmp_path: Path
                                              ({"selection": "medoid"}, "planner.selection"),
                                              ({"length_penalty": 0.5}, "planner.length_penalty"),
                                              ({"first_step_gain": 0.1},
-                                              "planner.first_step_gain")])
+                                              "planner.first_step_gain"),
+                                             ({"history_steps": 2}, "planner.history_steps")])
 def test_eval_refuses_shooting_options_for_gc_planet(tmp_path: Path, override: dict[str, object],
                                                      field: str) -> None:
     from daf.training.checkpoint import PolicyFile, save_policy

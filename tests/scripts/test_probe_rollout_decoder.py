@@ -47,3 +47,25 @@ def test_errors_match_the_training_term_and_the_first_step_is_the_encoders() -> 
     with pytest.raises(ValueError, match="frames of every step"):
         decode_errors(model, replace(batch, window_obs=None))
     env.close()
+
+
+def test_affordance_bce_of_the_first_step_is_the_encoders_and_matches_training() -> None:
+    affordance_bce = load_script("probe_rollout_decoder").affordance_bce
+    env = daf.make("synthetic", num_locks=3, obs="image", image_size=32)
+    episodes = SerialCollector(env, record_states=True).collect(
+        RandomSkillPolicy(env.library, np.random.default_rng(1)), list(range(6)))
+    buf = ReplayBuffer((32, 32, 3), env.library.max_params, capacity=1000,
+                       state_dim=env.state_dim)
+    buf.add(episodes)
+    batch = TensorBatch.from_batch(buf.sample(16, 4, np.random.default_rng(0),
+                                              window_obs=True))
+    torch.manual_seed(0)
+    model = DAFModel(env.library, (32, 32, 3), SMALL, state_dim=env.state_dim)
+    rollout, read = affordance_bce(model, batch)
+    assert rollout.shape == read.shape == (16, 4)
+    np.testing.assert_allclose(rollout[:, 0], read[:, 0], rtol=1e-5)
+    mask = batch.mask.numpy()
+    term = overshooting_loss(model, batch).affordance
+    assert float(term.detach()) == pytest.approx(float((rollout * mask).sum() / mask.sum()),
+                                                 rel=1e-5)
+    env.close()

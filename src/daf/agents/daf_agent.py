@@ -5,9 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from daf.envs.base import SkillEnv
+from daf.models.world_model import obs_array
 from daf.planning.config import PlannerConfig
 from daf.planning.methods import make_planner
 from daf.planning.policy import PlannerPolicy
@@ -40,7 +42,14 @@ class DAFAgent:
             from daf.errors import DafError
 
             raise DafError("the checkpoint was trained on an env with another skill library")
+        self.policy.begin_episode(obs)
+        self._last: tuple[np.ndarray, dict[str, Any]] | None = None
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
+        last = getattr(self, "_last", None)
+        if last is not None and "feasible" in info:  # how the step chosen last time went
+            self.policy.observe_step(last[0], last[1], bool(info["feasible"]), obs_array(obs))
         with torch.no_grad():
-            return self.policy(obs)
+            action = self.policy(obs)
+        self._last = (np.array(obs_array(obs), copy=True), action)
+        return action

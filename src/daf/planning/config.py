@@ -97,6 +97,25 @@ class PlannerConfig:
     stay live: a model updated in place is planned with as updated. Measured by
     ``benchmarks/bench_planner.py``."""
 
+    history_steps: int = 0
+    """Plan from the episode's recent history (beyond the paper; 0 = the paper: z_1 =
+    f_enc(o_t) of the current observation alone). With K > 0, MPC starts every plan from
+    the dynamics state rolled, as in training, from f_enc of the observation before the
+    last K executed (feasible) skills of the episode through those skills; infeasible
+    attempts leave the state as it is, as they leave the world. The overshooting objective
+    trains f_trans over windows of ``optim.overshoot`` steps, and a plan's own steps come
+    on top of the K, so only short plans from a short history stay inside what it was
+    trained on. Where the history is unknown (the first step of an episode, a step the
+    policy was not told about) the plan starts from the current observation.
+
+    Why: on a Kitchen pixel model (400 episodes) 8 steps into a training window the state
+    decoder read the bean counts about 6 times more accurately, and f_A predicted the
+    recorded skills' feasibility with a sixth of the BCE, from the rolled-out latent than
+    from the encoder's reading of the same frame (``scripts/probe_rollout_decoder.py``).
+    But planning from it did not help that model: get-tea 0.75 on its 20 held-out episodes
+    with K = 2, 4 or 8 against 0.90 with K = 0, get-coffee 0.00 either way
+    (``daf eval --history-steps K``, ``results/probes/history_planning/``); hence 0."""
+
     bound: bool = True
     """Branch and bound (beyond the paper; exact): :meth:`ShootingPlanner.plan` stops
     rolling a plan forward once none of its later candidates can outrank the best candidate
@@ -125,7 +144,7 @@ class PlannerConfig:
                 or not 0.0 <= self.param_proposal <= 1.0):
             raise PlannerConfigError(
                 f"planner.param_proposal must be in [0, 1], got {self.param_proposal!r}")
-        for name in ("refine_iters",):
+        for name in ("refine_iters", "history_steps"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise PlannerConfigError(f"planner.{name} must be a non-negative int, "

@@ -28,7 +28,7 @@ import torch
 
 from daf.models.world_model import LatentModel, obs_array, obs_tensor
 from daf.planning.config import EXPLORE_SELECTIONS
-from daf.planning.policy import plan_action
+from daf.planning.policy import history_of, plan_action
 from daf.skills.library import SkillLibrary
 
 
@@ -190,6 +190,12 @@ class SteppingStones:
         """Episodes chained although their own task was plannable (``lead_prob``)."""
         self.last_confidence = 1.0
         """Predicted completion of the last plan chosen (for unsure exploration)."""
+        self.history = history_of(planner)
+        """What ``planner.history_steps`` > 0 plans from (:mod:`daf.planning.history`)."""
+
+    def observe_step(self, before: np.ndarray, action: Mapping[str, Any], feasible: bool,
+                     after: np.ndarray) -> None:
+        self.history.observe(before, action, feasible, after)
 
     def _goal_holds(self, task: str) -> bool:
         goal = self.library.goal_skill(task)
@@ -198,6 +204,7 @@ class SteppingStones:
 
     def begin_episode(self, obs: Mapping[str, Any]) -> None:
         """Decide whether this episode is a chain (called by the collector after reset)."""
+        self.history.begin(obs)
         own = self.library.tasks[int(obs["task"])]
         self.chain = [own]
         others = [t for t in self.tasks if t != own]
@@ -228,6 +235,9 @@ class SteppingStones:
         while len(self.chain) > 1 and self._goal_holds(self.chain[0]):
             self.chain.pop(0)
         goal = self.library.goal_skill(self.chain[0])
-        plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
+        x = obs_array(dict(obs))
+        start = self.history.start(self.planner, x) if self.history.steps else None
+        plan = (self.planner.plan(x, goal, self.generator) if start is None
+                else self.planner.plan(x, goal, self.generator, start=start))
         self.last_confidence = plan.confidence
         return plan_action(plan, self.follow_up)

@@ -9,6 +9,8 @@ import numpy as np
 import torch
 
 from daf.models.world_model import obs_array
+from daf.planning.config import PlannerConfigError
+from daf.planning.history import EpisodeHistory, observe_step
 from daf.planning.shooting import Plan
 from daf.skills.library import SkillLibrary
 
@@ -48,6 +50,17 @@ class Planner(Protocol):
         ...
 
 
+def history_of(planner: Any) -> EpisodeHistory:
+    """The episode history a policy keeps for ``planner`` (``cfg.history_steps`` of its
+    planner config; 0, none, for a planner without one)."""
+    steps = int(getattr(getattr(planner, "cfg", None), "history_steps", 0))
+    if steps and not hasattr(planner, "history_state"):
+        raise PlannerConfigError(f"planner.history_steps={steps} needs DAF's shooting "
+                                 f"planner; {type(planner).__name__} plans from the "
+                                 "observation only (use 0)")
+    return EpisodeHistory(steps)
+
+
 class PlannerPolicy:
     """MPC: replan with a :class:`Planner` at every step, execute the first skill.
 
@@ -65,10 +78,22 @@ class PlannerPolicy:
         self.follow_up = follow_up
         self.last_confidence = 1.0
         """Predicted completion of the last plan chosen (:attr:`Plan.confidence`)."""
+        self.history = history_of(planner)
+        """What ``planner.history_steps`` > 0 plans from (:mod:`daf.planning.history`)."""
+
+    def begin_episode(self, obs: Mapping[str, Any]) -> None:
+        self.history.begin(obs)
+
+    def observe_step(self, before: np.ndarray, action: Mapping[str, Any], feasible: bool,
+                     after: np.ndarray) -> None:
+        self.history.observe(before, action, feasible, after)
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         goal = self.library.goal_skill(self.library.tasks[int(obs["task"])])
-        plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
+        x = obs_array(dict(obs))
+        start = self.history.start(self.planner, x) if self.history.steps else None
+        plan = (self.planner.plan(x, goal, self.generator) if start is None
+                else self.planner.plan(x, goal, self.generator, start=start))  # type: ignore[call-arg]
         self.last_confidence = plan.confidence
         return plan_action(plan, self.follow_up)
 
@@ -123,6 +148,13 @@ class EpsilonExplore:
         begin_episode(self.explore, obs)
         if self.unsure_explore is not self.explore:
             begin_episode(self.unsure_explore, obs)
+
+    def observe_step(self, before: np.ndarray, action: Mapping[str, Any], feasible: bool,
+                     after: np.ndarray) -> None:
+        """Every step, whoever chose it, goes to the wrapped policies (the planner's history
+        holds the explorer's steps too)."""
+        for p in {id(p): p for p in (self.policy, self.explore, self.unsure_explore)}.values():
+            observe_step(p, before, action, feasible, after)
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         if self.epsilon > 0.0 and self.rng.random() < self.epsilon:

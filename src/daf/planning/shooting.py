@@ -35,6 +35,7 @@ step of every plan to a given skill and parameters; the rest is sampled as usual
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -227,6 +228,7 @@ class ShootingPlanner(SkillSampler):
         first_skill: torch.Tensor | None = None,
         first_params: torch.Tensor | None = None,
         bound: bool = False,
+        start: torch.Tensor | None = None,
     ) -> PlanSamples:
         """Sample and score N goal-directed plans from one observation ``obs`` (1, *obs).
 
@@ -238,6 +240,9 @@ class ShootingPlanner(SkillSampler):
         the most any of its later candidates can rank, is below the best ranked candidate
         so far; its later log C are -inf and its later skills and parameters are
         placeholders (skill 0). The random numbers drawn are those of the full rollout.
+
+        ``start`` ``(1, S_dyn)``, if given, is the dynamics state the plans start from in
+        place of f_enc(obs) (:meth:`history_state`; ``obs`` is then not read).
         """
         n = self.cfg.num_samples if first_skill is None else int(first_skill.shape[0])
         h = self.cfg.horizon
@@ -256,9 +261,7 @@ class ShootingPlanner(SkillSampler):
             penalty = self.cfg.length_penalty * torch.arange(1, h + 2, dtype=torch.float32)
             best = torch.tensor(-torch.inf)  # the best ranked candidate so far
         skills, params = [], []
-        with self._arithmetic():
-            z1 = self.model.encode(obs)  # (1, D)
-            s = self._initial(z1, n)  # (N or 1, S_dyn)
+        z1, s = self._start(obs, n, start)  # (1, D), (N or 1, S_dyn)
         for i in range(h):
             if rows is not None and rows.numel() == 0:  # every plan is bounded
                 for _ in range(i, h - 1):  # the draws of the full rollout
@@ -317,6 +320,33 @@ class ShootingPlanner(SkillSampler):
             log_scores=log_scores,
         )
 
+    def _start(self, obs: torch.Tensor, n: int, start: torch.Tensor | None
+               ) -> tuple[torch.Tensor, torch.Tensor]:
+        """z_1 ``(1, D)`` and the dynamics state of N plans (as :meth:`_initial`): from
+        f_enc(obs), or from a given ``start`` state ``(1, S_dyn)``."""
+        with self._arithmetic():
+            if start is None:
+                z1 = self.model.encode(obs)  # (1, D)
+                return z1, self._initial(z1, n)
+            z1 = self.model.latent(start)
+        if getattr(self.model, "shares_first_state", False):
+            return z1, start
+        return z1, start.expand(n, -1)
+
+    @torch.inference_mode()
+    def history_state(self, frame: np.ndarray, skills: Sequence[int],
+                      params: Sequence[np.ndarray]) -> torch.Tensor:
+        """The dynamics state ``(1, S_dyn)`` rolled from f_enc(``frame``) through the
+        executed ``skills`` with their ``params`` (``planner.history_steps``), as the
+        overshooting objective rolls a window's feasible steps."""
+        with self._arithmetic():
+            s = self.model.initial(self.model.encode(obs_tensor(frame).unsqueeze(0)))
+            for skill, theta in zip(skills, params, strict=True):
+                s = self.model.transition(
+                    s, torch.tensor([int(skill)]),
+                    torch.as_tensor(np.asarray(theta, dtype=np.float32))[None])
+        return s.float()
+
     def _initial(self, z1: torch.Tensor, n: int) -> torch.Tensor:
         """The dynamics state every plan starts from: one shared row ``(1, S_dyn)`` if the
         model evaluates a shared first state against N skills (``shares_first_state``; the
@@ -349,14 +379,18 @@ class ShootingPlanner(SkillSampler):
     @torch.inference_mode()
     def score(
         self, z1: torch.Tensor, skills: torch.Tensor, params: torch.Tensor,
-        goal: int, goal_params: torch.Tensor,
+        goal: int, goal_params: torch.Tensor, start: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """log C(n, i) ``(H, N)`` of given plans: skills ``(N, H - 1)``, params
-        ``(N, H - 1, P)``, goal params ``(N, H, P)`` from the latent z_1 ``(1, D)``."""
+        ``(N, H - 1, P)``, goal params ``(N, H, P)`` from the latent z_1 ``(1, D)`` (or
+        from the dynamics state ``start`` ``(1, S_dyn)``, whose latent z_1 then is)."""
         n, h = skills.shape[0], self.cfg.horizon
         goal_skill = torch.full((n,), goal, dtype=torch.long)
-        with self._arithmetic():
-            s = self._initial(z1, n)
+        if start is not None:
+            _, s = self._start(z1, n, start)
+        else:
+            with self._arithmetic():
+                s = self._initial(z1, n)
         log_done = torch.zeros(n)
         log_scores = torch.empty(h, n)
         for i in range(h - 1):
@@ -374,7 +408,8 @@ class ShootingPlanner(SkillSampler):
         return log_scores - self.cfg.length_penalty * lengths  # (H, N)
 
     def _refine(
-        self, obs: torch.Tensor, goal: int, samples: PlanSamples, generator: torch.Generator
+        self, obs: torch.Tensor, goal: int, samples: PlanSamples, generator: torch.Generator,
+        start: torch.Tensor | None = None,
     ) -> PlanSamples:
         """``cfg.refine_iters`` rounds of elite perturbation (beyond the paper): the plans
         (rows) of the ``refine_elites`` best candidates are copied to fill N, their skill
@@ -382,8 +417,8 @@ class ShootingPlanner(SkillSampler):
         ``refine_std * 0.5^k`` (clipped to [-1, 1], masked), and re-scored; the returned
         samples hold the best N plans of all rounds (the originals' best included)."""
         cfg = self.cfg
-        with torch.inference_mode(), self._arithmetic():
-            z1 = self.model.encode(obs)
+        with torch.inference_mode():
+            z1, _ = self._start(obs, 1, start)
         n = samples.skills.shape[0]
         for k in range(cfg.refine_iters):
             best_per_row = self._ranked(samples.log_scores).max(dim=0).values  # (N,)
@@ -397,7 +432,7 @@ class ShootingPlanner(SkillSampler):
             gnoise = torch.randn(samples.goal_params[rows].shape, generator=generator)
             goal_params = ((samples.goal_params[rows] + std * gnoise).clamp(-1.0, 1.0)
                            * self.param_mask[goal])
-            new_scores = self.score(z1, skills, params, goal, goal_params)
+            new_scores = self.score(z1, skills, params, goal, goal_params, start)
             # keep the best N rows of old and new, so a round never loses the best plan
             all_scores = torch.cat([samples.log_scores, new_scores], dim=1)  # (H, 2N)
             keep = torch.topk(self._ranked(all_scores).max(dim=0).values, n).indices
@@ -409,33 +444,37 @@ class ShootingPlanner(SkillSampler):
             )
         return samples
 
-    def tail_scores(self, obs: torch.Tensor, goal: int, samples: PlanSamples) -> torch.Tensor:
+    def tail_scores(self, obs: torch.Tensor, goal: int, samples: PlanSamples,
+                    start: torch.Tensor | None = None) -> torch.Tensor:
         """log C of every candidate with its first step removed ``(H, N)``: row ``i`` (i >= 1)
         scores ``(pi_2..pi_i, g)`` of plan n from the current state, with the goal
         parameters of candidate (n, i); row 0 (the goal skill alone, no first step to
         remove) is the candidate's own score."""
         n, h = samples.log_scores.shape[1], self.cfg.horizon
-        with torch.inference_mode(), self._arithmetic():
-            z1 = self.model.encode(obs)
+        with torch.inference_mode():
+            z1, _ = self._start(obs, 1, start)
         # every plan shifted one position left: row j of its scores is (pi_2..pi_{j+1}, g)
         # with the goal parameters of end j + 1, i.e. the tail of candidate j + 1; the
         # padding at the end is read only by the last row, which no candidate uses
         skills = torch.cat([samples.skills[:, 1:], samples.skills[:, -1:]], dim=1)
         params = torch.cat([samples.params[:, 1:], samples.params[:, -1:]], dim=1)
         goal_params = torch.cat([samples.goal_params[:, 1:], samples.goal_params[:, -1:]], dim=1)
-        shifted = self.score(z1, skills, params, goal, goal_params)  # (H, N): row j = end j
+        shifted = self.score(z1, skills, params, goal, goal_params,
+                             start)  # (H, N): row j = end j
         out = torch.empty(h, n)
         out[0] = samples.log_scores[0]
         out[1:] = shifted[:-1]
         return out
 
     def _necessary_first_steps(
-        self, obs: torch.Tensor, goal: int, samples: PlanSamples, ranked: torch.Tensor
+        self, obs: torch.Tensor, goal: int, samples: PlanSamples, ranked: torch.Tensor,
+        start: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """``ranked`` with the candidates whose first step gains less than
         ``cfg.first_step_gain`` of predicted completion set to -inf (unless no candidate
         with a first step passes: then ``ranked`` as it is)."""
-        gain = samples.log_scores.exp() - self.tail_scores(obs, goal, samples).exp()  # (H, N)
+        gain = (samples.log_scores.exp()
+                - self.tail_scores(obs, goal, samples, start).exp())  # (H, N)
         keep = gain >= self.cfg.first_step_gain
         if not bool(keep[1:].any()):
             return ranked
@@ -461,19 +500,21 @@ class ShootingPlanner(SkillSampler):
             row = int(elites[int(torch.argmin(summed))])
         return row, 1 + int(ends[row])
 
-    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
-        """The best goal-directed plan from observation ``obs`` for goal skill ``goal``."""
+    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator,
+             start: torch.Tensor | None = None) -> Plan:
+        """The best goal-directed plan from observation ``obs`` for goal skill ``goal`` (from
+        the dynamics state ``start`` ``(1, S_dyn)`` instead, if given: :meth:`history_state`)."""
         x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
         cfg = self.cfg
         bound = (cfg.bound and cfg.selection == "best" and cfg.refine_iters == 0
                  and cfg.first_step_gain == 0 and not cfg.compile)
-        samples = self.sample(x, goal, generator, bound=bound)
+        samples = self.sample(x, goal, generator, bound=bound, start=start)
         if self.cfg.refine_iters > 0 and self.cfg.horizon > 1:
-            samples = self._refine(x, goal, samples, generator)
+            samples = self._refine(x, goal, samples, generator, start)
         n = samples.log_scores.shape[1]
         ranked = self._ranked(samples.log_scores)  # (H, N)
         if self.cfg.first_step_gain > 0 and self.cfg.horizon > 1:
-            ranked = self._necessary_first_steps(x, goal, samples, ranked)
+            ranked = self._necessary_first_steps(x, goal, samples, ranked, start)
         best = int(torch.argmax(ranked.reshape(-1)))  # first max: shortest plan
         end, row = divmod(best, n)
         if self.cfg.selection == "medoid" and end > 0:

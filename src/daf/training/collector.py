@@ -79,6 +79,7 @@ import numpy as np
 
 from daf.envs.base import SkillEnv
 from daf.models.world_model import obs_array
+from daf.planning.history import observe_step
 from daf.planning.policy import Policy, begin_episode
 from daf.training.archive import CellArchive
 from daf.training.buffer import Episode
@@ -189,9 +190,12 @@ class SerialCollector:
                 rows.add(obs_array(obs), probe, 0.0, goals, state, self._no_probes())
             follow_up = action.pop("then", None)
             probes = self._probes_now(probe_rng)
-            before = obs_array(obs)  # taken before the step: an env may reuse its arrays
+            # taken before the step, and copied: an env may reuse its arrays
+            before = np.array(obs_array(obs), copy=True)
             obs, _, terminated, truncated, info = env.step(action)
             rows.add(before, action, float(info["feasible"]), goals, state, probes)
+            if not replayed:
+                observe_step(policy, before, action, bool(info["feasible"]), obs_array(obs))
             success = bool(info["success"])
             done = terminated or truncated
             if info["feasible"]:

@@ -83,7 +83,7 @@ def evaluate_planner(
 
 
 SHOOTING_ONLY = ("refine_iters", "selection", "selection_min_ratio", "length_penalty",
-                 "first_step_gain", "param_proposal")
+                 "first_step_gain", "param_proposal", "history_steps")
 """Planner fields only DAF's shooting planner reads: overriding one for a GC-PlaNet
 checkpoint is refused rather than silently ignored."""
 
