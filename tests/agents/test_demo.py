@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -52,13 +53,14 @@ def test_the_agent_reports_its_steps_to_a_planner_with_history() -> None:
     agent = DAFAgent(packaged_checkpoint(), seed=0,
                      planner=replace(first.planner_cfg, num_samples=200, history_steps=2))
     starts: list[object] = []
-    plan = agent.planner.plan
+    planner: Any = agent.planner  # DAF's shooting planner
+    plan = planner.plan
 
     def spy(obs: object, goal: int, generator: object, start: object = None) -> object:
         starts.append(start)
-        return plan(obs, goal, generator, start=start)  # type: ignore[arg-type]
+        return plan(obs, goal, generator, start=start)
 
-    agent.planner.plan = spy  # type: ignore[method-assign]
+    planner.plan = spy
     env = daf.make("tool-use", task="red")
     result = run_episodes(env, agent, episodes=1, seed=2_000_000)
     env.close()
