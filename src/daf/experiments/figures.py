@@ -90,6 +90,10 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                     "on the features: ... + explorer's theta any afforded draw",
                 "daf-archive-goals-state-decoder-hopeless-explore-afforded":
                     "DAF + ... + state decoder + explorer's theta any afforded draw",
+                "daf-archive-goals-state-decoder-hopeless-explore-afforded-presence":
+                    "DAF + ... + afforded draw + channel presence in f_enc",
+                "daf-archive-goals-heavy-state-decoder-hopeless-explore-afforded":
+                    "DAF + ... + afforded draw, state decoder weighed 0.5",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

@@ -113,8 +113,9 @@ class PlannerConfig:
     recorded skills' feasibility with a sixth of the BCE, from the rolled-out latent than
     from the encoder's reading of the same frame (``scripts/probe_rollout_decoder.py``).
     But planning from it did not help that model: get-tea 0.75 on its 20 held-out episodes
-    with K = 2, 4 or 8 against 0.90 with K = 0, get-coffee 0.00 either way
-    (``daf eval --history-steps K``, ``results/probes/history_planning/``); hence 0."""
+    with K = 2, 4 or 8 against 0.90 with K = 0, and at 500 episodes 0.90 with K = 2 and 0;
+    get-coffee 0.00 either way (``daf eval --history-steps K``,
+    ``results/probes/history_planning/``); hence 0."""
 
     bound: bool = True
     """Branch and bound (beyond the paper; exact): :meth:`ShootingPlanner.plan` stops
