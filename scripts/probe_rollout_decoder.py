@@ -32,33 +32,42 @@ from daf.training.evaluate import load_model
 from daf.training.overshooting import TensorBatch, rollout_latents
 
 
-def decode_errors(model: Any, batch: TensorBatch) -> tuple[np.ndarray, np.ndarray]:
-    """Squared errors ``(B, H, S)`` against the recorded states of the rollout's g(z_h)
-    (z_1 = f_enc(o_1), then f_trans as in training) and of the encoder's g(f_enc(o_h)) of
-    each step's own frame (``batch.window_obs``)."""
-    if batch.states is None or batch.window_obs is None:
-        raise ValueError("the batch needs the states and the frames of every step")
-    with torch.no_grad():
-        z = rollout_latents(model, batch)  # (B, H, D)
-        b, h, d = z.shape
-        decoded = model.decode_obs(z.reshape(b * h, d)).reshape(b, h, -1)
-        frames = batch.window_obs.reshape(b * h, *batch.window_obs.shape[2:])
-        read = model.decode_obs(model.encode(frames)).reshape(b, h, -1)
-    return (((decoded - batch.states) ** 2).numpy(), ((read - batch.states) ** 2).numpy())
-
-
-def affordance_bce(model: Any, batch: TensorBatch) -> tuple[np.ndarray, np.ndarray]:
-    """f_A's BCE ``(B, H)`` on the recorded skill of every step and whether it was feasible,
-    from the rollout's z_h and from the encoder's f_enc(o_h) of the same step."""
+def window_latents(model: Any, batch: TensorBatch) -> tuple[torch.Tensor, torch.Tensor]:
+    """The rollout's z_1..z_H ``(B, H, D)`` (z_1 = f_enc(o_1), then f_trans as in training)
+    and the encoder's f_enc(o_h) of each step's own frame (``batch.window_obs``)."""
     if batch.window_obs is None:
         raise ValueError("the batch needs the frames of every step")
     with torch.no_grad():
         z = rollout_latents(model, batch)  # (B, H, D)
-        b, h, d = z.shape
+        b, h, _ = z.shape
         frames = batch.window_obs.reshape(b * h, *batch.window_obs.shape[2:])
-        out = []
-        for latent in (z.reshape(b * h, d), model.encode(frames)):
-            logits = model.affordance_logits(latent, batch.skills.reshape(-1),
+        return z, model.encode(frames).reshape(b, h, -1)
+
+
+def decode_errors(model: Any, batch: TensorBatch, latents: tuple[torch.Tensor, torch.Tensor]
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Squared errors ``(B, H, S)`` against the recorded states of g(z_h) of each of the two
+    ``latents`` (:func:`window_latents`: the rollout's, the encoder's)."""
+    if batch.states is None:
+        raise ValueError("the batch needs the states of every step")
+    out = []
+    with torch.no_grad():
+        for z in latents:
+            b, h, d = z.shape
+            decoded = model.decode_obs(z.reshape(b * h, d)).reshape(b, h, -1)
+            out.append(((decoded - batch.states) ** 2).numpy())
+    return out[0], out[1]
+
+
+def affordance_bce(model: Any, batch: TensorBatch, latents: tuple[torch.Tensor, torch.Tensor]
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """f_A's BCE ``(B, H)`` on the recorded skill of every step and whether it was feasible,
+    from each of the two ``latents`` (:func:`window_latents`)."""
+    out = []
+    with torch.no_grad():
+        for z in latents:
+            b, h, d = z.shape
+            logits = model.affordance_logits(z.reshape(b * h, d), batch.skills.reshape(-1),
                                              batch.params.reshape(b * h, -1)).reshape(b, h)
             out.append(F.binary_cross_entropy_with_logits(
                 logits, batch.feasible, reduction="none").numpy())
@@ -97,8 +106,9 @@ def main() -> None:
     for _ in range(max(1, args.windows // args.batch)):
         batch = TensorBatch.from_batch(buffer.sample(args.batch, horizon, rng,
                                                      window_obs=True))
-        rollout, read = decode_errors(model, batch)
-        rollout_bce, read_bce = affordance_bce(model, batch)
+        latents = window_latents(model, batch)
+        rollout, read = decode_errors(model, batch, latents)
+        rollout_bce, read_bce = affordance_bce(model, batch, latents)
         bce.append(rollout_bce)
         enc_bce.append(read_bce)
         sq.append(rollout)

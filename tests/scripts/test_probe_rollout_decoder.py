@@ -23,11 +23,12 @@ SMALL = ModelConfig(encoder="resnet", latent_dim=16, hidden_dim=32, rnn_dim=32,
                     decoder_target="state")
 
 
-def test_errors_match_the_training_term_and_the_first_step_is_the_encoders() -> None:
-    decode_errors = load_script("probe_rollout_decoder").decode_errors
+def _batch_and_model(seed: int) -> tuple[TensorBatch, DAFModel, int]:
+    """Windows of a random walk's image episodes (with the states recorded) and an untrained
+    image model with a decoder of the state; and the state's length."""
     env = daf.make("synthetic", num_locks=3, obs="image", image_size=32)
     episodes = SerialCollector(env, record_states=True).collect(
-        RandomSkillPolicy(env.library, np.random.default_rng(0)), list(range(6)))
+        RandomSkillPolicy(env.library, np.random.default_rng(seed)), list(range(6)))
     buf = ReplayBuffer((32, 32, 3), env.library.max_params, capacity=1000,
                        state_dim=env.state_dim)
     buf.add(episodes)
@@ -35,37 +36,36 @@ def test_errors_match_the_training_term_and_the_first_step_is_the_encoders() -> 
                                               window_obs=True))
     torch.manual_seed(0)
     model = DAFModel(env.library, (32, 32, 3), SMALL, state_dim=env.state_dim)
-    rollout, read = decode_errors(model, batch)
-    assert rollout.shape == read.shape == (16, 4, env.state_dim)
+    env.close()
+    return batch, model, env.state_dim
+
+
+def test_errors_match_the_training_term_and_the_first_step_is_the_encoders() -> None:
+    script = load_script("probe_rollout_decoder")
+    batch, model, state_dim = _batch_and_model(0)
+    rollout, read = script.decode_errors(model, batch, script.window_latents(model, batch))
+    assert rollout.shape == read.shape == (16, 4, state_dim)
     np.testing.assert_allclose(rollout[:, 0], read[:, 0], rtol=1e-5)  # z_1 = f_enc(o_1)
     assert not np.allclose(rollout[:, 1:], read[:, 1:])  # then f_trans, not f_enc
     mask = batch.mask.numpy()
     term = overshooting_loss(model, batch, reconstruction_weight=1.0).reconstruction
     assert term is not None
     assert float(term.detach()) == pytest.approx(float((rollout.sum(-1) * mask).sum() / mask.sum()),
-                                        rel=1e-5)
+                                                 rel=1e-5)
     with pytest.raises(ValueError, match="frames of every step"):
-        decode_errors(model, replace(batch, window_obs=None))
-    env.close()
+        script.window_latents(model, replace(batch, window_obs=None))
+    with pytest.raises(ValueError, match="states of every step"):
+        script.decode_errors(model, replace(batch, states=None),
+                             script.window_latents(model, batch))
 
 
 def test_affordance_bce_of_the_first_step_is_the_encoders_and_matches_training() -> None:
-    affordance_bce = load_script("probe_rollout_decoder").affordance_bce
-    env = daf.make("synthetic", num_locks=3, obs="image", image_size=32)
-    episodes = SerialCollector(env, record_states=True).collect(
-        RandomSkillPolicy(env.library, np.random.default_rng(1)), list(range(6)))
-    buf = ReplayBuffer((32, 32, 3), env.library.max_params, capacity=1000,
-                       state_dim=env.state_dim)
-    buf.add(episodes)
-    batch = TensorBatch.from_batch(buf.sample(16, 4, np.random.default_rng(0),
-                                              window_obs=True))
-    torch.manual_seed(0)
-    model = DAFModel(env.library, (32, 32, 3), SMALL, state_dim=env.state_dim)
-    rollout, read = affordance_bce(model, batch)
+    script = load_script("probe_rollout_decoder")
+    batch, model, _ = _batch_and_model(1)
+    rollout, read = script.affordance_bce(model, batch, script.window_latents(model, batch))
     assert rollout.shape == read.shape == (16, 4)
     np.testing.assert_allclose(rollout[:, 0], read[:, 0], rtol=1e-5)
     mask = batch.mask.numpy()
     term = overshooting_loss(model, batch).affordance
     assert float(term.detach()) == pytest.approx(float((rollout * mask).sum() / mask.sum()),
                                                  rel=1e-5)
-    env.close()

@@ -36,6 +36,8 @@ class DAFAgent:
         """Episodes collected when the model was saved."""
         self.policy = PlannerPolicy(self.planner, self.library,
                                     torch.Generator().manual_seed(seed))
+        self._last: tuple[np.ndarray, dict[str, Any]] | None = None
+        """The observation and action of the step chosen last (history planning only)."""
 
     def reset(self, env: SkillEnv, obs: dict[str, Any], info: dict[str, Any]) -> None:
         if env.library.describe() != self.library.describe():
@@ -43,13 +45,13 @@ class DAFAgent:
 
             raise DafError("the checkpoint was trained on an env with another skill library")
         self.policy.begin_episode(obs)
-        self._last: tuple[np.ndarray, dict[str, Any]] | None = None
+        self._last = None
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
-        last = getattr(self, "_last", None)
-        if last is not None and "feasible" in info:  # how the step chosen last time went
-            self.policy.observe_step(last[0], last[1], bool(info["feasible"]), obs_array(obs))
+        if self._last is not None and "feasible" in info:  # how the last step chosen went
+            self.policy.observe_step(*self._last, bool(info["feasible"]), obs_array(obs))
         with torch.no_grad():
             action = self.policy(obs)
-        self._last = (np.array(obs_array(obs), copy=True), action)
+        if self.policy.history.steps:
+            self._last = (np.array(obs_array(obs), copy=True), action)
         return action

@@ -235,9 +235,6 @@ class SteppingStones:
         while len(self.chain) > 1 and self._goal_holds(self.chain[0]):
             self.chain.pop(0)
         goal = self.library.goal_skill(self.chain[0])
-        x = obs_array(dict(obs))
-        start = self.history.start(self.planner, x) if self.history.steps else None
-        plan = (self.planner.plan(x, goal, self.generator) if start is None
-                else self.planner.plan(x, goal, self.generator, start=start))
+        plan = self.history.plan(self.planner, obs_array(dict(obs)), goal, self.generator)
         self.last_confidence = plan.confidence
         return plan_action(plan, self.follow_up)

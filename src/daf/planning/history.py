@@ -41,6 +41,8 @@ class EpisodeHistory:
 
     def begin(self, obs: Mapping[str, Any]) -> None:
         """A new episode starts at ``obs``."""
+        if self.steps == 0:
+            return
         self._kept.clear()
         self._last = np.array(obs_array(dict(obs)), copy=True)
 
@@ -66,6 +68,15 @@ class EpisodeHistory:
         frame = self._kept[0][0]
         return planner.history_state(frame, [k[1] for k in self._kept],
                                      [k[2] for k in self._kept])  # type: ignore[no-any-return]
+
+    def plan(self, planner: Any, obs: np.ndarray, goal: int, generator: torch.Generator
+             ) -> Any:
+        """``planner``'s plan at observation array ``obs`` for goal skill ``goal``, from the
+        history's state where there is one (:meth:`start`), else from ``obs``."""
+        start = self.start(planner, obs) if self.steps else None
+        if start is None:
+            return planner.plan(obs, goal, generator)
+        return planner.plan(obs, goal, generator, start=start)
 
 
 def observe_step(policy: Any, before: np.ndarray, action: Mapping[str, Any], feasible: bool,

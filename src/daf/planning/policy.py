@@ -90,10 +90,7 @@ class PlannerPolicy:
 
     def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
         goal = self.library.goal_skill(self.library.tasks[int(obs["task"])])
-        x = obs_array(dict(obs))
-        start = self.history.start(self.planner, x) if self.history.steps else None
-        plan = (self.planner.plan(x, goal, self.generator) if start is None
-                else self.planner.plan(x, goal, self.generator, start=start))  # type: ignore[call-arg]
+        plan = self.history.plan(self.planner, obs_array(dict(obs)), goal, self.generator)
         self.last_confidence = plan.confidence
         return plan_action(plan, self.follow_up)
 

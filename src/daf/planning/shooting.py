@@ -329,9 +329,14 @@ class ShootingPlanner(SkillSampler):
                 z1 = self.model.encode(obs)  # (1, D)
                 return z1, self._initial(z1, n)
             z1 = self.model.latent(start)
+        return z1, self._spread(start, n)
+
+    def _spread(self, start: torch.Tensor, n: int) -> torch.Tensor:
+        """A given start state ``(1, S_dyn)`` for N plans, shared or expanded as
+        :meth:`_initial` gives it."""
         if getattr(self.model, "shares_first_state", False):
-            return z1, start
-        return z1, start.expand(n, -1)
+            return start
+        return start.expand(n, -1)
 
     @torch.inference_mode()
     def history_state(self, frame: np.ndarray, skills: Sequence[int],
@@ -387,7 +392,7 @@ class ShootingPlanner(SkillSampler):
         n, h = skills.shape[0], self.cfg.horizon
         goal_skill = torch.full((n,), goal, dtype=torch.long)
         if start is not None:
-            _, s = self._start(z1, n, start)
+            s = self._spread(start, n)
         else:
             with self._arithmetic():
                 s = self._initial(z1, n)
