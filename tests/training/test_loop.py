@@ -546,3 +546,17 @@ def test_the_evaluation_n_plans_the_evaluations_and_daf_eval_but_not_collection(
                         planner_overrides={"num_samples": 20})
     # daf eval defaults to the run's evaluation N
     assert [p.cfg.num_samples for p in evaluated_planners] == [48, 20]
+
+
+def test_encoder_distillation_is_trained_logged_and_resumes(tmp_path: Path) -> None:
+    cfg = tiny()
+    distilled = replace(cfg, model=replace(cfg.model, obs_decoder=True),
+                        optim=replace(cfg.optim, distill_weight=1.0, reconstruction_weight=0.05))
+    full = _full_and_resumed(distilled, tmp_path)
+    rows = read_csv(full / "train.csv")
+    assert all(float(r["loss_distill"]) > 0 for r in rows)
+    assert all(float(r["loss_later_affordance"]) > 0 for r in rows)
+    # the decoder's error at the encoded later frames: the encoder's own reading
+    assert all(float(r["loss_later_reconstruction"]) > 0 for r in rows)
+    train(cfg, tmp_path / "plain")
+    assert "loss_distill" not in read_csv(tmp_path / "plain" / "train.csv")[0]

@@ -368,3 +368,57 @@ def test_a_tensor_batch_from_a_batch_carries_every_field_and_shares_its_memory()
     with_states = replace(b, states=np.zeros((8, 3, 2), np.float32))
     assert TensorBatch.from_batch(with_states).states is not None
     assert TensorBatch.from_batch(with_states, states=False).states is None
+
+
+def _later_setup() -> tuple[DAFModel, TensorBatch, ReplayBuffer]:
+    """A model and a batch of 64 windows of 5 steps, each with its later frame."""
+    model, _, buf = _setup()
+    b = buf.sample(64, 5, np.random.default_rng(0), window_obs=True, later_frame=True)
+    return model, TensorBatch.from_batch(b), buf
+
+
+def test_the_later_frame_is_a_step_of_the_window_after_its_first() -> None:
+    _, batch, buf = _later_setup()
+    plain = buf.sample(64, 5, np.random.default_rng(0), window_obs=True)
+    np.testing.assert_array_equal(batch.skills.numpy(), plain.skills)  # the same windows
+    assert batch.later_pos is not None and batch.later_obs is not None
+    assert batch.window_obs is not None
+    pos, steps = batch.later_pos.numpy(), batch.mask.sum(dim=1).numpy().astype(int)
+    assert ((pos >= 1) & (pos < steps))[steps > 1].all()
+    assert (pos[steps == 1] == 0).all() and (steps == 1).any()
+    assert len(set(pos[steps == 5].tolist())) == 4  # 1..4 all drawn
+    rows = torch.arange(64)
+    torch.testing.assert_close(batch.later_obs, batch.window_obs[rows, batch.later_pos])
+    step = batch.later_step()
+    assert step.skills.shape == (64, 1)
+    torch.testing.assert_close(step.feasible[:, 0], batch.feasible[rows, batch.later_pos])
+    # a window of one step has no later step: it is masked out
+    np.testing.assert_array_equal(step.mask[:, 0].numpy(), (steps > 1).astype(np.float32))
+
+
+def test_distill_term_trains_the_encoder_to_the_rollout_at_the_later_frame() -> None:
+    model, batch, _ = _later_setup()
+    off = overshooting_loss(model, batch)
+    assert off.distill is None and off.later is None
+    on = overshooting_loss(model, batch, distill_weight=2.0)
+    assert on.distill is not None and on.later is not None and float(on.distill.detach()) > 0
+    torch.testing.assert_close(on.total, off.total + on.later.total + 2.0 * on.distill)
+    # the later frame's own terms are the one-step objective of the windows starting there
+    step = batch.later_step()
+    torch.testing.assert_close(on.later.total, overshooting_loss(model, step).total)
+    on.distill.backward()
+    # the rollout is the target, held fixed: the gradient reaches the encoder alone
+    assert all(p.grad is None or not p.grad.any() for p in model.dynamics.parameters())
+    assert any(p.grad is not None and p.grad.any() for p in model.encoder.parameters())
+    with pytest.raises(ValueError, match="needs a later frame"):
+        overshooting_loss(model, _setup()[1], distill_weight=1.0)
+
+    def distance(m: DAFModel) -> float:
+        with torch.no_grad():
+            terms = overshooting_loss(m, batch, distill_weight=1.0)
+        assert terms.distill is not None
+        return float(terms.distill)
+
+    with_term = distance(_fit(model, batch, 60, distill_weight=1.0))
+    without = distance(_fit(model, batch, 60))
+    assert with_term < 0.5 * without

@@ -278,3 +278,19 @@ def test_the_evaluation_n_is_a_positive_count_that_replaces_the_planners_alone()
     assert eval_planner_config(wide) == replace(base.planner, num_samples=3000)
     assert wide.planner.num_samples == 1000  # collection keeps its N
     assert config_from_dict(config_to_dict(wide)) == wide
+
+
+def test_distill_weight_is_checked() -> None:
+    from daf.training.config import OptimConfig
+
+    with pytest.raises(ConfigError, match="optim.distill_weight must be a number >= 0"):
+        validate(RunConfig(optim=OptimConfig(distill_weight=-0.5)))
+    with pytest.raises(ConfigError, match="needs optim.overshoot >= 2.*overshoot=1"):
+        validate(RunConfig(optim=OptimConfig(distill_weight=1.0, overshoot=1)))
+    gc = preset("tool-use-gcplanet")
+    with pytest.raises(ConfigError, match="distill_weight applies to DAF only"):
+        validate(replace(gc, optim=replace(gc.optim, distill_weight=1.0)))
+    name = "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded"
+    base, distilled = preset(name), preset(name + "-distill")
+    assert distilled == replace(base, optim=replace(base.optim, distill_weight=1.0))
+    validate(distilled)

@@ -239,13 +239,19 @@ EXPERIMENTS: dict[str, Experiment] = {
                                 "daf-archive-goals-heavy-state-decoder-hopeless-explore-"
                                 "afforded":
                                     "kitchen-pixels-high-rnn-archive-goals-heavy-state-"
-                                    "decoder-hopeless-explore-afforded"},
+                                    "decoder-hopeless-explore-afforded",
+                                "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
+                                "distill":
+                                    "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
+                                    "hopeless-explore-afforded-distill"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="kitchen-pixels with the frames from the high camera, which shows the "
                     "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS); "
                     "-presence: the encoder's MLP also reads each channel's mean "
                     "activation (model.keypoint_presence); heavy-state-decoder: the state "
-                    "decoder weighed 0.5, not 0.05"),
+                    "decoder weighed 0.5, not 0.05; -distill: the encoder also trained at a "
+                    "later frame of each window, pulled to the rollout's latent there "
+                    "(optim.distill_weight)"),
     "kitchen-transfer": Experiment(
         "kitchen-transfer", {"get-tea": "kitchen-tea-features",
                              "scratch": "kitchen-coffee-features",

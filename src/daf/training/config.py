@@ -74,6 +74,10 @@ class OptimConfig:
     """Weight of the observation reconstruction term, g(z_t) against the observed state o_t
     at every step of the rollout (beyond the paper; 0 = off; DAF only, needs
     ``model.obs_decoder``; see ``daf.training.overshooting``)."""
+    distill_weight: float = 0.0
+    """Weight of the encoder-distillation term, f_enc(o_h) of one later frame per window
+    pulled to the rolled-out z_h, which also adds the one-step terms at that frame (beyond
+    the paper; 0 = off; DAF only; see ``daf.training.overshooting``)."""
     ema_decay: float = 0.0
     """Decay beta of an exponential moving average of the weights (Polyak averaging; beyond
     the paper; 0 = off, the weights as trained plan). When on, the averaged weights are the
@@ -296,6 +300,15 @@ def validate(cfg: RunConfig) -> None:
             "optim.reconstruction_weight > 0 and model.obs_decoder=True go together (the "
             f"decoder is trained by that term alone); got reconstruction_weight={r} and "
             f"obs_decoder={cfg.model.obs_decoder}")
+    dw = cfg.optim.distill_weight
+    if isinstance(dw, bool) or not isinstance(dw, int | float) or not dw >= 0:
+        raise ConfigError(f"optim.distill_weight must be a number >= 0, got {dw!r}")
+    if dw > 0 and cfg.method != "daf":
+        raise ConfigError(f"optim.distill_weight applies to DAF only; this run's method is "
+                          f"{cfg.method!r}")
+    if dw > 0 and cfg.optim.overshoot < 2:
+        raise ConfigError("optim.distill_weight > 0 needs optim.overshoot >= 2 (a window with "
+                          f"a later step); got overshoot={cfg.optim.overshoot}")
     _positive("loop", cfg.loop, ("rollouts_per_iter", "total_episodes", "checkpoint_every",
                                  "buffer_capacity", "torch_threads"))
     _positive("loop", cfg.loop, ("seed_episodes", "eval_every", "eval_episodes"),

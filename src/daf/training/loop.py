@@ -399,7 +399,8 @@ class Trainer:
         decode = o.reconstruction_weight > 0
         b = self.buffer.sample(o.batch_size, o.overshoot, self.rng,
                                window_obs=o.consistency_weight > 0
-                               or (decode and not self.state_targets))
+                               or (decode and not self.state_targets),
+                               later_frame=o.distill_weight > 0)
         return TensorBatch.from_batch(b, states=decode and self.state_targets)
 
     def _loss(
@@ -416,7 +417,8 @@ class Trainer:
         o = self.cfg.optim
         t = overshooting_loss(model, batch, w, o.consistency_weight,
                               o.reconstruction_weight, goal_skills=model.goal_skills,
-                              param_goal_weight=o.param_goal_weight)
+                              param_goal_weight=o.param_goal_weight,
+                              distill_weight=o.distill_weight)
         logged = {"loss": t.total, "loss_affordance": t.affordance,
                   "loss_proposal": t.proposal, "affordance_accuracy": t.accuracy}
         if t.consistency is not None:  # a column only for runs that use it
@@ -429,6 +431,11 @@ class Trainer:
             logged["loss_param_proposal"] = t.param_proposal
         if t.probe_labels is not None:
             logged["loss_probe_labels"] = t.probe_labels
+        if t.distill is not None and t.later is not None:
+            logged["loss_distill"] = t.distill
+            logged["loss_later_affordance"] = t.later.affordance
+            if t.later.reconstruction is not None:  # the encoder's own reading of the state
+                logged["loss_later_reconstruction"] = t.later.reconstruction
         return t.total, logged
 
     def evaluate(self) -> EvalResult:

@@ -34,6 +34,18 @@ With ``ModelConfig.decoder_target="state"`` the target is the env's state vector
 on every row instead of the observation: in an image run an asymmetric, privileged target
 (the planner still reads pixels only), and the frames of every step are never gathered.
 
+Encoder distillation (beyond the paper; ``optim.distill_weight``, 0 = the paper). MPC plans
+from z_1 = f_enc(o_t), but on Kitchen frames the rolled-out latent decodes the state several
+times better than f_enc's reading of the same frame (eight steps into a window, 1.27
+against 7.47 squared error at 400 episodes; ``scripts/probe_rollout_decoder.py``): the
+encoder is trained only at the first step of each window, where every term reads it once.
+With a positive weight w each window also encodes one later frame o_h (h drawn uniformly
+among its steps after the first, :attr:`TensorBatch.later_pos`), e_h = f_enc(o_h) read as a
+first latent, and the loss adds (a) the one-step terms at e_h, as at z_1 (f_A of the skill
+recorded there, f_pi, goal labels, decoder, probes) and (b) w times the mean squared distance
+between e_h and the rolled-out z_h, held fixed as the target (the direction opposite to the
+consistency term's). The cost is one more encoded frame per window.
+
 Goal labels of every step (beyond the paper; ``loop.goal_labels="every-step"``). Where the
 windows carry, per step, whether each task's goal skill was afforded at that step's
 observation (``batch.goals``, -1 where unknown), f_A of every task's goal skill is also
@@ -121,6 +133,32 @@ class TensorBatch:
     """``(B, H, Q, P)``."""
     probe_labels: torch.Tensor | None = None
     """``(B, H, Q)`` (-1: no probe)."""
+    later_pos: torch.Tensor | None = None
+    """``(B,)`` long, a later step h of each window (0 for a window of one step); the
+    encoder-distillation term only, as is the field below."""
+    later_obs: torch.Tensor | None = None
+    """``(B, *obs)`` o_h at ``later_pos``."""
+
+    def later_step(self) -> TensorBatch:
+        """The one-step windows that start at ``later_pos`` with o_h = ``later_obs``: every
+        per-step field taken at that step, ``mask`` 0 for windows of one step (whose later
+        step is their first)."""
+        if self.later_pos is None or self.later_obs is None:
+            raise ValueError("the later step needs a later frame of every window "
+                             "(later_pos, later_obs)")
+        pos = self.later_pos
+        rows = torch.arange(pos.shape[0])
+
+        def at(t: torch.Tensor | None) -> torch.Tensor | None:
+            return None if t is None else t[rows, pos][:, None]
+
+        mask = self.mask[rows, pos][:, None] * (pos > 0).to(self.mask.dtype)[:, None]
+        return TensorBatch(
+            obs=self.later_obs, skills=self.skills[rows, pos][:, None],
+            params=self.params[rows, pos][:, None], feasible=self.feasible[rows, pos][:, None],
+            mask=mask, task=self.task, window_obs=self.later_obs[:, None],
+            goals=at(self.goals), states=at(self.states), probe_skills=at(self.probe_skills),
+            probe_params=at(self.probe_params), probe_labels=at(self.probe_labels))
 
     @classmethod
     def from_batch(cls, batch: Batch, states: bool = True) -> TensorBatch:
@@ -137,7 +175,8 @@ class TensorBatch:
             window_obs=tensor(batch.window_obs), goals=tensor(batch.goals),
             states=tensor(batch.states) if states else None,
             probe_skills=tensor(batch.probe_skills), probe_params=tensor(batch.probe_params),
-            probe_labels=tensor(batch.probe_labels))
+            probe_labels=tensor(batch.probe_labels), later_pos=tensor(batch.later_pos),
+            later_obs=tensor(batch.later_obs))
 
 
 @dataclass(frozen=True)
@@ -159,6 +198,10 @@ class LossTerms:
     """The f_theta NLL (None for a model without a parameter proposal)."""
     probe_labels: torch.Tensor | None = None
     """The affordance-probe term (None where the batch carries no probes)."""
+    distill: torch.Tensor | None = None
+    """The encoder-distillation term (None where its weight is 0)."""
+    later: LossTerms | None = None
+    """The one-step terms at each window's encoded later frame (with ``distill``)."""
 
 
 def rollout_latents(model: LatentModel, batch: TensorBatch) -> torch.Tensor:
@@ -187,6 +230,17 @@ def consistency_loss(model: LatentModel, z: torch.Tensor, batch: TensorBatch) ->
                                                               *batch.window_obs.shape[2:]))
     sq = ((z[:, 1:] - target.reshape(b, h - 1, d)) ** 2).mean(dim=-1)  # (B, H - 1)
     mask = batch.mask[:, 1:]
+    return (sq * mask).sum() / mask.sum().clamp(min=1.0)
+
+
+def distill_loss(z: torch.Tensor, encoded: torch.Tensor, pos: torch.Tensor,
+                 mask: torch.Tensor) -> torch.Tensor:
+    """Mean squared distance between f_enc(o_h) ``encoded`` ``(B, D)`` of each window's
+    later frame, at step ``pos`` ``(B,)``, and the rolled-out z_h of ``z`` ``(B, H, D)``
+    (held fixed: the rollout is the target, the encoder moves to it), over the windows
+    where ``mask`` ``(B,)`` is 1."""
+    target = z[torch.arange(z.shape[0]), pos].detach()
+    sq = ((encoded - target) ** 2).mean(dim=-1)  # (B,)
     return (sq * mask).sum() / mask.sum().clamp(min=1.0)
 
 
@@ -304,6 +358,7 @@ def overshooting_loss(
     model: LatentModel, batch: TensorBatch, proposal_weight: float = 1.0,
     consistency_weight: float = 0.0, reconstruction_weight: float = 0.0,
     goal_skills: torch.Tensor | None = None, param_goal_weight: float = 0.0,
+    distill_weight: float = 0.0, latents: torch.Tensor | None = None,
 ) -> LossTerms:
     """BCE on affordances at every step plus ``proposal_weight`` times the f_pi NLL (and
     the f_theta NLL of a model with a parameter proposal, its goal-reaching steps weighted
@@ -311,8 +366,10 @@ def overshooting_loss(
     ``consistency_weight`` times :func:`consistency_loss`, ``reconstruction_weight`` times
     :func:`reconstruction_loss` and, where the batch has goal labels and ``goal_skills``
     names each task's goal skill, :func:`goal_label_loss`, and where it has affordance
-    probes, :func:`probe_label_loss`, all beyond the paper)."""
-    z = rollout_latents(model, batch)  # (B, H, D)
+    probes, :func:`probe_label_loss`, and ``distill_weight`` times
+    :func:`distill_loss` plus the one-step terms at the later frames, all beyond the paper).
+    ``latents``: z_1..z_H already rolled out (else :func:`rollout_latents`)."""
+    z = rollout_latents(model, batch) if latents is None else latents  # (B, H, D)
     b, h, d = z.shape
     flat_z = z.reshape(b * h, d)
     logits = model.affordance_logits(
@@ -349,7 +406,18 @@ def overshooting_loss(
     if batch.probe_labels is not None:
         probe_term = probe_label_loss(model, z, batch)
         total = total + probe_term
+    distill = later = None
+    if distill_weight > 0:
+        step = batch.later_step()
+        encoded = rollout_latents(model, step)  # (B, 1, D): f_enc(o_h) as a first latent
+        later = overshooting_loss(model, step, proposal_weight, 0.0, reconstruction_weight,
+                                  goal_skills, param_goal_weight, latents=encoded)
+        distill = distill_loss(z, encoded[:, 0], cast(torch.Tensor, batch.later_pos),
+                               step.mask[:, 0])
+        total = total + later.total + distill_weight * distill
     return LossTerms(
+        distill=distill,
+        later=later,
         total=total,
         affordance=affordance,
         proposal=proposal,

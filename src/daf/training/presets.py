@@ -211,6 +211,17 @@ def _presence(cfg: RunConfig) -> RunConfig:
     return replace(cfg, model=replace(cfg.model, keypoint_presence=True))
 
 
+def _distill(cfg: RunConfig, weight: float = 1.0) -> RunConfig:
+    """Beyond the paper: the encoder trained at one later frame of every window too, on that
+    step's own terms and pulled to the rolled-out latent there (``optim.distill_weight``).
+    Aimed at the joint Kitchen setting from pixels, where eight steps into a window the
+    rollout decodes the state six times better than f_enc reads it from the same frame
+    (``scripts/probe_rollout_decoder.py``), and MPC plans from f_enc. At 500 episodes the
+    two latents lie 0.14 to 0.36 apart in mean squared distance per entry (z's own spread
+    0.19), so a weight of 1 puts the term beside the affordance and decoder terms."""
+    return replace(cfg, optim=replace(cfg.optim, distill_weight=weight))
+
+
 def _relative(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: the run on the Tool-Use state with object-relative features
     appended (poses in the gripper's, the tool's and the target's frames,
@@ -515,6 +526,10 @@ PRESETS: dict[str, RunConfig] = {
     "kitchen-pixels-high-rnn-archive-goals-heavy-state-decoder-hopeless-explore-afforded":
         _afforded_params(_hopeless_explore(_decoder(
             _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, 10 * KITCHEN_RECONSTRUCTION_WEIGHT, "state"))),
+    # the encoder distilled from the rollout at a later frame of every window
+    "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-distill":
+        _distill(_afforded_params(_hopeless_explore(_decoder(
+            _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")))),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
