@@ -1,0 +1,123 @@
+"""Does the encoder-distillation term close the gap between f_enc and the rollout?
+
+Restores a run with a decoder of the state (``model.decoder_target="state"``) from its full
+checkpoint, and from those same weights, optimizer state and buffer goes on training it
+for ``--updates`` updates without collecting, once per ``--weights`` value of
+``optim.distill_weight`` (0: the run's own objective), each from the run's own generator
+state (the later frames' draws shift the minibatches that follow). Then, as
+``scripts/probe_rollout_decoder.py`` does, draws windows from the buffer and reports per
+window step h the state decoder's squared error and f_A's BCE on the recorded skills,
+from the rollout's z_h and from the encoder's f_enc(o_h) of the same frame; and the median
+wall time of an update. What the term is meant to do: bring the encoder's column (what MPC
+plans from) towards the rollout's.
+
+    RUN=runs/kitchen-pixels-high/daf-archive-goals-state-decoder-hopeless-explore-afforded-presence-seed0
+    python scripts/probe_distill_refit.py $RUN/checkpoints/latest.pt --updates 900 \\
+        --out results/probes/distill_refit/NAME
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from daf.training.checkpoint import load_checkpoint
+from daf.training.loop import Trainer
+from daf.training.overshooting import TensorBatch
+
+sys.path.insert(0, str(Path(__file__).parent))
+from probe_rollout_decoder import (  # noqa: E402  (a sibling script)
+    affordance_bce,
+    decode_errors,
+    window_latents,
+)
+
+
+def readout(model: Any, trainer: Trainer, windows: int, horizon: int, seed: int,
+            batch: int = 64) -> list[dict[str, float]]:
+    """Per window step h: the mean state error and f_A BCE of the rollout's latent and of
+    the encoder's reading of the same frame, on ``windows`` windows of the buffer."""
+    rng = np.random.default_rng(seed)
+    sums: dict[str, np.ndarray] = {}
+    model.eval()
+    for _ in range(max(1, windows // batch)):
+        b = TensorBatch.from_batch(trainer.buffer.sample(batch, horizon, rng, window_obs=True))
+        latents = window_latents(model, b)
+        rollout, read = decode_errors(model, b, latents)
+        bce, enc_bce = affordance_bce(model, b, latents)
+        mask = b.mask.numpy()
+        for key, value in (("loss", rollout.sum(-1)), ("enc_loss", read.sum(-1)),
+                           ("affordance_bce", bce), ("enc_affordance_bce", enc_bce)):
+            sums[key] = sums.get(key, np.zeros(horizon)) + (value * mask).sum(0)
+        sums["steps"] = sums.get("steps", np.zeros(horizon)) + mask.sum(0)
+    steps = sums.pop("steps")
+    return [{"h": h + 1, "steps": int(steps[h]),
+             **{k: float(v[h] / max(steps[h], 1.0)) for k, v in sums.items()}}
+            for h in range(horizon)]
+
+
+def refit(path: Path, weight: float, updates: int) -> tuple[Trainer, float]:
+    """The run of checkpoint ``path`` restored with ``optim.distill_weight = weight`` and
+    trained ``updates`` more updates; and the median seconds per update."""
+    ckpt = load_checkpoint(path)
+    cfg = ckpt.config
+    per = max(1, min(updates, 50))
+    cfg = replace(cfg, optim=replace(cfg.optim, distill_weight=weight, updates_per_iter=per))
+    trainer = Trainer(cfg, Path(tempfile.mkdtemp(prefix="distill-refit-")))
+    trainer.restore(ckpt, path)
+    times = []
+    for _ in range(max(1, updates // per)):
+        start = time.perf_counter()
+        trainer.update()
+        times.append((time.perf_counter() - start) / per)
+    trainer.env.close()
+    return trainer, float(np.median(times))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("checkpoint", type=Path, help="the run's full checkpoint (its buffer)")
+    ap.add_argument("--updates", type=int, default=900, help="updates per weight")
+    ap.add_argument("--weights", type=float, nargs="+", default=[0.0, 1.0],
+                    help="values of optim.distill_weight to refit with")
+    ap.add_argument("--windows", type=int, default=1000, help="windows of the readout")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the readout's windows")
+    ap.add_argument("--out", type=Path, default=None, help="write OUT.json")
+    args = ap.parse_args()
+    if not args.checkpoint.is_file():
+        raise SystemExit(f"no checkpoint at {args.checkpoint}")
+    if args.updates < 1 or args.windows < 1:
+        raise SystemExit("--updates and --windows must be >= 1")
+    torch.set_num_threads(1)
+    results = []
+    for weight in args.weights:
+        trainer, per_update = refit(args.checkpoint, weight, args.updates)
+        if getattr(trainer.model, "decoder_target", None) != "state":
+            raise SystemExit(f"{args.checkpoint} has no decoder of the state")
+        rows = readout(trainer.model, trainer, args.windows, trainer.cfg.optim.overshoot,
+                       args.seed)
+        results.append({"distill_weight": weight, "median_update_s": per_update,
+                        "positions": rows})
+        print(f"distill_weight={weight}: {per_update * 1e3:.0f} ms per update; h, state "
+              "error rollout (encoder), f_A BCE rollout (encoder)")
+        for r in rows:
+            print(f"  {r['h']}  {r['loss']:.3f} ({r['enc_loss']:.3f})  "
+                  f"{r['affordance_bce']:.4f} ({r['enc_affordance_bce']:.4f})")
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.with_suffix(".json").write_text(json.dumps(
+            {"checkpoint": str(args.checkpoint), "updates": args.updates,
+             "windows": args.windows, "seed": args.seed, "refits": results}, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,46 @@
+"""scripts/probe_distill_refit.py: a restored run refitted with and without the encoder
+distillation term, and the encoder's reading of the state beside the rollout's."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import torch
+from script_loader import load_script
+
+from daf.models import ModelConfig
+from daf.planning import PlannerConfig
+from daf.training import preset
+from daf.training.config import LoopConfig
+from daf.training.loop import train
+
+
+def test_refits_from_the_same_run_and_reads_out_both_latents(tmp_path: Path) -> None:
+    script = load_script("probe_distill_refit")
+    cfg = preset("synthetic-fast")
+    cfg = replace(
+        cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs, "obs": "image", "image_size": 32}),
+        model=ModelConfig(encoder="resnet", latent_dim=16, hidden_dim=32, rnn_dim=32,
+                          conv_channels=(8, 16), conv_strides=(2, 1), obs_decoder=True,
+                          decoder_target="state"),
+        optim=replace(cfg.optim, batch_size=16, updates_per_iter=4, reconstruction_weight=0.5),
+        planner=PlannerConfig(num_samples=32, horizon=4),
+        loop=LoopConfig(seed_episodes=10, rollouts_per_iter=4, total_episodes=14,
+                        explore_epsilon=0.3, eval_every=0, eval_episodes=1,
+                        checkpoint_every=8))
+    train(cfg, tmp_path / "run")
+    path = tmp_path / "run" / "checkpoints" / "latest.pt"
+    plain, _ = script.refit(path, 0.0, 6)
+    distilled, seconds = script.refit(path, 1.0, 6)
+    assert seconds > 0
+    assert plain.cfg.optim.distill_weight == 0 and distilled.cfg.optim.distill_weight == 1
+    assert plain.counters["updates"] == distilled.counters["updates"] == 4 + 6
+    assert not all(torch.equal(a, b) for a, b in zip(plain.model.state_dict().values(),
+                                                     distilled.model.state_dict().values(),
+                                                     strict=True))
+    rows = script.readout(distilled.model, distilled, 32, 6, seed=0, batch=16)
+    assert [r["h"] for r in rows] == [1, 2, 3, 4, 5, 6] and rows[0]["steps"] == 32
+    # step 1 is the encoder's own reading: both columns agree there, not after
+    assert abs(rows[0]["loss"] - rows[0]["enc_loss"]) < 1e-4 * max(rows[0]["loss"], 1.0)
+    assert any(abs(r["loss"] - r["enc_loss"]) > 1e-4 for r in rows[1:] if r["steps"])
