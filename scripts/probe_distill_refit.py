@@ -9,7 +9,9 @@ state (the later frames' draws shift the minibatches that follow). Then, as
 window step h the state decoder's squared error and f_A's BCE on the recorded skills,
 from the rollout's z_h and from the encoder's f_enc(o_h) of the same frame; and the median
 wall time of an update. What the term is meant to do: bring the encoder's column (what MPC
-plans from) towards the rollout's.
+plans from) towards the rollout's. With ``--held-out N`` the buffer's last N episodes are
+taken out of it before the refit and the readout draws its windows from them alone: frames
+the refitted encoder was never trained on.
 
     RUN=runs/kitchen-pixels-high/daf-archive-goals-state-decoder-hopeless-explore-afforded-presence-seed0
     python scripts/probe_distill_refit.py $RUN/checkpoints/latest.pt --updates 900 \\
@@ -30,6 +32,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from daf.training.buffer import _ROW_FIELDS, ReplayBuffer
 from daf.training.checkpoint import load_checkpoint
 from daf.training.loop import Trainer
 from daf.training.overshooting import TensorBatch
@@ -42,15 +45,33 @@ from probe_rollout_decoder import (  # noqa: E402  (a sibling script)
 )
 
 
-def readout(model: Any, trainer: Trainer, windows: int, horizon: int, seed: int,
+def split_arrays(arrays: dict[str, np.ndarray], held_out: int
+                 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """A buffer's :meth:`~daf.training.buffer.ReplayBuffer.state_arrays` split into those of
+    all but its last ``held_out`` episodes and those of the last ``held_out``."""
+    episode = np.asarray(arrays["episode"])
+    first = np.unique(episode)[-held_out] if held_out else episode.max() + 1
+    k = int(np.searchsorted(episode, first))  # rows are in episode order
+    index = np.asarray(arrays["frame_index"])
+    f = int(index[k]) if k < len(index) else len(arrays["frames"])
+    before = {name: arrays[name][:k] for name in _ROW_FIELDS}
+    after = {name: arrays[name][k:] for name in _ROW_FIELDS}
+    before.update(frames=arrays["frames"][:f], frame_index=index[:k],
+                  num_episodes=np.array(len(np.unique(episode[:k]))))
+    after.update(frames=arrays["frames"][f:], frame_index=index[k:] - f,
+                 num_episodes=np.array(len(np.unique(episode[k:]))))
+    return before, after
+
+
+def readout(model: Any, buffer: ReplayBuffer, windows: int, horizon: int, seed: int,
             batch: int = 64) -> list[dict[str, float]]:
     """Per window step h: the mean state error and f_A BCE of the rollout's latent and of
-    the encoder's reading of the same frame, on ``windows`` windows of the buffer."""
+    the encoder's reading of the same frame, on ``windows`` windows of ``buffer``."""
     rng = np.random.default_rng(seed)
     sums: dict[str, np.ndarray] = {}
     model.eval()
     for _ in range(max(1, windows // batch)):
-        b = TensorBatch.from_batch(trainer.buffer.sample(batch, horizon, rng, window_obs=True))
+        b = TensorBatch.from_batch(buffer.sample(batch, horizon, rng, window_obs=True))
         latents = window_latents(model, b)
         rollout, read = decode_errors(model, b, latents)
         bce, enc_bce = affordance_bce(model, b, latents)
@@ -65,22 +86,34 @@ def readout(model: Any, trainer: Trainer, windows: int, horizon: int, seed: int,
             for h in range(horizon)]
 
 
-def refit(path: Path, weight: float, updates: int) -> tuple[Trainer, float]:
+def refit(path: Path, weight: float, updates: int, held_out: int = 0
+          ) -> tuple[Trainer, ReplayBuffer, float]:
     """The run of checkpoint ``path`` restored with ``optim.distill_weight = weight`` and
-    trained ``updates`` more updates; and the median seconds per update."""
+    trained ``updates`` more updates on its buffer less the last ``held_out`` episodes;
+    a buffer of those episodes (the whole buffer if ``held_out`` is 0); and the median
+    seconds per update."""
     ckpt = load_checkpoint(path)
     cfg = ckpt.config
     per = max(1, min(updates, 50))
     cfg = replace(cfg, optim=replace(cfg.optim, distill_weight=weight, updates_per_iter=per))
     trainer = Trainer(cfg, Path(tempfile.mkdtemp(prefix="distill-refit-")))
     trainer.restore(ckpt, path)
+    readable = trainer.buffer
+    if held_out:
+        kept, rest = split_arrays(ckpt.buffer, held_out)
+        trainer.buffer.load_arrays(kept)
+        readable = ReplayBuffer(trainer.obs_shape, trainer.library.max_params,
+                                cfg.loop.buffer_capacity, num_tasks=trainer.buffer.num_tasks,
+                                state_dim=trainer.buffer.state_dim,
+                                num_probes=trainer.buffer.num_probes)
+        readable.load_arrays(rest)
     times = []
     for _ in range(max(1, updates // per)):
         start = time.perf_counter()
         trainer.update()
         times.append((time.perf_counter() - start) / per)
     trainer.env.close()
-    return trainer, float(np.median(times))
+    return trainer, readable, float(np.median(times))
 
 
 def main() -> None:
@@ -91,19 +124,22 @@ def main() -> None:
                     help="values of optim.distill_weight to refit with")
     ap.add_argument("--windows", type=int, default=1000, help="windows of the readout")
     ap.add_argument("--seed", type=int, default=0, help="seed of the readout's windows")
+    ap.add_argument("--held-out", type=int, default=0,
+                    help="the buffer's last N episodes left out of the refit and read out")
     ap.add_argument("--out", type=Path, default=None, help="write OUT.json")
     args = ap.parse_args()
     if not args.checkpoint.is_file():
         raise SystemExit(f"no checkpoint at {args.checkpoint}")
-    if args.updates < 1 or args.windows < 1:
-        raise SystemExit("--updates and --windows must be >= 1")
+    if args.updates < 1 or args.windows < 1 or args.held_out < 0:
+        raise SystemExit("--updates and --windows must be >= 1, --held-out >= 0")
     torch.set_num_threads(1)
     results = []
     for weight in args.weights:
-        trainer, per_update = refit(args.checkpoint, weight, args.updates)
+        trainer, readable, per_update = refit(args.checkpoint, weight, args.updates,
+                                              args.held_out)
         if getattr(trainer.model, "decoder_target", None) != "state":
             raise SystemExit(f"{args.checkpoint} has no decoder of the state")
-        rows = readout(trainer.model, trainer, args.windows, trainer.cfg.optim.overshoot,
+        rows = readout(trainer.model, readable, args.windows, trainer.cfg.optim.overshoot,
                        args.seed)
         results.append({"distill_weight": weight, "median_update_s": per_update,
                         "positions": rows})
@@ -116,7 +152,8 @@ def main() -> None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.with_suffix(".json").write_text(json.dumps(
             {"checkpoint": str(args.checkpoint), "updates": args.updates,
-             "windows": args.windows, "seed": args.seed, "refits": results}, indent=2) + "\n")
+             "windows": args.windows, "seed": args.seed, "held_out": args.held_out,
+             "refits": results}, indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import torch
 from script_loader import load_script
 
@@ -31,16 +32,27 @@ def test_refits_from_the_same_run_and_reads_out_both_latents(tmp_path: Path) -> 
                         checkpoint_every=8))
     train(cfg, tmp_path / "run")
     path = tmp_path / "run" / "checkpoints" / "latest.pt"
-    plain, _ = script.refit(path, 0.0, 6)
-    distilled, seconds = script.refit(path, 1.0, 6)
+    plain, _, _ = script.refit(path, 0.0, 6)
+    distilled, whole, seconds = script.refit(path, 1.0, 6)
+    assert whole is distilled.buffer
     assert seconds > 0
     assert plain.cfg.optim.distill_weight == 0 and distilled.cfg.optim.distill_weight == 1
     assert plain.counters["updates"] == distilled.counters["updates"] == 4 + 6
     assert not all(torch.equal(a, b) for a, b in zip(plain.model.state_dict().values(),
                                                      distilled.model.state_dict().values(),
                                                      strict=True))
-    rows = script.readout(distilled.model, distilled, 32, 6, seed=0, batch=16)
+    rows = script.readout(distilled.model, whole, 32, 6, seed=0, batch=16)
     assert [r["h"] for r in rows] == [1, 2, 3, 4, 5, 6] and rows[0]["steps"] == 32
     # step 1 is the encoder's own reading: both columns agree there, not after
     assert abs(rows[0]["loss"] - rows[0]["enc_loss"]) < 1e-4 * max(rows[0]["loss"], 1.0)
     assert any(abs(r["loss"] - r["enc_loss"]) > 1e-4 for r in rows[1:] if r["steps"])
+
+    # held out: the last 3 episodes leave the refit's buffer and are what is read out
+    kept_trainer, held, _ = script.refit(path, 1.0, 6, held_out=3)
+    episodes = np.unique(whole.episode)
+    assert set(np.unique(held.episode)) == set(episodes[-3:])
+    assert set(np.unique(kept_trainer.buffer.episode)) == set(episodes[:-3])
+    assert len(held) + len(kept_trainer.buffer) == len(whole)
+    np.testing.assert_array_equal(held.obs, whole.obs[len(kept_trainer.buffer):])
+    np.testing.assert_array_equal(kept_trainer.buffer.obs, whole.obs[:len(kept_trainer.buffer)])
+    assert script.readout(kept_trainer.model, held, 16, 6, seed=0, batch=16)[0]["steps"] == 16
