@@ -11,7 +11,12 @@ from the rollout's z_h and from the encoder's f_enc(o_h) of the same frame; and 
 wall time of an update. What the term is meant to do: bring the encoder's column (what MPC
 plans from) towards the rollout's. With ``--held-out N`` the buffer's last N episodes are
 taken out of it before the refit and the readout draws its windows from them alone: frames
-the refitted encoder was never trained on.
+the refitted encoder was never trained on. ``--shift P`` refits with the random-shift
+augmentation of ``optim.augment_shift`` = P (the readout's frames are not shifted).
+The run's latest weights were trained on its last episodes too; for frames no weights have
+seen, ``--weights-from RUN/checkpoints/model_000N.pt`` starts every refit from that
+snapshot's weights with a fresh optimizer, and ``--held-out`` then names the episodes
+collected after it.
 
     RUN=runs/kitchen-pixels-high/daf-archive-goals-state-decoder-hopeless-explore-afforded-presence-seed0
     python scripts/probe_distill_refit.py $RUN/checkpoints/latest.pt --updates 900 \\
@@ -33,7 +38,7 @@ import numpy as np
 import torch
 
 from daf.training.buffer import _ROW_FIELDS, ReplayBuffer
-from daf.training.checkpoint import load_checkpoint
+from daf.training.checkpoint import load_checkpoint, load_policy
 from daf.training.loop import Trainer
 from daf.training.overshooting import TensorBatch
 
@@ -86,18 +91,23 @@ def readout(model: Any, buffer: ReplayBuffer, windows: int, horizon: int, seed: 
             for h in range(horizon)]
 
 
-def refit(path: Path, weight: float, updates: int, held_out: int = 0
-          ) -> tuple[Trainer, ReplayBuffer, float]:
-    """The run of checkpoint ``path`` restored with ``optim.distill_weight = weight`` and
-    trained ``updates`` more updates on its buffer less the last ``held_out`` episodes;
-    a buffer of those episodes (the whole buffer if ``held_out`` is 0); and the median
-    seconds per update."""
+def refit(path: Path, weight: float, updates: int, held_out: int = 0, shift: int = 0,
+          weights_from: Path | None = None) -> tuple[Trainer, ReplayBuffer, float]:
+    """The run of checkpoint ``path`` restored with ``optim.distill_weight = weight`` (and
+    ``optim.augment_shift = shift``) and trained ``updates`` more updates on its buffer
+    less the last ``held_out`` episodes; a buffer of those episodes (the whole buffer if
+    ``held_out`` is 0); and the median seconds per update. With ``weights_from`` the refit
+    starts from that policy file's weights and a fresh optimizer."""
     ckpt = load_checkpoint(path)
     cfg = ckpt.config
     per = max(1, min(updates, 50))
-    cfg = replace(cfg, optim=replace(cfg.optim, distill_weight=weight, updates_per_iter=per))
+    cfg = replace(cfg, optim=replace(cfg.optim, distill_weight=weight, updates_per_iter=per,
+                                     augment_shift=shift))
     trainer = Trainer(cfg, Path(tempfile.mkdtemp(prefix="distill-refit-")))
     trainer.restore(ckpt, path)
+    if weights_from is not None:
+        trainer.model.load_state_dict(load_policy(weights_from).model)
+        trainer.optimizer = torch.optim.Adam(trainer.model.parameters(), lr=cfg.optim.lr)
     readable = trainer.buffer
     if held_out:
         kept, rest = split_arrays(ckpt.buffer, held_out)
@@ -124,6 +134,10 @@ def main() -> None:
                     help="values of optim.distill_weight to refit with")
     ap.add_argument("--windows", type=int, default=1000, help="windows of the readout")
     ap.add_argument("--seed", type=int, default=0, help="seed of the readout's windows")
+    ap.add_argument("--weights-from", type=Path, default=None,
+                    help="start each refit from this model snapshot, a fresh optimizer")
+    ap.add_argument("--shift", type=int, default=0,
+                    help="refit with optim.augment_shift = P (random shifts of P pixels)")
     ap.add_argument("--held-out", type=int, default=0,
                     help="the buffer's last N episodes left out of the refit and read out")
     ap.add_argument("--out", type=Path, default=None, help="write OUT.json")
@@ -136,7 +150,7 @@ def main() -> None:
     results = []
     for weight in args.weights:
         trainer, readable, per_update = refit(args.checkpoint, weight, args.updates,
-                                              args.held_out)
+                                              args.held_out, args.shift, args.weights_from)
         if getattr(trainer.model, "decoder_target", None) != "state":
             raise SystemExit(f"{args.checkpoint} has no decoder of the state")
         rows = readout(trainer.model, readable, args.windows, trainer.cfg.optim.overshoot,
@@ -153,6 +167,8 @@ def main() -> None:
         args.out.with_suffix(".json").write_text(json.dumps(
             {"checkpoint": str(args.checkpoint), "updates": args.updates,
              "windows": args.windows, "seed": args.seed, "held_out": args.held_out,
+             "shift": args.shift, "weights_from": None if args.weights_from is None
+             else str(args.weights_from),
              "refits": results}, indent=2) + "\n")
 
 

@@ -56,3 +56,11 @@ def test_refits_from_the_same_run_and_reads_out_both_latents(tmp_path: Path) -> 
     np.testing.assert_array_equal(held.obs, whole.obs[len(kept_trainer.buffer):])
     np.testing.assert_array_equal(kept_trainer.buffer.obs, whole.obs[:len(kept_trainer.buffer)])
     assert script.readout(kept_trainer.model, held, 16, 6, seed=0, batch=16)[0]["steps"] == 16
+    # from a snapshot's weights, with random shifts: the image run's augmentation is on
+    snapshot = tmp_path / "run" / "checkpoints" / "model_000014.pt"
+    assert snapshot.is_file()
+    shifted, _, _ = script.refit(path, 1.0, 6, held_out=3, shift=2, weights_from=snapshot)
+    assert shifted.cfg.optim.augment_shift == 2
+    assert not all(torch.equal(a, b) for a, b in zip(shifted.model.state_dict().values(),
+                                                     kept_trainer.model.state_dict().values(),
+                                                     strict=True))

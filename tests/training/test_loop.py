@@ -5,6 +5,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import torch
 
@@ -560,3 +561,27 @@ def test_encoder_distillation_is_trained_logged_and_resumes(tmp_path: Path) -> N
     assert all(float(r["loss_later_reconstruction"]) > 0 for r in rows)
     train(cfg, tmp_path / "plain")
     assert "loss_distill" not in read_csv(tmp_path / "plain" / "train.csv")[0]
+
+
+def test_random_shifts_reach_the_minibatches_of_an_image_run_only(tmp_path: Path) -> None:
+    from daf.models import ModelConfig
+    from daf.training.loop import Trainer
+
+    cfg = tiny()
+    cfg = replace(
+        cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs, "obs": "image", "image_size": 32}),
+        model=ModelConfig(encoder="resnet", latent_dim=16, hidden_dim=32, rnn_dim=32,
+                          conv_channels=(8, 16), conv_strides=(2, 1)),
+        optim=replace(cfg.optim, augment_shift=3, distill_weight=1.0))
+    _full_and_resumed(cfg, tmp_path)  # trains, and resumes as if uninterrupted
+    plain = Trainer(replace(cfg, optim=replace(cfg.optim, augment_shift=0)), tmp_path / "p")
+    shifted = Trainer(cfg, tmp_path / "s")
+    shifted.buffer.add(plain._collect(4, random_only=True))  # which plain's buffer holds
+    plain.rng, shifted.rng = np.random.default_rng(7), np.random.default_rng(7)
+    a, b = plain._sample_batch(), shifted._sample_batch()
+    assert torch.equal(a.skills, b.skills)  # the same windows, drawn before the shifts
+    assert a.later_obs is not None and b.later_obs is not None
+    assert not torch.equal(a.obs, b.obs) and not torch.equal(a.later_obs, b.later_obs)
+    with pytest.raises(ConfigError, match="augment_shift applies to image observations"):
+        train(replace(tiny(), optim=replace(tiny().optim, augment_shift=2)), tmp_path / "state")
+    assert not (tmp_path / "state").exists()

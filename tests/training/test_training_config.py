@@ -294,3 +294,12 @@ def test_distill_weight_is_checked() -> None:
     base, distilled = preset(name), preset(name + "-distill")
     assert distilled == replace(base, optim=replace(base.optim, distill_weight=1.0))
     validate(distilled)
+
+
+@pytest.mark.parametrize("shift", [-1, 17, 2.5, True])
+def test_augment_shift_is_a_whole_number_of_pixels(shift: object) -> None:
+    from daf.training.config import OptimConfig
+
+    with pytest.raises(ConfigError, match=r"optim.augment_shift must be a whole number of "
+                                          r"pixels in \[0, 16\]"):
+        validate(RunConfig(optim=OptimConfig(augment_shift=shift)))  # type: ignore[arg-type]

@@ -78,6 +78,10 @@ class OptimConfig:
     """Weight of the encoder-distillation term, f_enc(o_h) of one later frame per window
     pulled to the rolled-out z_h, which also adds the one-step terms at that frame (beyond
     the paper; 0 = off; DAF only; see ``daf.training.overshooting``)."""
+    augment_shift: int = 0
+    """Random-shift augmentation of image observations in training (beyond the paper; 0 =
+    off): every frame a minibatch reads is moved by up to this many pixels along each axis,
+    the edges repeated (``daf.training.augment``); image envs only."""
     ema_decay: float = 0.0
     """Decay beta of an exponential moving average of the weights (Polyak averaging; beyond
     the paper; 0 = off, the weights as trained plan). When on, the averaged weights are the
@@ -300,6 +304,10 @@ def validate(cfg: RunConfig) -> None:
             "optim.reconstruction_weight > 0 and model.obs_decoder=True go together (the "
             f"decoder is trained by that term alone); got reconstruction_weight={r} and "
             f"obs_decoder={cfg.model.obs_decoder}")
+    shift = cfg.optim.augment_shift
+    if isinstance(shift, bool) or not isinstance(shift, int) or not 0 <= shift <= 16:
+        raise ConfigError(f"optim.augment_shift must be a whole number of pixels in [0, 16], "
+                          f"got {shift!r}")
     dw = cfg.optim.distill_weight
     if isinstance(dw, bool) or not isinstance(dw, int | float) or not dw >= 0:
         raise ConfigError(f"optim.distill_weight must be a number >= 0, got {dw!r}")

@@ -36,7 +36,7 @@ import copy
 import json
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -56,8 +56,9 @@ from daf.planning.policy import (
     RandomSkillPolicy,
 )
 from daf.training.archive import CellArchive
+from daf.training.augment import random_shift
 from daf.training.averaging import update_average
-from daf.training.buffer import Episode, ReplayBuffer
+from daf.training.buffer import Batch, Episode, ReplayBuffer
 from daf.training.checkpoint import (
     CHECKPOINT_DIR,
     CONFIG_FILE,
@@ -137,6 +138,9 @@ class Trainer:
         self.tasks = task_members(self.env, cfg.env.task)
         self.library = self.env.library
         self.obs_shape = obs_shape(self.env)
+        if cfg.optim.augment_shift and len(self.obs_shape) != 3:
+            raise ConfigError(f"optim.augment_shift applies to image observations; this env's "
+                              f"observations have shape {self.obs_shape}")
         self.state_dim = self.env.state_dim
         with torch.random.fork_rng():
             torch.manual_seed(cfg.seed)
@@ -401,7 +405,20 @@ class Trainer:
                                window_obs=o.consistency_weight > 0
                                or (decode and not self.state_targets),
                                later_frame=o.distill_weight > 0)
+        if o.augment_shift:
+            b = self._augmented(b, o.augment_shift)
         return TensorBatch.from_batch(b, states=decode and self.state_targets)
+
+    def _augmented(self, b: Batch, pad: int) -> Batch:
+        """``b`` with every frame it holds shifted (``optim.augment_shift``), each by its
+        own offset drawn from the trainer's generator."""
+        def shift(frames: np.ndarray) -> np.ndarray:
+            flat = frames.reshape(-1, *frames.shape[-3:])
+            return random_shift(flat, pad, self.rng).reshape(frames.shape)
+
+        return replace(b, obs=shift(b.obs),
+                       later_obs=None if b.later_obs is None else shift(b.later_obs),
+                       window_obs=None if b.window_obs is None else shift(b.window_obs))
 
     def _loss(
         self, model: DAFModel, batch: TensorBatch
