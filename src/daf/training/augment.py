@@ -2,8 +2,9 @@
 
 An image encoder trained on a replay buffer of a few thousand frames fits those frames
 and reads new ones far worse: refitted on a Kitchen pixel run's buffer, f_enc's state error
-on the buffer's frames was 2.8-3.7 and on 60 episodes left out of it 9-16
-(``scripts/probe_distill_refit.py --held-out``). Shifting each training frame by a few
+was 2.8-3.7 on the buffer's frames and 21-37 on 100 later episodes no weights had seen
+(``scripts/probe_distill_refit.py --held-out``; shifts of 4 pixels did not close that gap,
+``docs/results.md``). Shifting each training frame by a few
 pixels, the edges replicated, is the augmentation of DrQ (Kostrikov et al., 2020) and RAD
 (Laskin et al., 2020) for that overfitting: the scene's content and the relations between
 its objects stay, their absolute place in the frame moves. Planning reads frames as they

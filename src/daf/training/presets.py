@@ -217,8 +217,8 @@ def _distill(cfg: RunConfig, weight: float = 1.0) -> RunConfig:
     Aimed at the joint Kitchen setting from pixels, where eight steps into a window the
     rollout decodes the state six times better than f_enc reads it from the same frame
     (``scripts/probe_rollout_decoder.py``), and MPC plans from f_enc. At 500 episodes the
-    two latents lie 0.14 to 0.36 apart in mean squared distance per entry (z's own spread
-    0.19), so a weight of 1 puts the term beside the affordance and decoder terms."""
+    two latents lie 0.14 to 0.36 apart in mean squared distance per entry (z's own variance
+    over a batch 0.19), so a weight of 1 puts the term beside the affordance and decoder terms."""
     return replace(cfg, optim=replace(cfg.optim, distill_weight=weight))
 
 
