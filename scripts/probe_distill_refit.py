@@ -98,8 +98,12 @@ def refit(path: Path, weight: float, updates: int, held_out: int = 0, shift: int
     less the last ``held_out`` episodes; a buffer of those episodes (the whole buffer if
     ``held_out`` is 0); and the median seconds per update. With ``weights_from`` the refit
     starts from that policy file's weights and a fresh optimizer."""
-    ckpt = load_checkpoint(path)
+    ckpt = load_checkpoint(path)  # read afresh: no refit starts from what another trained
     cfg = ckpt.config
+    rest = None
+    if held_out:  # the refit's buffer is the rest; restored once, as the run's
+        kept, rest = split_arrays(ckpt.buffer, held_out)
+        ckpt = replace(ckpt, buffer=kept)
     per = max(1, min(updates, 50))
     cfg = replace(cfg, optim=replace(cfg.optim, distill_weight=weight, updates_per_iter=per,
                                      augment_shift=shift))
@@ -109,9 +113,7 @@ def refit(path: Path, weight: float, updates: int, held_out: int = 0, shift: int
         trainer.model.load_state_dict(load_policy(weights_from).model)
         trainer.optimizer = torch.optim.Adam(trainer.model.parameters(), lr=cfg.optim.lr)
     readable = trainer.buffer
-    if held_out:
-        kept, rest = split_arrays(ckpt.buffer, held_out)
-        trainer.buffer.load_arrays(kept)
+    if rest is not None:
         readable = ReplayBuffer(trainer.obs_shape, trainer.library.max_params,
                                 cfg.loop.buffer_capacity, num_tasks=trainer.buffer.num_tasks,
                                 state_dim=trainer.buffer.state_dim,

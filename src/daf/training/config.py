@@ -258,6 +258,18 @@ def _positive(section: str, obj: Any, names: tuple[str, ...], allow_zero: bool =
             raise ConfigError(f"{section}.{name} must be {kind} int, got {value!r}")
 
 
+def _daf_weight(cfg: RunConfig, name: str) -> float:
+    """``cfg.optim.<name>``, the weight of a loss term beyond the paper, checked to be a
+    number >= 0 and to be 0 unless the method is DAF."""
+    w = getattr(cfg.optim, name)
+    if isinstance(w, bool) or not isinstance(w, int | float) or not w >= 0:
+        raise ConfigError(f"optim.{name} must be a number >= 0, got {w!r}")
+    if w > 0 and cfg.method != "daf":
+        raise ConfigError(f"optim.{name} applies to DAF only; this run's method is "
+                          f"{cfg.method!r}")
+    return float(w)
+
+
 def validate(cfg: RunConfig) -> None:
     """Raise :class:`ConfigError` naming the first field that cannot run."""
     try:
@@ -287,18 +299,8 @@ def validate(cfg: RunConfig) -> None:
         raise ConfigError("optim.param_goal_weight > 0 needs model.param_bins > 0 and "
                           f"loop.goal_labels='every-step'; got param_bins="
                           f"{cfg.model.param_bins} and goal_labels={cfg.loop.goal_labels!r}")
-    if not cfg.optim.consistency_weight >= 0:
-        raise ConfigError(f"optim.consistency_weight must be >= 0, "
-                          f"got {cfg.optim.consistency_weight}")
-    if cfg.optim.consistency_weight > 0 and cfg.method != "daf":
-        raise ConfigError(f"optim.consistency_weight applies to DAF only; this run's method "
-                          f"is {cfg.method!r}")
-    r = cfg.optim.reconstruction_weight
-    if isinstance(r, bool) or not isinstance(r, int | float) or not r >= 0:
-        raise ConfigError(f"optim.reconstruction_weight must be a number >= 0, got {r!r}")
-    if r > 0 and cfg.method != "daf":
-        raise ConfigError(f"optim.reconstruction_weight applies to DAF only; this run's method "
-                          f"is {cfg.method!r}")
+    _daf_weight(cfg, "consistency_weight")
+    r = _daf_weight(cfg, "reconstruction_weight")
     if (r > 0) != cfg.model.obs_decoder:
         raise ConfigError(
             "optim.reconstruction_weight > 0 and model.obs_decoder=True go together (the "
@@ -308,13 +310,7 @@ def validate(cfg: RunConfig) -> None:
     if isinstance(shift, bool) or not isinstance(shift, int) or not 0 <= shift <= 16:
         raise ConfigError(f"optim.augment_shift must be a whole number of pixels in [0, 16], "
                           f"got {shift!r}")
-    dw = cfg.optim.distill_weight
-    if isinstance(dw, bool) or not isinstance(dw, int | float) or not dw >= 0:
-        raise ConfigError(f"optim.distill_weight must be a number >= 0, got {dw!r}")
-    if dw > 0 and cfg.method != "daf":
-        raise ConfigError(f"optim.distill_weight applies to DAF only; this run's method is "
-                          f"{cfg.method!r}")
-    if dw > 0 and cfg.optim.overshoot < 2:
+    if _daf_weight(cfg, "distill_weight") > 0 and cfg.optim.overshoot < 2:
         raise ConfigError("optim.distill_weight > 0 needs optim.overshoot >= 2 (a window with "
                           f"a later step); got overshoot={cfg.optim.overshoot}")
     _positive("loop", cfg.loop, ("rollouts_per_iter", "total_episodes", "checkpoint_every",
