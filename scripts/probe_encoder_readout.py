@@ -26,7 +26,7 @@ import torch
 
 import daf
 from daf.agents.kitchen_oracle import KitchenOracle
-from daf.envs.kitchen import COUNTED, MIN_BEANS, POSE_FEATURES, count_column
+from daf.envs.kitchen import COUNTED, MIN_BEANS, POSE_FEATURES, STATE_DIM, count_column
 from daf.envs.kitchen_scene import BEAD_KINDS
 from daf.models import ModelConfig
 from daf.models.encoder import ResNetEncoder
@@ -36,13 +36,17 @@ from daf.planning.explore import FeasibleWalk
 VARIANTS: dict[str, dict[str, Any]] = {
     "keypoints": {},
     "keypoints+presence": {"keypoint_presence": True},
+    # a stride-2 3x3 stem: the first stage at 32x32 instead of the stem's output, ~2.3x
+    # the cost per update (ResNetEncoder's docstring); the spatial softmax still at 16x16
+    "fine-stem": {"stem_kernel": 3, "stem_stride": 2, "conv_strides": (2, 2, 1)},
 }
 
 
-def collect(episodes: int, camera: str, walk_prob: float, seed: int
-            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def collect(episodes: int, camera: str, walk_prob: float, seed: int,
+            bead_view_scale: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Frames (N, H, W, 3) uint8, states (N, S) and the episode of each row."""
-    env: Any = daf.make("kitchen", obs="image", camera=camera)
+    env: Any = daf.make("kitchen", obs="image", camera=camera,
+                        bead_view_scale=bead_view_scale)
     rng = np.random.default_rng(seed)
     frames, states, episode = [], [], []
     for e in range(episodes):
@@ -71,13 +75,34 @@ def collect(episodes: int, camera: str, walk_prob: float, seed: int
     return np.stack(frames), np.stack(states).astype(np.float32), np.asarray(episode)
 
 
+def column_names(width: int) -> list[str]:
+    """Names of a state's ``width`` columns: for the Kitchen state, ``pose/i`` for the pose
+    and gripper numbers and ``obj/kind`` for each bead count; ``column/i`` otherwise."""
+    if width != STATE_DIM:
+        return [f"column/{i}" for i in range(width)]
+    return [f"pose/{i}" for i in range(POSE_FEATURES)] + [
+        f"{obj}/{kind}" for obj in COUNTED for kind in BEAD_KINDS]
+
+
+def column_losses(err: np.ndarray) -> dict[str, float]:
+    """Each column's mean squared error over the rows of ``err`` ``(N, S)``, by name; the
+    columns under 1e-3 are left out."""
+    return {name: float(v) for name, v in zip(column_names(err.shape[1]), err.mean(0),
+                                               strict=True) if v >= 1e-3}
+
+
 def fit(variant: str, frames: np.ndarray, states: np.ndarray, train: np.ndarray,
-        test: np.ndarray, updates: int, batch: int, lr: float, seed: int) -> dict[str, Any]:
+        test: np.ndarray, updates: int, batch: int, lr: float, seed: int,
+        overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Fit f_enc (``VARIANTS[variant]``, then ``overrides`` of ``ModelConfig``) and an MLP to
+    the states of the ``train`` rows; the held-out readout on the ``test`` rows."""
     torch.manual_seed(seed)
-    cfg = ModelConfig(encoder="resnet", **VARIANTS[variant])
+    cfg = ModelConfig(encoder="resnet", **{**VARIANTS[variant], **(overrides or {})})
     enc = ResNetEncoder(frames.shape[1:], cfg)
     dec = mlp(cfg.latent_dim, cfg.hidden_dim, states.shape[1], cfg.num_layers)
     opt = torch.optim.Adam([*enc.parameters(), *dec.parameters()], lr=lr)
+    enc.train()
+    dec.train()
     x_all, s_all = torch.from_numpy(frames), torch.from_numpy(states)
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
@@ -91,10 +116,19 @@ def fit(variant: str, frames: np.ndarray, states: np.ndarray, train: np.ndarray,
             print(f"{variant}: update {u + 1}/{updates}, train loss {loss.item():.3f}",
                   flush=True)
     seconds = time.perf_counter() - t0
-    with torch.no_grad():
-        pred = torch.cat([dec(enc(x_all[torch.from_numpy(c)]))
-                          for c in np.array_split(test, max(1, len(test) // 256))]).numpy()
+    enc.eval()
+    dec.eval()
+
+    def predict(rows: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return torch.cat([dec(enc(x_all[torch.from_numpy(c)]))
+                              for c in np.array_split(rows, max(1, len(rows) // 256))]).numpy()
+
+    pred = predict(test)
     truth = states[test]
+    # the same readout on (up to len(test)) training rows: what the fit could not even fit
+    seen = np.sort(rng.choice(train, min(len(train), len(test)), replace=False))
+    seen_err = (predict(seen) - states[seen]) ** 2
     err = (pred - truth) ** 2
     out: dict[str, Any] = {
         "variant": variant, "fit_seed": seed,
@@ -103,9 +137,13 @@ def fit(variant: str, frames: np.ndarray, states: np.ndarray, train: np.ndarray,
         "test_loss": float(err.sum(-1).mean()),
         "test_loss_poses": float(err[:, :POSE_FEATURES].sum(-1).mean()),
         "test_loss_counts": float(err[:, POSE_FEATURES:].sum(-1).mean()),
+        "test_loss_columns": column_losses(err),
+        "train_rows_read": int(len(seen)),
+        "train_loss": float(seen_err.sum(-1).mean()),
+        "train_loss_columns": column_losses(seen_err),
     }
     counts: dict[str, Any] = {}
-    for obj in COUNTED:
+    for obj in COUNTED if states.shape[1] == STATE_DIM else ():
         for kind in BEAD_KINDS:
             c = count_column(obj, kind)
             some = truth[:, c] >= 3
@@ -123,12 +161,13 @@ def fit(variant: str, frames: np.ndarray, states: np.ndarray, train: np.ndarray,
     return out
 
 
-def mean_baseline(states: np.ndarray, train: np.ndarray, test: np.ndarray) -> dict[str, float]:
+def mean_baseline(states: np.ndarray, train: np.ndarray, test: np.ndarray) -> dict[str, Any]:
     """The held-out loss of predicting every test row by the training rows' mean state."""
     err = (states[test] - states[train].mean(0)) ** 2
     return {"test_loss": float(err.sum(-1).mean()),
             "test_loss_poses": float(err[:, :POSE_FEATURES].sum(-1).mean()),
-            "test_loss_counts": float(err[:, POSE_FEATURES:].sum(-1).mean())}
+            "test_loss_counts": float(err[:, POSE_FEATURES:].sum(-1).mean()),
+            "test_loss_columns": column_losses(err)}
 
 
 def main() -> None:
@@ -137,6 +176,9 @@ def main() -> None:
     ap.add_argument("--test-fraction", type=float, default=0.25)
     ap.add_argument("--camera", default="high")
     ap.add_argument("--walk-prob", type=float, default=0.3)
+    ap.add_argument("--bead-view-scale", type=float, default=1.0,
+                    help="the env's bead_view_scale: beads drawn at this multiple of their "
+                         "radius")
     ap.add_argument("--updates", type=int, default=2000)
     ap.add_argument("--batch", type=int, default=64)
     ap.add_argument("--lr", type=float, default=1e-3)
@@ -153,7 +195,7 @@ def main() -> None:
         frames, states, episode = d["frames"], d["states"], d["episode"]
     else:
         frames, states, episode = collect(args.episodes, args.camera, args.walk_prob,
-                                          args.seed)
+                                          args.seed, args.bead_view_scale)
         if args.data is not None:
             args.data.parent.mkdir(parents=True, exist_ok=True)
             np.savez_compressed(args.data, frames=frames, states=states, episode=episode)
@@ -163,7 +205,8 @@ def main() -> None:
     print(f"{len(train)} train rows, {len(test)} test rows", flush=True)
     results = {"episodes": int(episode.max() + 1), "test_episodes": int(n_test),
                "train_rows": int(len(train)), "test_rows": int(len(test)),
-               "camera": args.camera, "updates": args.updates, "batch": args.batch,
+               "camera": args.camera, "bead_view_scale": args.bead_view_scale,
+               "updates": args.updates, "batch": args.batch,
                "lr": args.lr, "seed": args.seed,
                "train_mean_baseline": mean_baseline(states, train, test),
                "variants": [fit(v, frames, states, train, test, args.updates, args.batch,

@@ -22,7 +22,7 @@ from daf.envs.kitchen import (
     count_column,
     mug_under_tap,
 )
-from daf.sim.camera import render
+from daf.sim.camera import pixels_showing
 from daf.skills.library import InvalidActionError
 
 OPEN = [0.0, 0.0, 0.03, 0.2]
@@ -154,17 +154,9 @@ def test_beans_poured_into_the_machine_yield_coffee(env: KitchenEnv) -> None:
 
 
 def bead_pixels(env: KitchenEnv, camera: str) -> int:
-    """Pixels of a 128 x 128 frame from ``camera`` that change when the beads are hidden."""
-    cam = CAMERAS[camera]
+    """Pixels of a 128 x 128 frame from ``camera`` that show any bead."""
     ids = [b for kind in env.beads.values() for b in kind]
-    colours = {b: p.getVisualShapeData(b, physicsClientId=env.client)[0][7] for b in ids}
-    shown = render(env.client, cam, 128, 128).astype(int)
-    for b in ids:
-        p.changeVisualShape(b, -1, rgbaColor=[0, 0, 0, 0], physicsClientId=env.client)
-    hidden = render(env.client, cam, 128, 128).astype(int)
-    for b in ids:
-        p.changeVisualShape(b, -1, rgbaColor=colours[b], physicsClientId=env.client)
-    return int((np.abs(shown - hidden).sum(-1) > 30).sum())
+    return pixels_showing(env.client, CAMERAS[camera], ids)
 
 
 def test_high_camera_shows_more_of_the_beads(env: KitchenEnv) -> None:
@@ -183,6 +175,41 @@ def test_high_camera_shows_more_of_the_beads(env: KitchenEnv) -> None:
     for front, high in counts[5:]:
         assert 0 < front and high >= 2 * front, counts
     assert env.bead_counts()["mug"]["coffee"] >= 3
+
+
+def test_beads_inside_and_their_view_scale() -> None:
+    """beads_inside names what the counts count; bead_view_scale changes what a camera sees
+    of them and nothing else."""
+    chain = [*FETCH, ("place(bean_tap)", [0.0, 0.0]), ("grasp(mug)", FRONT),
+             ("pour(coffee_machine)", POUR), ("place(machine_platform)", [0.0, 0.0])]
+    seen = {}
+    for scale in (1.0, 3.0):
+        e = daf.make("kitchen", task="get-coffee", obs="image", camera="high",
+                     bead_view_scale=scale)
+        assert isinstance(e, KitchenEnv)
+        first = e.reset(seed=0)[0]["image"]
+        run(e, chain)
+        inside, counts = e.beads_inside(), e.bead_counts()
+        for name, kinds in inside.items():
+            assert {k: len(ids) for k, ids in kinds.items()} == counts[name]
+        hopper, coffee = inside["coffee_machine"]["bean"], inside["mug"]["coffee"]
+        assert len(hopper) >= 5 and len(coffee) >= 3 and not set(hopper) & set(coffee)
+        before = e.render()
+        shown = [pixels_showing(e.client, CAMERAS["high"], ids) for ids in (hopper, coffee)]
+        np.testing.assert_array_equal(e.render(), before)  # the colours are restored
+        assert pixels_showing(e.client, CAMERAS["high"], []) == 0
+        seen[scale] = (first, e.state_vector(), before, shown)
+        e.close()
+    (first1, state1, frame1, shown1), (first3, state3, frame3, shown3) = seen[1.0], seen[3.0]
+    np.testing.assert_array_equal(first1, first3)  # every bead parked out of view
+    np.testing.assert_array_equal(state1, state3)  # the same physics, step for step
+    assert not np.array_equal(frame1, frame3)
+    # the hopper's beans and the coffee: a few pixels each at 1, at least twice that at 3
+    assert all(big >= 2 * small > 0 for small, big in zip(shown1, shown3, strict=True)), seen
+    for bad in (0.5, 3.5, "2", True):
+        with pytest.raises(InvalidActionError, match=r"bead_view_scale must be a number in "
+                                                     r"\[1, 3\], got"):
+            daf.make("kitchen", bead_view_scale=bad)
 
 
 def test_camera_is_named_and_checked() -> None:

@@ -21,7 +21,12 @@ mode (1: side); a one-hot of what is held (nothing, mug); and for each of mug, c
 machine, tea dispenser, bean dispenser the number of coffee, bean and tea beads it contains
 (12; a dispenser contains its unreleased beads, the machine its hopper and its unreleased
 coffee). Image observation: RGB from a fixed camera, one of :data:`CAMERAS` (the
-``camera`` argument).
+``camera`` argument). ``bead_view_scale`` s (beyond the paper, default 1) draws every bead
+as a sphere of s times its radius in the frames; the physics, the counts and the features
+are those of the real beads (radius 0.0075, the reference's 0.015 diameter), so only what
+a camera sees changes. At s = 1 the facts the get-coffee chain turns on take a handful of
+the 16384 pixels of a 128 x 128 frame from the high camera: beans in the mug 7 in the
+median, in the hopper 7, coffee in the mug 3.5 (``scripts/kitchen_bead_pixels.py``).
 """
 
 from __future__ import annotations
@@ -70,6 +75,9 @@ pixels with "front" and 5, 20, 9 and 14 with "high" (beans in the mug under the 
 mug re-grasped, beans poured into the machine, coffee in the mug on its platform;
 ``tests/envs/test_kitchen.py::test_high_camera_shows_more_of_the_beads``)."""
 CAMERA = CAMERAS["front"]
+MAX_BEAD_VIEW_SCALE = 3.0
+"""The largest ``bead_view_scale``: beads drawn at most 3 times their radius (0.0225, a
+little under the mug's inner half-width of 0.03)."""
 MOTION = MotionConfig(low=(-0.55, -0.55, 0.0), high=(0.5, 0.55, 0.65), transit_z=S.SAFE_Z)
 COUNTED = ("mug", "coffee_machine", "tea_dispenser", "bean_dispenser")
 POSE_FEATURES = 16
@@ -133,11 +141,18 @@ class KitchenEnv(PhysicalSkillEnv):
     def __init__(self, task: str = "kitchen", obs: str = "state",
                  step_budget: int | None = None, image_size: int = 128,
                  render_mode: str | None = "rgb_array",
-                 motion: MotionConfig | None = None, camera: str = "front") -> None:
+                 motion: MotionConfig | None = None, camera: str = "front",
+                 bead_view_scale: float = 1.0) -> None:
         if camera not in CAMERAS:
             raise InvalidActionError(
                 f"unknown camera {camera!r}; allowed: {', '.join(CAMERAS)}")
         self.camera = CAMERAS[camera]
+        if (isinstance(bead_view_scale, bool) or not isinstance(bead_view_scale, int | float)
+                or not 1.0 <= bead_view_scale <= MAX_BEAD_VIEW_SCALE):
+            raise InvalidActionError(
+                f"bead_view_scale must be a number in [1, {MAX_BEAD_VIEW_SCALE:g}], "
+                f"got {bead_view_scale!r}")
+        self.bead_view_scale = float(bead_view_scale)
         super().__init__(task, obs, step_budget, image_size, render_mode)
         self._init_physics()
         specs = {n: spec for n, (spec, _) in PLACED.items()}
@@ -165,7 +180,9 @@ class KitchenEnv(PhysicalSkillEnv):
         for k, kind in enumerate(("tea", "bean", "coffee")):
             self.beads[kind] = [
                 build_sphere(c, S.BEAD_RADIUS, S.BEAD_MASS, S.BEAD_RGBA[kind],
-                             self._park_pos(k, i)) for i in range(S.BEADS_PER_SOURCE)]
+                             self._park_pos(k, i),
+                             visual_radius=S.BEAD_RADIUS * self.bead_view_scale)
+                for i in range(S.BEADS_PER_SOURCE)]
         self.released = {kind: 0 for kind in self.beads}
         self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
         home = ((float(HOME[0]), float(HOME[1]), float(HOME[2])), (0.0, 0.0, 0.0, 1.0))
@@ -206,6 +223,16 @@ class KitchenEnv(PhysicalSkillEnv):
         out["tea_dispenser"]["tea"] = S.BEADS_PER_SOURCE - self.released["tea"]
         out["bean_dispenser"]["bean"] = S.BEADS_PER_SOURCE - self.released["bean"]
         out["coffee_machine"]["coffee"] = S.BEADS_PER_SOURCE - self.released["coffee"]
+        for name, kinds in self.beads_inside().items():
+            for kind, ids in kinds.items():
+                out[name][kind] += len(ids)
+        return out
+
+    def beads_inside(self) -> dict[str, dict[str, list[int]]]:
+        """The body ids of the released beads of each kind that the mug and the coffee
+        machine's hopper hold (keys ``"mug"`` and ``"coffee_machine"``)."""
+        out: dict[str, dict[str, list[int]]] = {
+            name: {kind: [] for kind in S.BEAD_KINDS} for name in ("mug", "coffee_machine")}
         mug_inv = invert(self._pose("mug"))
         hx, hy = K.hopper_center()
         c = self.client
@@ -215,10 +242,10 @@ class KitchenEnv(PhysicalSkillEnv):
                 local = compose(mug_inv, (pos, (0.0, 0.0, 0.0, 1.0)))[0]
                 if (max(abs(local[0]), abs(local[1])) < S.MUG_INNER
                         and -S.MUG_HEIGHT / 2 < local[2] < S.MUG_HEIGHT / 2 + 0.005):
-                    out["mug"][kind] += 1
+                    out["mug"][kind].append(b)
                 elif (max(abs(pos[0] - hx), abs(pos[1] - hy)) < S.HOPPER_INNER
                       and S.HOPPER[2] < pos[2] < S.HOPPER_RIM + 0.01):
-                    out["coffee_machine"][kind] += 1
+                    out["coffee_machine"][kind].append(b)
         return out
 
     def _state_dim(self) -> int:

@@ -96,6 +96,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                     "DAF + ... + afforded draw, state decoder weighed 0.5",
                 "daf-archive-goals-state-decoder-hopeless-explore-afforded-distill":
                     "DAF + ... + afforded draw + f_enc distilled from the rollout",
+                "daf-archive-goals-state-decoder-hopeless-explore-afforded-big-beads":
+                    "DAF + ... + afforded draw, beads drawn 3x their size",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

@@ -243,7 +243,11 @@ EXPERIMENTS: dict[str, Experiment] = {
                                 "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
                                 "distill":
                                     "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
-                                    "hopeless-explore-afforded-distill"},
+                                    "hopeless-explore-afforded-distill",
+                                "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
+                                "big-beads":
+                                    "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
+                                    "hopeless-explore-afforded-big-beads"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="kitchen-pixels with the frames from the high camera, which shows the "
                     "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS); "
@@ -251,7 +255,8 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "activation (model.keypoint_presence); heavy-state-decoder: the state "
                     "decoder weighed 0.5, not 0.05; -distill: the encoder also trained at a "
                     "later frame of each window, pulled to the rollout's latent there "
-                    "(optim.distill_weight)"),
+                    "(optim.distill_weight); -big-beads: the beads drawn at 3 times their "
+                    "radius in the frames, physics unchanged (bead_view_scale)"),
     "kitchen-transfer": Experiment(
         "kitchen-transfer", {"get-tea": "kitchen-tea-features",
                              "scratch": "kitchen-coffee-features",

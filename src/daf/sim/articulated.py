@@ -44,10 +44,12 @@ def build_prismatic_body(
 
 
 def build_sphere(client: int, radius: float, mass: float, rgba: tuple[float, ...],
-                 pos: Vec3, friction: float = 0.3) -> int:
-    """A ball of ``radius`` at ``pos``."""
+                 pos: Vec3, friction: float = 0.3, visual_radius: float | None = None) -> int:
+    """A ball of ``radius`` at ``pos``, drawn with ``visual_radius`` (default ``radius``;
+    what a camera sees only, the physics is the ``radius`` ball's)."""
     col = p.createCollisionShape(p.GEOM_SPHERE, radius=radius, physicsClientId=client)
-    vis = p.createVisualShape(p.GEOM_SPHERE, radius=radius, rgbaColor=list(rgba),
+    vis = p.createVisualShape(p.GEOM_SPHERE, radius=radius if visual_radius is None
+                              else visual_radius, rgbaColor=list(rgba),
                               physicsClientId=client)
     body = p.createMultiBody(mass, col, vis, pos, physicsClientId=client)
     p.changeDynamics(body, -1, lateralFriction=friction, rollingFriction=1e-4,

@@ -222,6 +222,18 @@ def _distill(cfg: RunConfig, weight: float = 1.0) -> RunConfig:
     return replace(cfg, optim=replace(cfg.optim, distill_weight=weight))
 
 
+def _big_beads(cfg: RunConfig, scale: float = 3.0) -> RunConfig:
+    """Beyond the paper: the beads drawn at ``scale`` times their radius in the frames (the
+    Kitchen env's ``bead_view_scale``; physics, counts and features unchanged). Aimed at the
+    joint Kitchen setting from pixels, where at the real size the beans in the hopper and
+    the coffee in the mug take 7 and 3.5 of a 128 x 128 frame's pixels in the median (30.5
+    and 28 at 3; ``scripts/kitchen_bead_pixels.py``), and an encoder fitted to the state on
+    600 episodes of a run's frames reads the hopper no better than its mean
+    (``scripts/probe_encoder_scaling.py``)."""
+    return replace(cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs,
+                                                     "bead_view_scale": scale}))
+
+
 def _relative(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: the run on the Tool-Use state with object-relative features
     appended (poses in the gripper's, the tool's and the target's frames,
@@ -529,6 +541,10 @@ PRESETS: dict[str, RunConfig] = {
     # the encoder distilled from the rollout at a later frame of every window
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-distill":
         _distill(_afforded_params(_hopeless_explore(_decoder(
+            _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")))),
+    # the beads drawn three times their size (what the camera sees only)
+    "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-big-beads":
+        _big_beads(_afforded_params(_hopeless_explore(_decoder(
             _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")))),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
