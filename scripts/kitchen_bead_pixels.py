@@ -23,6 +23,7 @@ import daf
 from daf.agents.kitchen_oracle import KitchenOracle
 from daf.envs.kitchen import CAMERAS, MIN_BEANS, KitchenEnv
 from daf.envs.kitchen_scene import BEAD_KINDS
+from daf.errors import DafError
 from daf.sim.camera import pixels_showing
 
 #: what is looked at: name -> (container of ``KitchenEnv.beads_inside``, bead kind, least
@@ -64,7 +65,10 @@ def main() -> None:
     args = ap.parse_args()
     if args.seeds < 1:
         raise SystemExit(f"--seeds must be >= 1, got {args.seeds}")
-    env: Any = daf.make("kitchen", obs="state", bead_view_scale=args.bead_view_scale)
+    try:
+        env: Any = daf.make("kitchen", obs="state", bead_view_scale=args.bead_view_scale)
+    except DafError as e:
+        raise SystemExit(str(e)) from None
     pooled: dict[str, dict[str, list[int]]] = {t: {c: [] for c in args.cameras}
                                                for t in TARGETS}
     for seed in range(args.seeds):

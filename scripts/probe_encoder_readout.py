@@ -26,7 +26,15 @@ import torch
 
 import daf
 from daf.agents.kitchen_oracle import KitchenOracle
-from daf.envs.kitchen import COUNTED, MIN_BEANS, POSE_FEATURES, STATE_DIM, count_column
+from daf.envs.kitchen import (
+    CAMERAS,
+    COUNTED,
+    MAX_BEAD_VIEW_SCALE,
+    MIN_BEANS,
+    POSE_FEATURES,
+    STATE_DIM,
+    count_column,
+)
 from daf.envs.kitchen_scene import BEAD_KINDS
 from daf.models import ModelConfig
 from daf.models.encoder import ResNetEncoder
@@ -174,7 +182,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--episodes", type=int, default=40)
     ap.add_argument("--test-fraction", type=float, default=0.25)
-    ap.add_argument("--camera", default="high")
+    ap.add_argument("--camera", default="high", choices=list(CAMERAS))
     ap.add_argument("--walk-prob", type=float, default=0.3)
     ap.add_argument("--bead-view-scale", type=float, default=1.0,
                     help="the env's bead_view_scale: beads drawn at this multiple of their "
@@ -189,6 +197,9 @@ def main() -> None:
     ap.add_argument("--data", type=Path, help="an .npz of frames to reuse (written if absent)")
     ap.add_argument("--out", type=Path, required=True, help="output stem (.json is added)")
     args = ap.parse_args()
+    if not 1.0 <= args.bead_view_scale <= MAX_BEAD_VIEW_SCALE:
+        raise SystemExit(f"--bead-view-scale must be in [1, {MAX_BEAD_VIEW_SCALE:g}], got "
+                         f"{args.bead_view_scale}")
     torch.set_num_threads(1)
     if args.data is not None and args.data.exists():
         d = np.load(args.data)

@@ -82,6 +82,8 @@ def main() -> None:
         raise SystemExit(f"checkpoint {args.checkpoint} does not exist")
     if args.test_episodes < 1 or min(args.train_episodes) < 1 or args.updates < 1:
         raise SystemExit("--test-episodes, --train-episodes and --updates must be >= 1")
+    if not 0.0 <= args.dropout < 1.0:
+        raise SystemExit(f"--dropout must be in [0, 1), got {args.dropout}")
     torch.set_num_threads(1)
     frames, states, episode = buffer_rows(args.checkpoint)
     episodes = len(np.unique(episode))

@@ -34,3 +34,6 @@ def test_refuses_no_seeds(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(sys, "argv", ["kitchen_bead_pixels", "--seeds", "0"])
     with pytest.raises(SystemExit, match="--seeds must be >= 1, got 0"):
         script.main()
+    monkeypatch.setattr(sys, "argv", ["kitchen_bead_pixels", "--bead-view-scale", "5"])
+    with pytest.raises(SystemExit, match=r"bead_view_scale must be a number in \[1, 3\]"):
+        script.main()
