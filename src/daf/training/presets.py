@@ -417,6 +417,10 @@ _KITCHEN_JOINT_FEATURES_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_JOINT_FEAT
 # The same from pixels (front and high camera): the bases of the pixel variants.
 _KITCHEN_PIXELS_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_PIXELS))
 _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS = _archive(_step_goals(_KITCHEN_PIXELS_HIGH))
+# The afforded pixel run from the high camera (state decoder, hopeless steps explored, the
+# explorer's theta any afforded draw): the base its variants below add one choice to.
+_KITCHEN_PIXELS_HIGH_AFFORDED = _afforded_params(_hopeless_explore(_decoder(
+    _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")))
 
 # The stack-goals experiment's base: the stack preset with the decoder and the goal labels of
 # every step; its variants add one choice each.
@@ -528,11 +532,9 @@ PRESETS: dict[str, RunConfig] = {
         _afforded_params(_hopeless_explore(_decoder(
             _KITCHEN_PIXELS_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state"))),
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded":
-        _afforded_params(_hopeless_explore(_decoder(
-            _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state"))),
+        _KITCHEN_PIXELS_HIGH_AFFORDED,
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-presence":
-        _presence(_afforded_params(_hopeless_explore(_decoder(
-            _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")))),
+        _presence(_KITCHEN_PIXELS_HIGH_AFFORDED),
     # the state decoder weighed 10x (0.5): does a latent held harder to the bead counts,
     # predicted latents included, let f_A learn what the coffee chain's steps need?
     "kitchen-pixels-high-rnn-archive-goals-heavy-state-decoder-hopeless-explore-afforded":
@@ -540,12 +542,10 @@ PRESETS: dict[str, RunConfig] = {
             _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, 10 * KITCHEN_RECONSTRUCTION_WEIGHT, "state"))),
     # the encoder distilled from the rollout at a later frame of every window
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-distill":
-        _distill(_afforded_params(_hopeless_explore(_decoder(
-            _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")))),
+        _distill(_KITCHEN_PIXELS_HIGH_AFFORDED),
     # the beads drawn three times their size (what the camera sees only)
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-big-beads":
-        _big_beads(_afforded_params(_hopeless_explore(_decoder(
-            _KITCHEN_PIXELS_HIGH_ARCHIVE_GOALS, KITCHEN_RECONSTRUCTION_WEIGHT, "state")))),
+        _big_beads(_KITCHEN_PIXELS_HIGH_AFFORDED),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
