@@ -135,7 +135,11 @@ class Train:
     out: Path | None = None
     """Run folder (logs, checkpoints); default: runs/<preset>-seed<seed>."""
     resume: Path | None = None
-    """Continue the run in this folder from its latest checkpoint (other flags ignored)."""
+    """Continue the run in this folder from its latest checkpoint (other flags but
+    --threads ignored)."""
+    threads: int | None = None
+    """torch threads for this invocation, started or resumed (default: the run's
+    loop.torch_threads); the run's config keeps its own."""
     config: RunConfig = field(default_factory=RunConfig)
     """The run configuration (defaults: the preset's)."""
 
@@ -143,11 +147,13 @@ class Train:
 def run_train(cmd: Train) -> int:
     from daf.training import resume, train
 
+    if cmd.threads is not None and (isinstance(cmd.threads, bool) or cmd.threads < 1):
+        raise DafError(f"--threads must be at least 1, got {cmd.threads}")
     if cmd.resume is not None:
-        summary = resume(cmd.resume)
+        summary = resume(cmd.resume, threads=cmd.threads)
     else:
         out = cmd.out or Path("runs") / f"{cmd.preset}-seed{cmd.config.seed}"
-        summary = train(cmd.config, out)
+        summary = train(cmd.config, out, threads=cmd.threads)
     result = {"run_dir": str(summary.run_dir), "episodes": summary.episodes,
               "updates": summary.updates}
     if summary.last_eval is not None:
@@ -344,6 +350,9 @@ class Experiment:
     """Where run folders (checkpoints) go."""
     results: Path = Path("results")
     """Where summaries, logs and figures go."""
+    threads: int | None = None
+    """torch threads per worker, for started and resumed runs alike (default: each run's
+    loop.torch_threads, 1). Keep workers x threads at most the cores."""
 
 
 def run_experiment_cmd(cmd: Experiment) -> int:
@@ -352,7 +361,7 @@ def run_experiment_cmd(cmd: Experiment) -> int:
 
     exp = get_experiment(cmd.name)
     run_experiment(exp, cmd.runs, cmd.results, cmd.workers, cmd.methods or None,
-                   cmd.seeds or None, cmd.episodes)
+                   cmd.seeds or None, cmd.episodes, cmd.threads)
     print(f"summary: {cmd.results / exp.name / 'summary.json'}")
     for path in plot_experiment(cmd.results / exp.name):
         print(f"figure: {path}")

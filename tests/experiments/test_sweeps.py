@@ -79,3 +79,34 @@ def test_every_experiment_names_known_presets_and_sources() -> None:
         ft, src = PRESETS[transfer.methods[method]], PRESETS[transfer.methods[source]]
         assert ft.model == src.model and ft.env.domain == src.env.domain, method
     assert transfer.budget("finetune") == 300
+
+
+def test_threads_apply_to_started_and_resumed_runs(tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    import dataclasses
+
+    import torch
+
+    from daf.training import preset, train
+    from daf.training.checkpoint import load_checkpoint
+
+    before = torch.get_num_threads()
+    cfg = preset("synthetic-fast")
+    cfg = dataclasses.replace(cfg, loop=dataclasses.replace(
+        cfg.loop, seed_episodes=20, total_episodes=40, eval_episodes=2, eval_every=0))
+    folder = tmp_path / "run"
+    try:
+        train(cfg, folder, stop_after=30, threads=2)  # interrupted at 30 on two threads
+        assert torch.get_num_threads() == 2
+        first = (folder / "train.csv").read_text()
+        # the sweep resumes it on one thread: it goes on from 30, its config untouched
+        sweeps._train_one("synthetic-fast", 0, 40, str(folder), threads=1)
+        assert torch.get_num_threads() == 1
+        assert (folder / "train.csv").read_text().startswith(first)
+        ckpt = load_checkpoint(folder / "checkpoints" / "latest.pt")
+        assert ckpt.counters["episodes"] == 40 and ckpt.config.loop.torch_threads == 1
+    finally:
+        torch.set_num_threads(before)
+    assert main(["experiment", "synthetic", "--threads", "0", "--runs", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--threads must be at least 1, got 0" in err[0]

@@ -310,7 +310,7 @@ def run_name(method: str, seed: int) -> str:
 
 
 def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str,
-               init_from: str | None = None) -> dict[str, object]:
+               init_from: str | None = None, threads: int | None = None) -> dict[str, object]:
     """Worker: start, resume or skip one run; returns what it reached."""
     from daf.training import preset, resume, train
     from daf.training.checkpoint import CHECKPOINT_DIR, CONFIG_FILE, LATEST
@@ -319,14 +319,14 @@ def _train_one(preset_name: str, seed: int, episodes: int, run_dir: str,
     if (folder / CONFIG_FILE).exists() and (folder / CHECKPOINT_DIR / LATEST).exists():
         # a resumed run stops at this sweep's budget (``--episodes``) where that is below
         # the budget it was started with
-        summary = resume(folder, stop_after=episodes)
+        summary = resume(folder, stop_after=episodes, threads=threads)
     else:
         if folder.exists():  # a run that died before its first checkpoint: start over
             shutil.rmtree(folder)
         cfg = preset(preset_name)
         cfg = replace(cfg, seed=seed, loop=replace(cfg.loop, total_episodes=episodes),
                       init_from=init_from if init_from is not None else cfg.init_from)
-        summary = train(cfg, folder)
+        summary = train(cfg, folder, threads=threads)
     return {"run_dir": run_dir, "episodes": summary.episodes,
             "iteration_s": iteration_seconds(folder / "train.csv")}
 
@@ -343,9 +343,10 @@ def iteration_seconds(train_csv: Path) -> float:
 def run_experiment(
     exp: Experiment, runs_root: Path, results_root: Path, workers: int = 2,
     methods: Sequence[str] | None = None, seeds: Sequence[int] | None = None,
-    episodes: int | None = None,
+    episodes: int | None = None, threads: int | None = None,
 ) -> dict[str, object]:
-    """Run (or resume) every run of ``exp`` and write its results; returns the summary."""
+    """Run (or resume) every run of ``exp`` and write its results; returns the summary.
+    ``threads``: torch threads per worker (default: each run's ``loop.torch_threads``)."""
     chosen = list(methods or exp.methods)
     unknown = [m for m in chosen if m not in exp.methods]
     if unknown:
@@ -353,6 +354,8 @@ def run_experiment(
                        f"{', '.join(exp.methods)}")
     if workers < 1:
         raise DafError(f"--workers must be at least 1, got {workers}")
+    if threads is not None and (isinstance(threads, bool) or threads < 1):
+        raise DafError(f"--threads must be at least 1, got {threads}")
     bad = [s for s in (seeds or exp.seeds) if not 0 <= s < SEED_LIMIT]
     if bad:
         raise DafError(f"--seeds must be ints in [0, 2^32), got {bad}")
@@ -364,11 +367,11 @@ def run_experiment(
         raise DafError(f"fine-tuned methods need their source runs: {', '.join(missing)}; "
                        "add the source to --methods")
 
-    def job(method: str, seed: int) -> tuple[str, int, int, str, str | None]:
+    def job(method: str, seed: int) -> tuple[str, int, int, str, str | None, int | None]:
         source = exp.sources.get(method)
         init = (str(runs_root / exp.name / run_name(source, seed)) if source else None)
         return (exp.methods[method], seed, episodes or exp.budget(method),
-                str(runs_root / exp.name / run_name(method, seed)), init)
+                str(runs_root / exp.name / run_name(method, seed)), init, threads)
 
     pending = [(m, s) for m in chosen for s in (seeds or exp.seeds)]
     done: set[tuple[str, int]] = set()

@@ -466,11 +466,13 @@ class Trainer:
                         loop.eval_episodes, loop.eval_seed)
 
     # ------------------------------------------------------------------- loop
-    def run(self, stop_after: int | None = None) -> TrainSummary:
+    def run(self, stop_after: int | None = None, threads: int | None = None) -> TrainSummary:
         """Train until ``loop.total_episodes`` (or until ``stop_after`` episodes, then
-        checkpoint and return as if interrupted; a run already there returns at once)."""
+        checkpoint and return as if interrupted; a run already there returns at once).
+        ``threads`` overrides ``loop.torch_threads`` for this call alone (a machine setting:
+        the run's config, and so its checkpoint, keep their own)."""
         loop, c = self.cfg.loop, self.counters
-        torch.set_num_threads(loop.torch_threads)
+        torch.set_num_threads(loop.torch_threads if threads is None else threads)
         fresh = c["episodes"] == 0
         logger = ScalarLogger(self.run_dir, resume_step=None if fresh else c["episodes"])
         bar = tqdm(total=loop.total_episodes, initial=c["episodes"], unit="ep", disable=None,
@@ -544,8 +546,10 @@ class Trainer:
         return result
 
 
-def train(cfg: RunConfig, run_dir: Path, stop_after: int | None = None) -> TrainSummary:
-    """Start a new run in ``run_dir`` (created; must not hold a run already)."""
+def train(cfg: RunConfig, run_dir: Path, stop_after: int | None = None,
+          threads: int | None = None) -> TrainSummary:
+    """Start a new run in ``run_dir`` (created; must not hold a run already); ``threads``
+    as in :meth:`Trainer.run`."""
     validate(cfg)
     if (run_dir / CONFIG_FILE).exists():
         raise ConfigError(f"run folder {run_dir} already holds a run; resume it or pick a new one")
@@ -554,13 +558,16 @@ def train(cfg: RunConfig, run_dir: Path, stop_after: int | None = None) -> Train
         trainer.init_weights(Path(cfg.init_from))
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / CONFIG_FILE).write_text(json.dumps(config_to_dict(cfg), indent=2) + "\n")
-    return trainer.run(stop_after=stop_after)
+    return trainer.run(stop_after=stop_after, threads=threads)
 
 
-def resume(run_dir: Path, stop_after: int | None = None) -> TrainSummary:
-    """Continue the run in ``run_dir`` from its latest checkpoint."""
+def resume(run_dir: Path, stop_after: int | None = None,
+           threads: int | None = None) -> TrainSummary:
+    """Continue the run in ``run_dir`` from its latest checkpoint; ``threads`` as in
+    :meth:`Trainer.run` (a run resumed on another thread count need not be
+    bit-identical to one that never stopped: sums may be reduced in another order)."""
     path = latest_checkpoint(run_dir)
     ckpt = load_checkpoint(path)
     trainer = Trainer(ckpt.config, run_dir)
     trainer.restore(ckpt, path)
-    return trainer.run(stop_after=stop_after)
+    return trainer.run(stop_after=stop_after, threads=threads)
