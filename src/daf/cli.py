@@ -84,6 +84,12 @@ def make_agent(name: str, env: Any, env_name: str, seed: int) -> Any:
     return PlanSkeletonAgent(skeletons, seed=seed)
 
 
+def check_threads(threads: int | None) -> None:
+    """``--threads``: unset, or a whole number of at least 1."""
+    if threads is not None and (isinstance(threads, bool) or threads < 1):
+        raise DafError(f"--threads must be at least 1, got {threads}")
+
+
 def check_seeds(first: int, episodes: int) -> None:
     """Episodes use env seeds first .. first + episodes - 1, which must lie in [0, 2^32)."""
     from daf.training.config import SEED_LIMIT
@@ -147,8 +153,7 @@ class Train:
 def run_train(cmd: Train) -> int:
     from daf.training import resume, train
 
-    if cmd.threads is not None and (isinstance(cmd.threads, bool) or cmd.threads < 1):
-        raise DafError(f"--threads must be at least 1, got {cmd.threads}")
+    check_threads(cmd.threads)
     if cmd.resume is not None:
         summary = resume(cmd.resume, threads=cmd.threads)
     else:
@@ -213,9 +218,8 @@ def run_eval(cmd: Eval) -> int:
 
     if cmd.episodes < 1:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
+    check_threads(cmd.threads)
     if cmd.threads is not None:
-        if isinstance(cmd.threads, bool) or cmd.threads < 1:
-            raise DafError(f"--threads must be at least 1, got {cmd.threads}")
         import torch
 
         torch.set_num_threads(cmd.threads)

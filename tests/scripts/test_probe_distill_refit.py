@@ -3,35 +3,18 @@ distillation term, and the encoder's reading of the state beside the rollout's."
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import torch
 from script_loader import load_script
-
-from daf.models import ModelConfig
-from daf.planning import PlannerConfig
-from daf.training import preset
-from daf.training.config import LoopConfig
-from daf.training.loop import train
+from tiny_runs import train_tiny_image_run
 
 
 def test_refits_from_the_same_run_and_reads_out_both_latents(tmp_path: Path) -> None:
     script = load_script("probe_distill_refit")
-    cfg = preset("synthetic-fast")
-    cfg = replace(
-        cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs, "obs": "image", "image_size": 32}),
-        model=ModelConfig(encoder="resnet", latent_dim=16, hidden_dim=32, rnn_dim=32,
-                          conv_channels=(8, 16), conv_strides=(2, 1), obs_decoder=True,
-                          decoder_target="state"),
-        optim=replace(cfg.optim, batch_size=16, updates_per_iter=4, reconstruction_weight=0.5),
-        planner=PlannerConfig(num_samples=32, horizon=4),
-        loop=LoopConfig(seed_episodes=10, rollouts_per_iter=4, total_episodes=14,
-                        explore_epsilon=0.3, eval_every=0, eval_episodes=1,
-                        checkpoint_every=8))
-    train(cfg, tmp_path / "run")
-    path = tmp_path / "run" / "checkpoints" / "latest.pt"
+    path = train_tiny_image_run(tmp_path / "run", True, updates=4, seed_episodes=10,
+                                rollouts=4, num_samples=32)
     plain, _, _ = script.refit(path, 0.0, 6)
     distilled, whole, seconds = script.refit(path, 1.0, 6)
     assert whole is distilled.buffer

@@ -5,36 +5,17 @@ from __future__ import annotations
 
 import json
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 from script_loader import load_script
-
-from daf.models import ModelConfig
-from daf.planning import PlannerConfig
-from daf.training import preset
-from daf.training.config import LoopConfig
-from daf.training.loop import train
+from tiny_runs import train_tiny_image_run
 
 
 def _image_run(tmp_path: Path, states: bool) -> Path:
-    cfg = preset("synthetic-fast")
-    cfg = replace(
-        cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs, "obs": "image", "image_size": 32}),
-        model=ModelConfig(encoder="resnet", latent_dim=16, hidden_dim=32, rnn_dim=32,
-                          conv_channels=(8, 16), conv_strides=(2, 1), obs_decoder=states,
-                          decoder_target="state"),
-        optim=replace(cfg.optim, batch_size=16, updates_per_iter=2,
-                      reconstruction_weight=0.5 if states else 0.0),
-        planner=PlannerConfig(num_samples=16, horizon=4),
-        loop=LoopConfig(seed_episodes=8, rollouts_per_iter=2, total_episodes=10,
-                        explore_epsilon=0.3, eval_every=0, eval_episodes=1,
-                        checkpoint_every=8))
-    name = "states" if states else "frames"
-    train(cfg, tmp_path / name)
-    return tmp_path / name / "checkpoints" / "latest.pt"
+    return train_tiny_image_run(tmp_path / ("states" if states else "frames"), states,
+                                updates=2, seed_episodes=8, rollouts=2, num_samples=16)
 
 
 def test_fits_grow_on_the_first_episodes_and_score_the_last(
