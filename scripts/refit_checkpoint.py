@@ -3,9 +3,16 @@ underfit its data? Loads a full checkpoint (``checkpoints/latest.pt``: model, op
 buffer), runs ``--updates`` more updates of the run's own loss and batch size, and writes a
 model file that ``daf eval`` reads. The run folder is not touched.
 
+With ``--fresh PART ...`` (any of ``MODEL_PARTS``: encoder, dynamics, affordance, ...) the
+named parts start again from fresh weights drawn with ``--init-seed`` and the optimizer's
+moments are cleared, the rest keeps the run's weights: members for an ensemble planned
+with ``scripts/ablate_ensemble_planning.py`` that differ where the fresh parts do.
+
     python scripts/refit_checkpoint.py \
         runs/kitchen-transfer/finetune-archive-goals-seed0/checkpoints/latest.pt \
         --updates 3000 --out runs/refit/finetune-archive-goals-seed0_k3000.pt
+    python scripts/refit_checkpoint.py RUN/checkpoints/latest.pt --fresh dynamics affordance \
+        --init-seed 1 --updates 6000 --out runs/refit/RUN_fresh1.pt
 """
 
 from __future__ import annotations
@@ -18,8 +25,28 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from daf.models.ensemble import DAFEnsemble, build_model
 from daf.training.checkpoint import PolicyFile, load_checkpoint, save_policy
+from daf.training.config import MODEL_PARTS
 from daf.training.loop import Trainer
+
+
+def refresh_parts(trainer: Trainer, parts: tuple[str, ...], seed: int) -> int:
+    """Give the model's named ``parts`` fresh weights (drawn with ``seed``) and clear the
+    optimizer's moments; returns the number of parameters replaced."""
+    model = trainer.model
+    torch.manual_seed(seed)
+    fresh = build_model(trainer.library, trainer.obs_shape, trainer.cfg.model, trainer.state_dim)
+    members = model.member_models() if isinstance(model, DAFEnsemble) else [model]
+    ids = {id(getattr(m, name)) for m in members for name in parts
+           if getattr(m, name, None) is not None}
+    prefixes = tuple(f"{name}." for name, module in model.named_modules() if id(module) in ids)
+    new = {k: v for k, v in fresh.state_dict().items() if k.startswith(prefixes)}
+    model.load_state_dict({**model.state_dict(), **new})
+    if trainer.acting is not model:
+        trainer.acting.load_state_dict(model.state_dict())
+    trainer.optimizer.state.clear()
+    return sum(v.numel() for v in new.values())
 
 
 def main() -> None:
@@ -27,15 +54,24 @@ def main() -> None:
     ap.add_argument("checkpoint", type=Path)
     ap.add_argument("--updates", type=int, default=3000)
     ap.add_argument("--seed", type=int, default=0, help="seeds the minibatch draws")
+    ap.add_argument("--fresh", nargs="+", default=[], metavar="PART",
+                    help=f"parts to start from fresh weights ({', '.join(MODEL_PARTS)})")
+    ap.add_argument("--init-seed", type=int, default=1, help="seeds the fresh weights")
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args()
     if args.updates < 1:
         raise SystemExit(f"--updates must be a positive int, got {args.updates}")
+    unknown = [part for part in args.fresh if part not in MODEL_PARTS]
+    if unknown:
+        raise SystemExit(f"--fresh: unknown parts {unknown}; allowed: {', '.join(MODEL_PARTS)}")
     ckpt = load_checkpoint(args.checkpoint)
     with tempfile.TemporaryDirectory() as tmp:
         trainer = Trainer(ckpt.config, Path(tmp))
         trainer.restore(ckpt, args.checkpoint)
         trainer.rng = np.random.default_rng(args.seed)
+        if args.fresh:
+            n = refresh_parts(trainer, tuple(args.fresh), args.init_seed)
+            print(f"fresh weights for {', '.join(args.fresh)}: {n} parameters", flush=True)
         k = ckpt.config.optim.updates_per_iter
         start = time.perf_counter()
         for done in range(0, args.updates, k):
