@@ -16,8 +16,10 @@ compares, along each chosen plan, the bead counts decoded from the imagined late
 step played: the beans in the mug, the beans in the coffee machine's hopper and the
 coffee in the mug. For every plan that believed (C >= 0.5) and missed, the first step
 after which one of them differs by 3 beads or more is named; the counts of those steps
-say where imagination leaves the world. (The play-outs restore the world, but its physics
-need not resume bit-identically, so later decisions can differ from a plain ``daf eval``.)
+say where imagination leaves the world, and the counts the world held at those decisions
+(tea in the mug or in the machine too) say from where. (The play-outs restore the world,
+but its physics need not resume bit-identically, so later decisions can differ from a
+plain ``daf eval``.)
 
     python scripts/probe_plan_outcomes.py \
         runs/kitchen-pixels-high/NAME-seed0/checkpoints/model_001500.pt --episodes 10
@@ -45,6 +47,9 @@ COUNTS = {"beans in mug": count_column("mug", "bean"),
           "beans in hopper": count_column("coffee_machine", "bean"),
           "coffee in mug": count_column("mug", "coffee")}
 """The Kitchen bead counts compared along a plan: name -> column of the state vector."""
+BEFORE = {**COUNTS, "tea in mug": count_column("mug", "tea"),
+          "tea in machine": count_column("coffee_machine", "tea")}
+"""The counts recorded at the decision itself, for the plans that believed and missed."""
 APART = 3.0
 """Beads by which an imagined count must differ from the true one to count as apart."""
 
@@ -143,6 +148,8 @@ def main() -> None:
                 row["counts"] = {n: {"imagined": [float(a[c]) for a in imagined],
                                      "real": [float(b[c]) for b in real]}
                                  for n, c in COUNTS.items()}
+                now = env.state_vector()
+                row["before"] = {n: float(now[c]) for n, c in BEFORE.items()}
                 note = f" [apart after {key}]"
             rows.append(row)
             print(f"  episode {j} t={t} C {plan.confidence:.3g} "
@@ -171,6 +178,11 @@ def main() -> None:
               f"is {APART:g} or more beads from the true one:")
         for key, n in apart.most_common():
             print(f"  {key}: {n}")
+        missed = [r for r in rows if "before" in r]
+        print("  at those decisions the world held (decisions with 3 or more):")
+        for name in BEFORE:
+            held = sum(r["before"][name] >= APART for r in missed)
+            print(f"    {name}: {held} of {len(missed)}")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps({"model": str(args.model), "task": args.task,
