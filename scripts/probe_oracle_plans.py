@@ -8,7 +8,8 @@ default). Before each of its steps t, from the observation o_t:
   f_enc(o_t), and every step's own a_j is kept;
 - the planner (the checkpoint's own config, N plans of horizon H) samples its plans: how
   many of them open with the oracle's remaining skeleton (skills only), the best C among
-  those (their own random parameters), and the plan it would choose (skills and C).
+  those (their own random parameters), and the plan it would choose from those very
+  samples (skills and C).
 
 If C_oracle ranks above the chosen plan the model knows the way and the search misses it
 (too few plans open with the skeleton, or their parameters are off); if it ranks below,
@@ -30,28 +31,39 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from torch.nn import functional as F
 
 from daf.agents.kitchen_oracle import KitchenOracle
 from daf.models.world_model import obs_array, obs_tensor
-from daf.planning.shooting import ShootingPlanner
+from daf.planning.shooting import PlanSamples, ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.envs import make_env
 from daf.training.evaluate import load_model
 
 
 @torch.inference_mode()
-def step_affordances(model: torch.nn.Module, obs: np.ndarray, skills: list[int],
+def step_affordances(planner: ShootingPlanner, obs: np.ndarray, skills: list[int],
                      params: list[np.ndarray]) -> list[float]:
-    """sigmoid f_A of each given step, rolled out from f_enc(obs) with f_trans."""
-    s = model.initial(model.encode(obs_tensor(obs).unsqueeze(0)))  # type: ignore[operator]
-    out = []
-    for k, theta in zip(skills, params, strict=True):
-        z = model.latent(s)  # type: ignore[operator]
-        pi, th = torch.tensor([k]), torch.as_tensor(theta, dtype=torch.float32)[None]
-        out.append(float(F.logsigmoid(model.affordance_logits(z, pi, th)).exp()))  # type: ignore[operator]
-        s = model.transition(s, pi, th)  # type: ignore[operator]
+    """sigmoid f_A of each given step at the state rolled from f_enc(obs) through the steps
+    before it (:meth:`ShootingPlanner.history_state`)."""
+    model, out = planner.model, []
+    for i, (k, theta) in enumerate(zip(skills, params, strict=True)):
+        z = model.latent(planner.history_state(obs, skills[:i], params[:i]))
+        logit = model.affordance_logits(z, torch.tensor([k]),
+                                        torch.as_tensor(theta, dtype=torch.float32)[None])
+        out.append(float(torch.sigmoid(logit.float())))
     return out
+
+
+def chosen_plan(planner: ShootingPlanner, samples: PlanSamples, goal: int
+                ) -> tuple[tuple[int, ...], float]:
+    """(skills, C) of the plan MPC takes from these samples: the best ranked candidate, as
+    :meth:`ShootingPlanner.plan` picks it with the paper's selection (``selection="best"``,
+    no refinement, no first-step filter; the probe refuses other configs)."""
+    lengths = torch.arange(1, planner.cfg.horizon + 1, dtype=torch.float32)[:, None]
+    ranked = samples.log_scores - planner.cfg.length_penalty * lengths  # (H, N)
+    end, row = divmod(int(torch.argmax(ranked.reshape(-1))), ranked.shape[1])
+    return ((*samples.skills[row, :end].tolist(), goal),
+            float(samples.log_scores[end, row].exp()))
 
 
 def main() -> None:
@@ -67,11 +79,14 @@ def main() -> None:
     if policy.config.method != "daf":
         raise SystemExit(f"{args.model} is a {policy.config.method!r} run; this probe "
                          "scores DAF's f_A (method 'daf')")
-    model = load_model(policy)
+    cfg = policy.config.planner
+    if cfg.selection != "best" or cfg.refine_iters or cfg.first_step_gain:
+        raise SystemExit(f"{args.model}: this probe reads the chosen plan off the sampled "
+                         "ones, as the paper's planner (planner.selection='best', "
+                         "refine_iters=0, first_step_gain=0) chooses it")
     env = make_env(policy.config.env)
     lib = env.library
-    cfg = policy.config.planner
-    planner = ShootingPlanner(model, lib, cfg)
+    planner = ShootingPlanner(load_model(policy), lib, cfg)
     gen = torch.Generator().manual_seed(args.seed)
     goal = lib.goal_skill(args.task)
     lp = cfg.length_penalty
@@ -105,12 +120,13 @@ def main() -> None:
             rest.append((goal, np.zeros_like(actions[0][1])))
             skills = [k for k, _ in rest]
             params = [p for _, p in rest]
-            a = step_affordances(model, x, skills, params)
+            a = step_affordances(planner, x, skills, params)
             c_oracle = math.prod(a)
             skeleton = skills[:-1]
+            # every plan drawn (no branch and bound), the hits and the choice from one draw
             samples = planner.sample(obs_tensor(x).unsqueeze(0), goal, gen)
-            plan = planner.plan(x, goal, gen)
-            ranked_chosen = math.log(max(plan.score, 1e-30)) - lp * len(plan.skills)
+            chosen_skills, chosen_c = chosen_plan(planner, samples, goal)
+            ranked_chosen = math.log(max(chosen_c, 1e-30)) - lp * len(chosen_skills)
             ranked_oracle = math.log(max(c_oracle, 1e-30)) - lp * len(skills)
             hits, best_hit = None, float("nan")
             if len(skeleton) <= cfg.horizon - 1:
@@ -121,19 +137,19 @@ def main() -> None:
                     best_hit = float(samples.log_scores[len(skeleton), match].max().exp())
             name = lib.skills[skills[0]].name
             better = ranked_oracle > ranked_chosen
-            per_step[name].append((c_oracle, plan.score, better))
-            chosen = " ".join(lib.skills[k].name for k in plan.skills)
+            per_step[name].append((c_oracle, chosen_c, better))
+            chosen = " ".join(lib.skills[k].name for k in chosen_skills)
             print(f"  t={t} {name:<26} C_oracle {c_oracle:.3g} (a: "
                   + " ".join(f"{v:.2f}" for v in a)
                   + f") | skeleton in {'-' if hits is None else hits}/{samples.skills.shape[0]}"
-                  f" samples, best C {best_hit:.3g} | chosen C {plan.score:.3g}: {chosen}",
+                  f" samples, best C {best_hit:.3g} | chosen C {chosen_c:.3g}: {chosen}",
                   flush=True)
             rows.append({"episode": j, "t": t, "oracle_skills": [lib.skills[k].name
                                                                  for k in skills],
                          "oracle_affordances": a, "c_oracle": c_oracle,
                          "skeleton_hits": hits, "best_hit": best_hit,
-                         "chosen_skills": [lib.skills[k].name for k in plan.skills],
-                         "chosen_c": plan.score, "oracle_ranks_higher": better})
+                         "chosen_skills": [lib.skills[k].name for k in chosen_skills],
+                         "chosen_c": chosen_c, "oracle_ranks_higher": better})
     env.close()
     print("per oracle step (medians): C_oracle, chosen C, decisions where the oracle's "
           "plan ranks higher")

@@ -36,8 +36,9 @@ import numpy as np
 import torch
 
 from daf.envs.kitchen import KitchenEnv, count_column
-from daf.models.world_model import obs_array, obs_tensor
+from daf.models.world_model import obs_array
 from daf.planning.methods import make_planner
+from daf.planning.shooting import ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.envs import make_env
 from daf.training.evaluate import load_model
@@ -79,18 +80,14 @@ def play_out(env: object, skills: tuple[int, ...], params: np.ndarray, goal: int
 
 
 @torch.inference_mode()
-def imagined_states(model: torch.nn.Module, obs: np.ndarray, skills: tuple[int, ...],
+def imagined_states(planner: ShootingPlanner, obs: np.ndarray, skills: tuple[int, ...],
                     params: np.ndarray, goal: int) -> list[np.ndarray]:
-    """g(z) after each step before the goal skill, rolled with f_trans from f_enc(obs)."""
-    s = model.initial(model.encode(obs_tensor(obs).unsqueeze(0)))  # type: ignore[operator]
-    out = []
-    for k, theta in zip(skills, params, strict=True):
-        if k == goal:
-            break
-        s = model.transition(s, torch.tensor([int(k)]),  # type: ignore[operator]
-                             torch.as_tensor(np.asarray(theta, np.float32))[None])
-        out.append(model.decode_obs(model.latent(s))[0].numpy())  # type: ignore[operator]
-    return out
+    """g(z) after each step before the goal skill, rolled with f_trans from f_enc(obs)
+    (:meth:`ShootingPlanner.history_state`)."""
+    before_goal = list(skills).index(goal) if goal in skills else len(skills)
+    return [planner.model.decode_obs(planner.model.latent(  # type: ignore[attr-defined]
+                planner.history_state(obs, skills[:i], params[:i])))[0].numpy()
+            for i in range(1, before_goal + 1)]
 
 
 def first_apart(imagined: list[np.ndarray], real: list[np.ndarray]) -> tuple[int, str] | None:
@@ -117,9 +114,10 @@ def main() -> None:
     if not hasattr(env, "save_state"):
         raise SystemExit(f"the {policy.config.env.domain!r} env cannot save its world")
     lib = env.library
-    model = load_model(policy)
-    planner = make_planner(policy.config.method, model, lib, policy.config.planner)
-    decodes = (isinstance(env, KitchenEnv) and policy.config.model.obs_decoder
+    planner = make_planner(policy.config.method, load_model(policy), lib,
+                           policy.config.planner)
+    decodes = (isinstance(env, KitchenEnv) and isinstance(planner, ShootingPlanner)
+               and policy.config.model.obs_decoder
                and policy.config.model.decoder_target == "state")
     apart: Counter[str] = Counter()
     gen = torch.Generator().manual_seed(args.seed)
@@ -140,7 +138,7 @@ def main() -> None:
                    "steps_played": steps, "plan": names}
             note = ""
             if decodes and plan.confidence >= 0.5 and not reached:
-                imagined = imagined_states(model, x, plan.skills, plan.all_params, goal)
+                imagined = imagined_states(planner, x, plan.skills, plan.all_params, goal)
                 where = first_apart(imagined, real)
                 key = "none" if where is None else f"{names[where[0]]}: {where[1]}"
                 apart[key] += 1

@@ -25,10 +25,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from daf.models.ensemble import DAFEnsemble, build_model
+from daf.models.ensemble import build_model
 from daf.training.checkpoint import PolicyFile, load_checkpoint, save_policy
 from daf.training.config import MODEL_PARTS
-from daf.training.loop import Trainer
+from daf.training.loop import Trainer, part_prefixes
 
 
 def refresh_parts(trainer: Trainer, parts: tuple[str, ...], seed: int) -> int:
@@ -37,10 +37,7 @@ def refresh_parts(trainer: Trainer, parts: tuple[str, ...], seed: int) -> int:
     model = trainer.model
     torch.manual_seed(seed)
     fresh = build_model(trainer.library, trainer.obs_shape, trainer.cfg.model, trainer.state_dim)
-    members = model.member_models() if isinstance(model, DAFEnsemble) else [model]
-    ids = {id(getattr(m, name)) for m in members for name in parts
-           if getattr(m, name, None) is not None}
-    prefixes = tuple(f"{name}." for name, module in model.named_modules() if id(module) in ids)
+    prefixes = part_prefixes(model, parts)
     new = {k: v for k, v in fresh.state_dict().items() if k.startswith(prefixes)}
     model.load_state_dict({**model.state_dict(), **new})
     if trainer.acting is not model:

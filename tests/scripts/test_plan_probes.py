@@ -88,7 +88,8 @@ def test_memory_suffixes_keep_the_feasible_steps_before_the_goal_held() -> None:
     assert params_t[1, 0].tolist() == [16.0, 17.0]
 
 
-def test_step_affordances_multiply_to_the_planners_score() -> None:
+def test_step_affordances_multiply_to_the_planners_score_and_its_choice_is_read_off_samples(
+) -> None:
     probe = load_script("probe_oracle_plans")
     policy = load_policy(DEMO)
     model = load_model(policy)
@@ -100,7 +101,8 @@ def test_step_affordances_multiply_to_the_planners_score() -> None:
     gen = torch.Generator().manual_seed(0)
     plan = planner.plan(obs_array(obs), goal, gen)
     assert plan.all_params is not None
-    a = probe.step_affordances(model, obs_array(obs), list(plan.skills), list(plan.all_params))
+    a = probe.step_affordances(planner, obs_array(obs), list(plan.skills),
+                               list(plan.all_params))
     assert len(a) == len(plan.skills) and all(0.0 <= v <= 1.0 for v in a)
     assert math.prod(a) == pytest.approx(plan.score, rel=1e-4, abs=1e-9)
     h, p = policy.config.planner.horizon, plan.all_params.shape[1]
@@ -115,4 +117,9 @@ def test_step_affordances_multiply_to_the_planners_score() -> None:
         log_c = planner.score(model.encode(obs_tensor(obs_array(obs)).unsqueeze(0)), skills,
                               params, goal, goal_params)
     assert float(log_c[k, 0].exp()) == pytest.approx(plan.score, rel=1e-4, abs=1e-9)
+    # the plan read off one full draw is the one plan() picks from the same random numbers
+    x = obs_tensor(obs_array(obs)).unsqueeze(0)
+    samples = planner.sample(x, goal, torch.Generator().manual_seed(0))
+    skills_c, c = probe.chosen_plan(planner, samples, goal)
+    assert skills_c == plan.skills and c == pytest.approx(plan.score, rel=1e-5)
     env.close()

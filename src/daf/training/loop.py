@@ -120,6 +120,16 @@ def _counters() -> dict[str, int]:
     return {"episodes": 0, "updates": 0, "iterations": 0, "next_eval": 0, "next_checkpoint": 0}
 
 
+
+def part_prefixes(model: DAFModel | DAFEnsemble, parts: tuple[str, ...]) -> tuple[str, ...]:
+    """The state-dict prefixes of the named parts (``MODEL_PARTS``) of every member of
+    ``model`` ("proposal.", "nets.1.proposal."): a part is a module of the model itself,
+    not any submodule of that name (the recurrent f_trans has its own "decoder")."""
+    members = model.member_models() if isinstance(model, DAFEnsemble) else [model]
+    ids = {id(getattr(m, name)) for m in members for name in parts
+           if getattr(m, name, None) is not None}
+    return tuple(f"{name}." for name, module in model.named_modules() if id(module) in ids)
+
 class Trainer:
     """Owns the model, optimizer, replay buffer, RNGs and counters of one run."""
 
@@ -243,15 +253,7 @@ class Trainer:
         if policy.config.model != self.cfg.model:
             raise ConfigError(f"init_from {source} has a different model config; "
                               "fine-tuning needs the same model section")
-        # the state-dict prefixes of the named parts of every member ("proposal.",
-        # "nets.1.proposal."): a part is a module of the model itself, not any submodule of
-        # that name (the recurrent f_trans has its own "decoder")
-        members = (self.model.member_models() if isinstance(self.model, DAFEnsemble)
-                   else [self.model])
-        parts = {id(getattr(m, name)) for m in members for name in self.cfg.init_fresh
-                 if getattr(m, name, None) is not None}
-        fresh = tuple(f"{name}." for name, module in self.model.named_modules()
-                      if id(module) in parts)
+        fresh = part_prefixes(self.model, self.cfg.init_fresh)
         kept = {k: v for k, v in policy.model.items() if not k.startswith(fresh)}
         self.model.load_state_dict({**self.model.state_dict(), **kept})
         if self.averaged is not None:  # the average starts from the weights fine-tuned
