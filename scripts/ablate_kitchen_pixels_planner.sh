@@ -20,6 +20,8 @@ run() {  # name, model, flags...
 }
 run gsi-false "$model" --goal-skills-inside False
 run refine-2 "$model" --refine-iters 2
+run samples-100 "$model" --num-samples 100
+run samples-250 "$model" --num-samples 250
 run samples-4000 "$model" --num-samples 4000
 run medoid "$model" --selection medoid
 run history-4 "$model" --history-steps 4

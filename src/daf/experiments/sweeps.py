@@ -247,7 +247,11 @@ EXPERIMENTS: dict[str, Experiment] = {
                                 "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
                                 "big-beads":
                                     "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
-                                    "hopeless-explore-afforded-big-beads"},
+                                    "hopeless-explore-afforded-big-beads",
+                                "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
+                                "big-beads-params":
+                                    "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
+                                    "hopeless-explore-afforded-big-beads-params"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="kitchen-pixels with the frames from the high camera, which shows the "
                     "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS); "
@@ -256,7 +260,9 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "decoder weighed 0.5, not 0.05; -distill: the encoder also trained at a "
                     "later frame of each window, pulled to the rollout's latent there "
                     "(optim.distill_weight); -big-beads: the beads drawn at 3 times their "
-                    "radius in the frames, physics unchanged (bead_view_scale)"),
+                    "radius in the frames, physics unchanged (bead_view_scale); -params: that with "
+                    "a learned parameter proposal f_theta, 0.9 of the planner's steps "
+                    "drawing theta from it (model.param_bins, planner.param_proposal)"),
     "kitchen-transfer": Experiment(
         "kitchen-transfer", {"get-tea": "kitchen-tea-features",
                              "scratch": "kitchen-coffee-features",

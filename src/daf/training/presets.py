@@ -546,6 +546,11 @@ PRESETS: dict[str, RunConfig] = {
     # the beads drawn three times their size (what the camera sees only)
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-big-beads":
         _big_beads(_KITCHEN_PIXELS_HIGH_AFFORDED),
+    # that with a learned parameter proposal f_theta in training and planning: the coffee
+    # chain's skeleton is found with uniform theta in 1e-17..2e-9 of its draws' C
+    # (scripts/probe_oracle_plans.py), the stack chain's lever (results/stack-goals/)
+    "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-big-beads"
+    "-params": _params(_big_beads(_KITCHEN_PIXELS_HIGH_AFFORDED)),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
