@@ -4,7 +4,9 @@ For a run with ``model.decoder_target="state"``: draws up to ``--rows`` rows of 
 buffer where a bead count is at least 3 and as many where it is 0, decodes g(f_enc(frame))
 of a model snapshot, and prints per (object, bead kind) the mean decoded count on each
 side beside the true mean. Separates "the encoder does not see the beads" from "the run
-never gets the beads there".
+never gets the beads there". Then the beans read into a mug that holds none: on rows where
+it holds tea (3 or more) and on rows where it holds neither, the mean decoded beans and
+the share read at 3 or more (tea mistaken for beans).
 
     RUN=runs/kitchen-pixels-high/daf-archive-goals-state-decoder-hopeless-explore-seed0
     python scripts/probe_state_decoder.py $RUN/checkpoints/latest.pt \\
@@ -59,6 +61,21 @@ def main() -> None:
                 parts.append(f"{name} ({len(rows)} rows): decoded {decoded.mean():.2f}, "
                              f"true {states[pick, column].mean():.2f}")
             print(f"{kind} in {obj}: " + "; ".join(parts), flush=True)
+    beans, tea = count_column("mug", "bean"), count_column("mug", "tea")
+    for name, rows in (("tea (3 or more)", np.flatnonzero((states[:, tea] >= 3)
+                                                           & (states[:, beans] == 0))),
+                       ("neither", np.flatnonzero((states[:, tea] == 0)
+                                                  & (states[:, beans] == 0)))):
+        if len(rows) == 0:
+            print(f"beans read into a mug with {name} and no beans: no rows")
+            continue
+        pick = rng.choice(rows, min(args.rows, len(rows)), replace=False)
+        with torch.no_grad():
+            decoded = model.decode_obs(model.encode(torch.from_numpy(
+                frames[index[pick]])))[:, beans].numpy()
+        print(f"beans read into a mug with {name} and no beans ({len(rows)} rows, "
+              f"{len(pick)} read): {decoded.mean():.2f} in the mean, 3 or more in "
+              f"{(decoded >= 3).mean():.2f}", flush=True)
 
 
 if __name__ == "__main__":
