@@ -17,7 +17,8 @@ and the share of them after which the decoded hopper holds 3 or more beans is th
 decision's false-fill rate, over all such pours and over those the plan believes feasible
 up to and including the pour (product of f_A 0.5 or more). Against the buffer's rate,
 it says whether the states MPC plans from are worse, or whether the argmax only picks the
-same tail.
+same tail. Each such decision's line also gives the mug's beans f_enc reads from the frame
+and from the frame moved by each of the eight one-pixel moves.
 
     RUN=runs/kitchen-pixels-high/NAME-seed0
     python scripts/probe_false_fills.py $RUN/checkpoints/latest.pt \
@@ -27,6 +28,7 @@ same tail.
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -42,8 +44,13 @@ from daf.training.checkpoint import load_checkpoint, load_policy
 from daf.training.envs import make_env
 from daf.training.evaluate import load_model
 
+sys.path.insert(0, str(Path(__file__).parent))
+from probe_shift_reading import moved  # noqa: E402  (a sibling script)
+
 FULL = 3.0
 """Decoded hopper beans that count as a fill."""
+NUDGES = tuple((dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) != (0, 0))
+"""The eight one-pixel moves of a decision's frame f_enc also reads."""
 
 
 def empty_pours(skills: torch.Tensor, pour: int, fill: int) -> torch.Tensor:
@@ -114,11 +121,16 @@ def decision_rates(model_path: Path, episodes: int, seed: int) -> None:
                     by_last.setdefault(last, []).append(believed_rates[-1])
                     with torch.inference_mode():
                         g = planner.model.decode_obs(z1)[0]
+                        nudged = planner.model.decode_obs(planner.model.encode(
+                            obs_tensor(np.stack([moved(x[None], dy, dx)[0]
+                                                 for dy, dx in NUDGES]))))[:, mug]
                     read.setdefault(last, []).append(
                         (float(now[tea]), float(g[mug]), float(g[tea])))
                     print(f"    episode {j} t={t} after {last}: rate {believed_rates[-1]:.3f}"
                           f"; mug tea {now[tea]:.0f}, decoded beans {float(g[mug]):.2f}, "
-                          f"tea {float(g[tea]):.1f}; held {env.held}", flush=True)
+                          f"tea {float(g[tea]):.1f} (moved by a pixel: beans "
+                          f"{float(nudged.median()):.2f} in the median, at most "
+                          f"{float(nudged.max()):.2f}); held {env.held}", flush=True)
             plan = planner.plan(x, goal, gen)
             last, t = lib.skills[plan.skill].name, t + 1
             obs, _, terminated, truncated, _ = env.step(

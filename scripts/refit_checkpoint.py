@@ -6,7 +6,9 @@ model file that ``daf eval`` reads. The run folder is not touched.
 With ``--fresh PART ...`` (any of ``MODEL_PARTS``: encoder, dynamics, affordance, ...) the
 named parts start again from fresh weights drawn with ``--init-seed`` and the optimizer's
 moments are cleared, the rest keeps the run's weights: members for an ensemble planned
-with ``scripts/ablate_ensemble_planning.py`` that differ where the fresh parts do.
+with ``scripts/ablate_ensemble_planning.py`` that differ where the fresh parts do. With
+``--shift P`` the updates read their frames shifted at random by up to P pixels
+(``optim.augment_shift``; image runs only).
 
     python scripts/refit_checkpoint.py \
         runs/kitchen-transfer/finetune-archive-goals-seed0/checkpoints/latest.pt \
@@ -20,6 +22,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +30,7 @@ import torch
 
 from daf.models.ensemble import build_model
 from daf.training.checkpoint import PolicyFile, load_checkpoint, save_policy
-from daf.training.config import MODEL_PARTS
+from daf.training.config import MODEL_PARTS, ConfigError, validate
 from daf.training.loop import Trainer, part_prefixes
 
 
@@ -54,6 +57,8 @@ def main() -> None:
     ap.add_argument("--fresh", nargs="+", default=[], metavar="PART",
                     help=f"parts to start from fresh weights ({', '.join(MODEL_PARTS)})")
     ap.add_argument("--init-seed", type=int, default=1, help="seeds the fresh weights")
+    ap.add_argument("--shift", type=int, default=None, metavar="P",
+                    help="refit with optim.augment_shift = P (default: the run's own)")
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args()
     if args.updates < 1:
@@ -61,9 +66,18 @@ def main() -> None:
     unknown = [part for part in args.fresh if part not in MODEL_PARTS]
     if unknown:
         raise SystemExit(f"--fresh: unknown parts {unknown}; allowed: {', '.join(MODEL_PARTS)}")
+    if args.shift is not None and args.shift < 0:
+        raise SystemExit(f"--shift must be 0 or more pixels, got {args.shift}")
     ckpt = load_checkpoint(args.checkpoint)
+    cfg = ckpt.config
+    if args.shift is not None:
+        cfg = replace(cfg, optim=replace(cfg.optim, augment_shift=args.shift))
+        try:
+            validate(cfg)
+        except ConfigError as err:
+            raise SystemExit(f"--shift: {err}") from None
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = Trainer(ckpt.config, Path(tmp))
+        trainer = Trainer(cfg, Path(tmp))
         trainer.restore(ckpt, args.checkpoint)
         trainer.rng = np.random.default_rng(args.seed)
         if args.fresh:
@@ -78,7 +92,7 @@ def main() -> None:
                   flush=True)
         trainer.env.close()
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    save_policy(args.out, PolicyFile(ckpt.config, ckpt.library, ckpt.obs_shape,
+    save_policy(args.out, PolicyFile(cfg, ckpt.library, ckpt.obs_shape,
                                      trainer.acting.state_dict(), ckpt.counters["episodes"],
                                      ckpt.state_dim))
     print(f"wrote {args.out}")

@@ -251,7 +251,11 @@ EXPERIMENTS: dict[str, Experiment] = {
                                 "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
                                 "big-beads-params":
                                     "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
-                                    "hopeless-explore-afforded-big-beads-params"},
+                                    "hopeless-explore-afforded-big-beads-params",
+                                "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
+                                "big-beads-params-shift":
+                                    "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
+                                    "hopeless-explore-afforded-big-beads-params-shift"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="kitchen-pixels with the frames from the high camera, which shows the "
                     "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS); "
@@ -262,7 +266,9 @@ EXPERIMENTS: dict[str, Experiment] = {
                     "(optim.distill_weight); -big-beads: the beads drawn at 3 times their "
                     "radius in the frames, physics unchanged (bead_view_scale); -params: that with "
                     "a learned parameter proposal f_theta, 0.9 of the planner's steps "
-                    "drawing theta from it (model.param_bins, planner.param_proposal)"),
+                    "drawing theta from it (model.param_bins, planner.param_proposal); -shift: "
+                    "that with every training frame shifted by up to a pixel "
+                    "(optim.augment_shift)"),
     "kitchen-transfer": Experiment(
         "kitchen-transfer", {"get-tea": "kitchen-tea-features",
                              "scratch": "kitchen-coffee-features",

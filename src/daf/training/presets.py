@@ -234,6 +234,20 @@ def _big_beads(cfg: RunConfig, scale: float = 3.0) -> RunConfig:
                                                      "bead_view_scale": scale}))
 
 
+def _shift(cfg: RunConfig, pad: int = 1) -> RunConfig:
+    """Beyond the paper: every training frame shifted at random by up to ``pad`` pixels
+    (``optim.augment_shift``). Aimed at an encoder locked to the pixel grid: the big-beads
+    pixel model at 1500 decodes 8.50 beans in mugs that hold 8.67 from the buffer's own
+    frames, and 3.80, 1.92 and 0.24 from the same frames moved by one pixel; refitted for
+    1500 updates with shifts of 1, it reads 8.15 unmoved and 7.89-8.07 moved
+    (``scripts/probe_shift_reading.py``). At the held-out decisions where its sampled pours
+    fill an empty hopper most often, f_enc reads beans into the empty mug from the frame as
+    rendered and none from it moved by a pixel. One pixel is about a centimetre at the high
+    camera's table; the tap fills the mug within 2 cm, so the shift is kept at 1. (The
+    refit alone planned get-coffee at 0.00 on the 20 held-out episodes.)"""
+    return replace(cfg, optim=replace(cfg.optim, augment_shift=pad))
+
+
 def _relative(cfg: RunConfig) -> RunConfig:
     """Beyond the paper: the run on the Tool-Use state with object-relative features
     appended (poses in the gripper's, the tool's and the target's frames,
@@ -551,6 +565,9 @@ PRESETS: dict[str, RunConfig] = {
     # (scripts/probe_oracle_plans.py), the stack chain's lever (results/stack-goals/)
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-big-beads"
     "-params": _params(_big_beads(_KITCHEN_PIXELS_HIGH_AFFORDED)),
+    # that with every training frame shifted by up to a pixel (an encoder off the pixel grid)
+    "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-big-beads"
+    "-params-shift": _shift(_params(_big_beads(_KITCHEN_PIXELS_HIGH_AFFORDED))),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
