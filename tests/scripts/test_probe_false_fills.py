@@ -10,7 +10,7 @@ import torch
 from script_loader import load_script
 from tiny_runs import train_tiny_image_run
 
-from daf.models.world_model import obs_array, obs_tensor
+from daf.models.world_model import DAFModel, obs_array, obs_tensor
 from daf.planning.shooting import ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.envs import make_env
@@ -37,6 +37,7 @@ def test_rolled_counts_follow_the_planners_rollout_of_each_plan(tmp_path: Path) 
                                 rollouts=4, num_samples=32)
     policy = load_policy(path)
     model = load_model(policy)
+    assert isinstance(model, DAFModel)  # one model with a decoder of the state
     env = make_env(policy.config.env)
     obs, _ = env.reset(seed=0)
     planner = ShootingPlanner(model, env.library, policy.config.planner)
