@@ -102,6 +102,8 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                     "DAF + ... + beads drawn 3x their size + parameter proposal f_theta",
                 "daf-archive-goals-state-decoder-hopeless-explore-afforded-big-beads-params-"
                 "shift": "DAF + ... + parameter proposal f_theta + frames shifted 1 pixel",
+                "daf-archive-goals-state-decoder-hopeless-explore-afforded-big-beads-shift":
+                    "DAF + ... + beads drawn 3x their size + frames shifted 1 pixel",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
                 "finetune": "DAF fine-tuned from get-tea"}

@@ -255,7 +255,11 @@ EXPERIMENTS: dict[str, Experiment] = {
                                 "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
                                 "big-beads-params-shift":
                                     "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
-                                    "hopeless-explore-afforded-big-beads-params-shift"},
+                                    "hopeless-explore-afforded-big-beads-params-shift",
+                                "daf-archive-goals-state-decoder-hopeless-explore-afforded-"
+                                "big-beads-shift":
+                                    "kitchen-pixels-high-rnn-archive-goals-state-decoder-"
+                                    "hopeless-explore-afforded-big-beads-shift"},
         episodes=1500, snapshot_episodes=(300, 900, 1500),
         description="kitchen-pixels with the frames from the high camera, which shows the "
                     "beads in the mug with more pixels (daf.envs.kitchen.CAMERAS); "

@@ -568,6 +568,10 @@ PRESETS: dict[str, RunConfig] = {
     # that with every training frame shifted by up to a pixel (an encoder off the pixel grid)
     "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-big-beads"
     "-params-shift": _shift(_params(_big_beads(_KITCHEN_PIXELS_HIGH_AFFORDED))),
+    # the shift without f_theta (which by 800 episodes had put the mug under the spout at 0
+    # of 14 feasible places, against 4 of 11 without it; scripts/kitchen_chain_stats.py)
+    "kitchen-pixels-high-rnn-archive-goals-state-decoder-hopeless-explore-afforded-big-beads"
+    "-shift": _shift(_big_beads(_KITCHEN_PIXELS_HIGH_AFFORDED)),
     "synthetic-gcplanet": _gc_planet(
         replace(SYNTHETIC_FAST, loop=replace(SYNTHETIC_FAST.loop, explorer="feasible-walk"))),
 }
