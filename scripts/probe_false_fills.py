@@ -104,7 +104,7 @@ def decision_rates(model_path: Path, episodes: int, seed: int) -> None:
         while not done:
             x = obs_array(obs)
             now = env.state_vector()
-            if now[mug] < 1 and now[hopper] < 1:  # own draws: MPC's stay those of daf eval
+            if now[mug] < 1 and now[hopper] < 1:  # its own draws: MPC draws as without it
                 samples = planner.sample(obs_tensor(x).unsqueeze(0), goal, probe_gen)
                 with torch.inference_mode():
                     z1 = planner.model.encode(obs_tensor(x).unsqueeze(0))
