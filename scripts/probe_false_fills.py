@@ -95,9 +95,9 @@ def decision_rates(model_path: Path, episodes: int, seed: int) -> None:
     goal = lib.goal_skill("get-coffee")
     gen, probe_gen = torch.Generator().manual_seed(seed), torch.Generator().manual_seed(seed)
     rates, believed_rates, pours, believed_pours = [], [], 0, 0
-    by_last: dict[str, list[float]] = {}
     tea = count_column("mug", "tea")
-    read: dict[str, list[tuple[float, float, float]]] = {}  # true tea, decoded beans, tea
+    # per step executed last: (rate, the mug's true tea, its beans and tea read by f_enc)
+    by_last: dict[str, list[tuple[float, float, float, float]]] = {}
     for j in range(episodes):
         obs, _ = env.reset(seed=seed + j, options={"task": "get-coffee"})
         done, last, t = False, "(start)", 0
@@ -118,14 +118,13 @@ def decision_rates(model_path: Path, episodes: int, seed: int) -> None:
                 if believed.any():
                     believed_pours += int(believed.sum())
                     believed_rates.append(float((counts[believed] >= FULL).float().mean()))
-                    by_last.setdefault(last, []).append(believed_rates[-1])
                     with torch.inference_mode():
                         g = planner.model.decode_obs(z1)[0]
                         nudged = planner.model.decode_obs(planner.model.encode(
                             obs_tensor(np.stack([moved(x[None], dy, dx)[0]
                                                  for dy, dx in NUDGES]))))[:, mug]
-                    read.setdefault(last, []).append(
-                        (float(now[tea]), float(g[mug]), float(g[tea])))
+                    by_last.setdefault(last, []).append(
+                        (believed_rates[-1], float(now[tea]), float(g[mug]), float(g[tea])))
                     print(f"    episode {j} t={t} after {last}: rate {believed_rates[-1]:.3f}"
                           f"; mug tea {now[tea]:.0f}, decoded beans {float(g[mug]):.2f}, "
                           f"tea {float(g[tea]):.1f} (moved by a pixel: beans "
@@ -154,9 +153,10 @@ def decision_rates(model_path: Path, episodes: int, seed: int) -> None:
               f"{sum(r >= 0.1 for r in believed_rates)}")
         print("  by the step MPC executed last (decisions, mean rate, at 0.1 or more; "
               "the mug's tea true, and its beans and tea decoded from f_enc, means):")
-        for name, rs in sorted(by_last.items(), key=lambda kv: -float(np.mean(kv[1]))):
-            t, b, d = np.mean(read[name], axis=0)
-            print(f"    {name}: {len(rs)}, {np.mean(rs):.3f}, {sum(r >= 0.1 for r in rs)}; "
+        for name, rows in sorted(by_last.items(),
+                                 key=lambda kv: -float(np.mean([r[0] for r in kv[1]]))):
+            rate, t, b, d = np.mean(rows, axis=0)
+            print(f"    {name}: {len(rows)}, {rate:.3f}, {sum(r[0] >= 0.1 for r in rows)}; "
                   f"tea {t:.1f}, decoded beans {b:.2f}, tea {d:.1f}")
 
 

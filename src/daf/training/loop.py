@@ -120,7 +120,6 @@ def _counters() -> dict[str, int]:
     return {"episodes": 0, "updates": 0, "iterations": 0, "next_eval": 0, "next_checkpoint": 0}
 
 
-
 def part_prefixes(model: DAFModel | DAFEnsemble, parts: tuple[str, ...]) -> tuple[str, ...]:
     """The state-dict prefixes of the named parts (``MODEL_PARTS``) of every member of
     ``model`` ("proposal.", "nets.1.proposal."): a part is a module of the model itself,
@@ -129,6 +128,7 @@ def part_prefixes(model: DAFModel | DAFEnsemble, parts: tuple[str, ...]) -> tupl
     ids = {id(getattr(m, name)) for m in members for name in parts
            if getattr(m, name, None) is not None}
     return tuple(f"{name}." for name, module in model.named_modules() if id(module) in ids)
+
 
 class Trainer:
     """Owns the model, optimizer, replay buffer, RNGs and counters of one run."""
