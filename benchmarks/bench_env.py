@@ -22,6 +22,7 @@ import numpy as np
 import daf
 from daf.agents.oracle import ToolUseOracle
 from daf.agents.plan_skeleton import PlanSkeletonAgent
+from daf.errors import run_script
 from daf.rollout import run_episodes
 from daf.skills.tool_use import SKELETONS
 
@@ -96,4 +97,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from daf.errors import run_script
 from daf.planning import ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.envs import make_env
@@ -73,4 +74,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -44,6 +44,7 @@ import torch
 
 import daf
 from daf.envs.base import SkillEnv
+from daf.errors import run_script
 from daf.models import DAFModel, ModelConfig
 from daf.planning.explore import FeasibleWalk
 from daf.planning.policy import Policy, RandomSkillPolicy
@@ -275,4 +276,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

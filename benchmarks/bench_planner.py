@@ -35,6 +35,7 @@ import torch
 from torch.utils.flop_counter import FlopCounterMode
 
 from daf.cli import DEMO_CHECKPOINT
+from daf.errors import run_script
 from daf.models import DAFModel
 from daf.models.world_model import obs_array, obs_tensor
 from daf.planning import PlannerConfig, ShootingPlanner
@@ -285,4 +286,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -31,6 +31,7 @@ from pathlib import Path
 
 import torch
 
+from daf.errors import run_script
 from daf.training.checkpoint import load_checkpoint
 from daf.training.loop import Trainer
 
@@ -98,4 +99,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

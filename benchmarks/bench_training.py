@@ -27,6 +27,7 @@ from bench_planner import (  # a sibling script
     apply_allocator,
     tool_use_sized_library,
 )
+from daf.errors import run_script
 from daf.models import DAFModel
 from daf.training.averaging import update_average
 from daf.training.buffer import Episode, ReplayBuffer
@@ -117,4 +118,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

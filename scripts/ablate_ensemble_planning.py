@@ -33,6 +33,7 @@ from pathlib import Path
 
 import torch
 
+from daf.errors import run_script
 from daf.models.config import ENSEMBLE_COMBINES
 from daf.models.ensemble import EnsembleModel, thinned_members
 from daf.models.world_model import DAFModel, LatentModel
@@ -99,4 +100,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

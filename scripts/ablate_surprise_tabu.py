@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from daf.errors import run_script
 from daf.models.world_model import obs_array, obs_tensor
 from daf.planning.shooting import Plan, ShootingPlanner
 from daf.training.checkpoint import load_policy
@@ -114,4 +115,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from daf.errors import run_script
 from daf.models.world_model import obs_array
 from daf.planning.methods import make_planner
 from daf.planning.policy import PlannerPolicy
@@ -71,4 +72,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from daf.errors import run_script
 from daf.experiments.derived import save_figure
 from daf.experiments.sweeps import read_eval
 
@@ -129,4 +130,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

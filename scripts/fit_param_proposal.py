@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from daf.errors import run_script
 from daf.models.ensemble import DAFEnsemble
 from daf.training.checkpoint import PolicyFile, load_checkpoint, save_policy
 from daf.training.config import ConfigError, validate
@@ -109,4 +110,4 @@ def main() -> None:
 
 if __name__ == "__main__":
     torch.set_num_threads(1)
-    main()
+    run_script(main)

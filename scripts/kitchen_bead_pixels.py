@@ -23,7 +23,7 @@ import daf
 from daf.agents.kitchen_oracle import KitchenOracle
 from daf.envs.kitchen import CAMERAS, MIN_BEANS, KitchenEnv
 from daf.envs.kitchen_scene import BEAD_KINDS
-from daf.errors import DafError
+from daf.errors import DafError, run_script
 from daf.sim.camera import pixels_showing
 
 #: what is looked at: name -> (container of ``KitchenEnv.beads_inside``, bead kind, least
@@ -95,4 +95,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -34,6 +34,7 @@ from daf.envs.kitchen import (
     count_column,
     mug_under_tap,
 )
+from daf.errors import run_script
 from daf.training.buffer import row_states
 from daf.training.checkpoint import load_checkpoint
 
@@ -94,4 +95,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from daf.envs.kitchen import STATE_DIM, count_column
+from daf.errors import run_script
 from daf.training.buffer import row_states
 from daf.training.checkpoint import load_checkpoint
 
@@ -56,4 +57,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import daf
+from daf.errors import run_script
 from daf.planning.explore import FeasibleWalk
 from daf.training.archive import CellArchive
 from daf.training.collector import SerialCollector
@@ -71,4 +72,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

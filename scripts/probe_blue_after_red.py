@@ -22,6 +22,7 @@ import torch
 
 from daf.agents.oracle import ToolUseOracle
 from daf.envs.tool_use import ToolUseEnv
+from daf.errors import run_script
 from daf.models.world_model import obs_array
 from daf.planning.shooting import ShootingPlanner
 from daf.training.checkpoint import load_policy
@@ -98,4 +99,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -27,6 +27,7 @@ import torch
 
 from daf.agents.oracle import ToolUseOracle
 from daf.envs.tool_use import ToolUseEnv
+from daf.errors import run_script
 from daf.models.world_model import obs_array, obs_tensor
 from daf.training.checkpoint import load_policy
 from daf.training.evaluate import load_model
@@ -89,4 +90,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from daf.errors import run_script
 from daf.training.buffer import _ROW_FIELDS, ReplayBuffer
 from daf.training.checkpoint import load_checkpoint, load_policy
 from daf.training.loop import Trainer
@@ -175,4 +176,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

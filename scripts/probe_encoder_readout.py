@@ -36,6 +36,7 @@ from daf.envs.kitchen import (
     count_column,
 )
 from daf.envs.kitchen_scene import BEAD_KINDS
+from daf.errors import run_script
 from daf.models import ModelConfig
 from daf.models.encoder import ResNetEncoder
 from daf.models.mlp import mlp
@@ -236,4 +237,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from daf.errors import run_script
 from daf.training.buffer import row_states
 from daf.training.checkpoint import load_checkpoint
 
@@ -116,4 +117,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -24,6 +24,7 @@ import numpy as np
 import torch
 
 from daf.envs.kitchen import HOLDS_MUG, MIN_BEANS, SIDE_MODE, STATE_DIM, count_column
+from daf.errors import run_script
 from daf.models.world_model import obs_tensor
 from daf.planning.config import EXPLORE_SELECTIONS
 from daf.planning.explore import AffordanceExplorer
@@ -93,4 +94,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -36,6 +36,7 @@ import numpy as np
 import torch
 
 from daf.envs.kitchen import count_column
+from daf.errors import run_script
 from daf.models.world_model import obs_array, obs_tensor
 from daf.planning.methods import make_planner
 from daf.planning.shooting import ShootingPlanner
@@ -208,4 +209,4 @@ def buffer_rates(model: Any, b: dict[str, np.ndarray], rows: np.ndarray, pour: i
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

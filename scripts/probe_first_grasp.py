@@ -26,6 +26,7 @@ from pathlib import Path
 import torch
 
 from daf.envs.tool_use import ToolUseEnv
+from daf.errors import run_script
 from daf.models.world_model import obs_array
 from daf.planning import ShootingPlanner
 from daf.training.checkpoint import load_policy
@@ -98,4 +99,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

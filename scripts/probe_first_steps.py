@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from daf.envs.tool_use import ToolUseEnv
+from daf.errors import run_script
 from daf.models.world_model import obs_array, obs_tensor
 from daf.planning import PlannerConfig, ShootingPlanner
 from daf.training.evaluate import load_model
@@ -60,4 +61,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

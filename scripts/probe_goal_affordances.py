@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from daf.errors import run_script
 from daf.models.world_model import obs_tensor
 from daf.training.buffer import step_goal_labels
 from daf.training.checkpoint import load_checkpoint
@@ -63,4 +64,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -25,6 +25,7 @@ import numpy as np
 import torch
 
 from daf.envs.tool_use import ToolUseEnv
+from daf.errors import run_script
 from daf.experiments.heatmaps import grasp_grid
 from daf.models import LatentModel
 from daf.models.world_model import obs_array, obs_tensor
@@ -109,4 +110,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

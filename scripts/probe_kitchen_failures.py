@@ -21,6 +21,7 @@ from pathlib import Path
 
 import torch
 
+from daf.errors import run_script
 from daf.training.evaluate import trace_episodes, write_classes
 
 # positions in KitchenEnv.exploration_cell
@@ -56,4 +57,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

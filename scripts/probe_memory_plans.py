@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from daf.errors import run_script
 from daf.models.world_model import obs_array, obs_tensor
 from daf.planning.shooting import ShootingPlanner
 from daf.training.buffer import step_goal_labels
@@ -137,4 +138,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

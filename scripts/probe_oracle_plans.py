@@ -33,6 +33,7 @@ import numpy as np
 import torch
 
 from daf.agents.kitchen_oracle import KitchenOracle
+from daf.errors import run_script
 from daf.models.world_model import obs_array, obs_tensor
 from daf.planning.shooting import PlanSamples, ShootingPlanner
 from daf.training.checkpoint import load_policy
@@ -164,4 +165,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

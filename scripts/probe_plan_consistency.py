@@ -26,6 +26,7 @@ import torch
 from torch.nn import functional as F
 
 from daf.envs.tool_use import ToolUseEnv
+from daf.errors import run_script
 from daf.models import LatentModel
 from daf.models.world_model import obs_array, obs_tensor
 from daf.planning.shooting import Plan, ShootingPlanner
@@ -94,4 +95,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -36,6 +36,7 @@ import numpy as np
 import torch
 
 from daf.envs.kitchen import KitchenEnv, count_column
+from daf.errors import run_script
 from daf.models.world_model import obs_array
 from daf.planning.methods import make_planner
 from daf.planning.shooting import ShootingPlanner
@@ -188,4 +189,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -26,6 +26,7 @@ import torch
 from torch.nn import functional as F
 
 from daf.envs.kitchen import POSE_FEATURES, count_column
+from daf.errors import run_script
 from daf.training.buffer import ReplayBuffer
 from daf.training.checkpoint import load_checkpoint
 from daf.training.evaluate import load_model
@@ -159,4 +160,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

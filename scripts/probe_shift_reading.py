@@ -22,6 +22,7 @@ import numpy as np
 import torch
 
 from daf.envs.kitchen import count_column
+from daf.errors import run_script
 from daf.training.buffer import row_states
 from daf.training.checkpoint import load_checkpoint
 from daf.training.evaluate import load_model
@@ -82,4 +83,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

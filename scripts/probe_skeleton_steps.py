@@ -26,6 +26,7 @@ import numpy as np
 import daf
 from daf.agents.kitchen_oracle import KitchenOracle
 from daf.agents.oracle import ToolUseOracle
+from daf.errors import run_script
 from daf.skills.tool_use import PLACEMENTS
 
 ORACLES = {"tool-use": ToolUseOracle, "kitchen": KitchenOracle}
@@ -100,4 +101,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

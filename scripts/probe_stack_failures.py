@@ -21,6 +21,7 @@ from pathlib import Path
 import torch
 
 from daf.envs.tool_use import HELD_ORDER
+from daf.errors import run_script
 from daf.training.evaluate import trace_episodes, write_classes
 
 BLUE_HELD = HELD_ORDER.index("cube2")
@@ -54,4 +55,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

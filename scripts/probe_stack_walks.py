@@ -17,6 +17,7 @@ import numpy as np
 
 from daf.agents.oracle import ToolUseOracle
 from daf.envs.tool_use import ToolUseEnv
+from daf.errors import run_script
 from daf.planning.explore import FeasibleWalk
 
 
@@ -51,4 +52,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

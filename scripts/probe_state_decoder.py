@@ -23,6 +23,7 @@ import torch
 
 from daf.envs.kitchen import COUNTED, STATE_DIM, count_column
 from daf.envs.kitchen_scene import BEAD_KINDS
+from daf.errors import run_script
 from daf.training.checkpoint import load_checkpoint
 from daf.training.evaluate import load_model
 
@@ -79,4 +80,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from daf.errors import run_script
 from daf.models.ensemble import build_model
 from daf.training.checkpoint import PolicyFile, load_checkpoint, save_policy
 from daf.training.config import MODEL_PARTS, ConfigError, validate
@@ -100,4 +101,4 @@ def main() -> None:
 
 if __name__ == "__main__":
     torch.set_num_threads(1)
-    main()
+    run_script(main)

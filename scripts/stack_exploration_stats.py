@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from daf.envs.tool_use_scene import TARGET_CENTER, TARGET_HALF
+from daf.errors import run_script
 from daf.training.checkpoint import CheckpointError, load_checkpoint
 
 CUBE1, CUBE2, HELD_CUBE2 = slice(7, 10), slice(14, 17), 29
@@ -67,4 +68,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -22,6 +22,7 @@ import numpy as np
 
 from daf.envs import tool_use_scene as S
 from daf.envs.tool_use import HELD_ORDER
+from daf.errors import run_script
 from daf.skills.tool_use import goal_holds
 from daf.training.checkpoint import CheckpointError, load_checkpoint
 
@@ -88,4 +89,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -17,6 +17,8 @@ import sys
 from collections import defaultdict
 from pathlib import Path
 
+from daf.errors import run_script
+
 NAME = re.compile(r"(?P<model>.+-seed\d+)_(?P<task>[a-z-]+)_(?P<seed>\d+)_n(?P<n>\d+)\.json")
 
 Cells = dict[tuple[str, str], dict[tuple[int, int], float]]
@@ -85,4 +87,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_script(main)

@@ -1,7 +1,14 @@
 """The base of every error daf raises for a user's mistake (bad input, bad config).
 
-The ``daf`` command prints such errors as one line, without a traceback.
+The ``daf`` command prints such errors as one line, without a traceback; so does every
+script of ``scripts/`` and ``benchmarks/``, through :func:`run_script`.
 """
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
 
 
 class DafError(ValueError):
@@ -14,3 +21,18 @@ def is_user_error(exc: BaseException) -> bool:
     return isinstance(exc, DafError) or (
         isinstance(exc, ValueError) and cls.__module__.startswith("daf.")
     )
+
+
+def run_script(main: Callable[[], object]) -> None:
+    """Run a script's ``main``; a user error (a missing or model-only checkpoint, a bad
+    config) ends it with one line ``<script>: error: <message>`` and status 2, not a
+    traceback. Anything else is a bug and propagates as usual."""
+    try:
+        main()
+    except KeyboardInterrupt:
+        sys.exit(f"{Path(sys.argv[0]).name}: interrupted")
+    except Exception as exc:
+        if not is_user_error(exc):
+            raise
+        print(f"{Path(sys.argv[0]).name}: error: {exc}", file=sys.stderr)
+        sys.exit(2)
