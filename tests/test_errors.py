@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from daf.errors import DafError, is_user_error, run_script
+from daf.errors import DafError, is_user_error, run_reporting, run_script
 from daf.training.checkpoint import CheckpointError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,12 +43,24 @@ def test_run_script_lets_a_bug_through() -> None:
         run_script(main)
 
 
+def test_run_reporting_gives_the_status_and_names_an_interrupt(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    assert run_reporting("daf train", lambda: 3) == 3
+    assert run_reporting("daf train", lambda: None) == 0
+
+    def interrupted() -> None:
+        raise KeyboardInterrupt
+
+    assert run_reporting("daf train", interrupted) == 130
+    assert capsys.readouterr().err == "daf train: interrupted\n"
+
+
 def test_every_script_and_benchmark_runs_through_run_script() -> None:
     files = sorted((ROOT / "scripts").glob("*.py")) + sorted((ROOT / "benchmarks").glob("*.py"))
-    mains = [p for p in files if '__name__ == "__main__"' in p.read_text()]
+    texts = {p.name: p.read_text() for p in files}
+    mains = [name for name, text in texts.items() if '__name__ == "__main__"' in text]
     assert len(mains) > 40
-    bare = [p.name for p in mains if "run_script(main)" not in p.read_text()]
-    assert bare == []
+    assert [name for name in mains if "run_script(main)" not in texts[name]] == []
 
 
 def test_a_script_given_a_missing_checkpoint_prints_one_line(tmp_path: Path) -> None:

@@ -15,7 +15,7 @@ from typing import Any, Literal
 
 import tyro
 
-from daf.errors import DafError, is_user_error
+from daf.errors import DafError, run_reporting
 from daf.runtime import tune_malloc_from_env
 from daf.training.config import RunConfig
 
@@ -452,18 +452,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0 if args and args[0] in ("-h", "--help") else 2
     name = args[0]
     cls, run = commands[name]
-    try:
+
+    def command() -> int:
         tune_malloc_from_env()
-        cmd = _parse(name, cls, args[1:])
-        return run(cmd)
-    except KeyboardInterrupt:
-        print("daf: interrupted", file=sys.stderr)
-        return 130
-    except Exception as exc:  # user errors become one line; anything else is a bug
-        if is_user_error(exc):
-            print(f"daf {name}: error: {exc}", file=sys.stderr)
-            return 2
-        raise
+        return run(_parse(name, cls, args[1:]))
+
+    return run_reporting(f"daf {name}", command)
 
 
 if __name__ == "__main__":

@@ -23,16 +23,25 @@ def is_user_error(exc: BaseException) -> bool:
     )
 
 
-def run_script(main: Callable[[], object]) -> None:
-    """Run a script's ``main``; a user error (a missing or model-only checkpoint, a bad
-    config) ends it with one line ``<script>: error: <message>`` and status 2, not a
-    traceback. Anything else is a bug and propagates as usual."""
+def run_reporting(prog: str, fn: Callable[[], object]) -> int:
+    """Call ``fn`` and give the exit status: 0 when it returns (or its own status, if it
+    returns an int), 2 after printing a user error as the one line ``<prog>: error: <message>``,
+    130 after ``<prog>: interrupted``. Anything else is a bug and propagates as usual. The
+    one place both the ``daf`` command and the scripts turn errors into lines."""
     try:
-        main()
+        status = fn()
     except KeyboardInterrupt:
-        sys.exit(f"{Path(sys.argv[0]).name}: interrupted")
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
     except Exception as exc:
         if not is_user_error(exc):
             raise
-        print(f"{Path(sys.argv[0]).name}: error: {exc}", file=sys.stderr)
-        sys.exit(2)
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    return status if isinstance(status, int) else 0
+
+
+def run_script(main: Callable[[], object]) -> None:
+    """Run a script's ``main`` under :func:`run_reporting`, named after the script file,
+    and exit with its status."""
+    sys.exit(run_reporting(Path(sys.argv[0]).name, main))
