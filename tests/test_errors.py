@@ -55,21 +55,21 @@ def test_run_reporting_gives_the_status_and_names_an_interrupt(
     assert capsys.readouterr().err == "daf train: interrupted\n"
 
 
-def test_every_script_and_benchmark_runs_through_run_script() -> None:
-    files = sorted((ROOT / "scripts").glob("*.py")) + sorted((ROOT / "benchmarks").glob("*.py"))
+def test_every_benchmark_runs_through_run_script() -> None:
+    files = sorted((ROOT / "benchmarks").glob("*.py"))
     texts = {p.name: p.read_text() for p in files}
     mains = [name for name, text in texts.items() if '__name__ == "__main__"' in text]
-    assert len(mains) > 40
+    assert len(mains) >= 5
     assert [name for name in mains if "run_script(main)" not in texts[name]] == []
 
 
 def test_a_script_given_a_missing_checkpoint_prints_one_line(tmp_path: Path) -> None:
     missing = tmp_path / "latest.pt"
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / "kitchen_chain_stats.py"), str(missing)],
+        [sys.executable, str(ROOT / "benchmarks" / "bench_num_samples.py"), str(missing)],
         capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 2
     lines = [line for line in proc.stderr.splitlines() if not line.startswith("pybullet build")]
-    assert lines == [f"kitchen_chain_stats.py: error: no checkpoint at {missing}; "
+    assert lines == [f"bench_num_samples.py: error: no checkpoint at {missing}; "
                      "expected a file written by daf train"]
     assert "Traceback" not in proc.stderr

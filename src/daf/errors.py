@@ -1,7 +1,7 @@
 """The base of every error daf raises for a user's mistake (bad input, bad config).
 
 The ``daf`` command prints such errors as one line, without a traceback; so does every
-script of ``scripts/`` and ``benchmarks/``, through :func:`run_script`.
+script of ``benchmarks/``, through :func:`run_script`.
 """
 
 from __future__ import annotations
