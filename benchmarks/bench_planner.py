@@ -35,6 +35,7 @@ import torch
 from torch.utils.flop_counter import FlopCounterMode
 
 from daf.cli import DEMO_CHECKPOINT
+from daf.configs import get_config
 from daf.errors import run_script
 from daf.models import DAFModel
 from daf.models.world_model import obs_array, obs_tensor
@@ -46,7 +47,6 @@ from daf.skills.library import SkillLibrary, SkillSpec
 from daf.training.checkpoint import PolicyFile, load_policy
 from daf.training.envs import make_env
 from daf.training.evaluate import load_model
-from daf.training.presets import preset
 
 OBS_DIM = 32  # object poses + gripper state, about what the Tool-Use state holds
 
@@ -203,7 +203,7 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     lib = tool_use_sized_library()
-    cfg = preset("tool-use-rnn").model
+    cfg = get_config("tool-use-paper").model
     model = DAFModel(lib, (OBS_DIM,), replace(cfg, dynamics=args.dynamics)).eval()
     obs = torch.randn(OBS_DIM).numpy()
     goal = lib.goal_skill("stack")

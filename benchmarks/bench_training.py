@@ -1,13 +1,14 @@
 """Training throughput of the overshooting update (Algorithm 1's inner loop).
 
 Times full updates (window sampling from the replay buffer, f_enc + H-step f_trans
-rollout, f_A BCE and f_pi NLL, backward, Adam) with the model sizes of a preset and reports
-sequences (training windows) per second; for a preset that averages its weights
+rollout, f_A BCE and f_pi NLL, backward, Adam) with the model sizes of a named
+configuration and reports sequences (training windows) per second; for a configuration that
+averages its weights
 (``optim.ema_decay``) each update includes the moving-average step, which is also timed on
 its own. ``--allocator`` as in ``bench_planner.py``. Writes
 ``results/bench/training.json`` (``training_default_malloc.json`` with ``--allocator default``).
 
-    python benchmarks/bench_training.py [--preset tool-use-rnn] [--threads 1] [--updates 50]
+    python benchmarks/bench_training.py [--config tool-use-paper] [--threads 1] [--updates 50]
 """
 
 from __future__ import annotations
@@ -27,12 +28,12 @@ from bench_planner import (  # a sibling script
     apply_allocator,
     tool_use_sized_library,
 )
+from daf.configs import get_config
 from daf.errors import run_script
 from daf.models import DAFModel
 from daf.training.averaging import update_average
 from daf.training.buffer import Episode, ReplayBuffer
 from daf.training.overshooting import TensorBatch, overshooting_loss
-from daf.training.presets import preset
 
 
 def random_episodes(n: int, length: int, num_skills: int, max_params: int,
@@ -53,7 +54,7 @@ def random_episodes(n: int, length: int, num_skills: int, max_params: int,
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--preset", default="tool-use-rnn")
+    ap.add_argument("--config", default="tool-use-paper", help="named configuration")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--updates", type=int, default=50)
     add_allocator_args(ap, "training")
@@ -61,7 +62,7 @@ def main() -> None:
     tuned = apply_allocator(args, "training")
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
-    cfg = preset(args.preset)
+    cfg = get_config(args.config)
     lib = tool_use_sized_library()
     rng = np.random.default_rng(0)
     buf = ReplayBuffer((OBS_DIM,), lib.max_params, capacity=1_000_000)
@@ -97,7 +98,7 @@ def main() -> None:
     per_update = statistics.median(times)
     result = {
         "what": "overshooting updates (sample + forward + backward + Adam)",
-        "preset": args.preset,
+        "config": args.config,
         "dynamics": cfg.model.dynamics,
         "batch_size": b,
         "overshoot": h,

@@ -79,7 +79,7 @@ def test_console_script_runs() -> None:
 def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
                                                 capsys: pytest.CaptureFixture[str]) -> None:
     run = tmp_path / "run"
-    args = ["train", "--preset", "synthetic-fast", "--out", str(run),
+    args = ["train", "synthetic-fast", "--out", str(run),
             "--config.loop.total-episodes", "130", "--config.loop.eval-episodes", "3"]
     assert main(args) == 0
     out = json.loads(capsys.readouterr().out)
@@ -145,10 +145,11 @@ def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["train", "--preset", "tool-use-xl"], "unknown preset 'tool-use-xl'; allowed:"),
+        (["train", "tool-use-xl"], "unknown configuration 'tool-use-xl'; nearest: tool-use"),
+        (["train", "--preset", "stak"], "unknown configuration 'stak'; nearest: stack"),
         (["train", "--preset", "synthetic-fast", "--config.optim.batch-size", "-3"],
          "optim.batch_size must be a positive int"),
-        (["train", "--preset", "tool-use-rnn", "--config.planner.horizon", "3"],
+        (["train", "tool-use-paper", "--config.planner.horizon", "3"],
          "shorter than the 5-step skeleton"),
         (["train", "--resume", "/tmp"], "not a daf run folder"),
         (["train", "--resume", "/tmp", "--threads", "0"], "--threads must be at least 1, got 0"),
@@ -186,3 +187,54 @@ def test_rollout_of_the_kitchen_oracle_and_skeleton(capsys: pytest.CaptureFixtur
     assert json.loads(capsys.readouterr().out)["episodes"] == 2
     assert main(["rollout", "--env", "synthetic", "--agent", "oracle"]) == 2
     assert "no oracle for the synthetic env" in capsys.readouterr().err
+
+
+def test_configs_lists_prints_and_refuses(capsys: pytest.CaptureFixture[str]) -> None:
+    from daf.configs import CONFIGS
+
+    assert main(["configs"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == len(CONFIGS) and lines[0].startswith("tool-use ")
+    assert main(["configs", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert [c["name"] for c in listed][:2] == ["tool-use", "stack"]
+    assert set(listed[0]) == {"name", "kind", "description"}
+    assert main(["configs", "stack"]) == 0
+    cfg = json.loads(capsys.readouterr().out)
+    assert cfg["loop"]["archive_prob"] == 0.5 and cfg["env"]["task"] == "tool-use-stack"
+    assert main(["configs", "stakc"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "unknown configuration 'stakc'; nearest: stack" in err[0]
+
+
+def test_train_takes_the_name_anywhere_and_the_preset_alias(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from daf import cli
+
+    seen: list[cli.Train] = []
+
+    def record(cmd: cli.Train) -> int:
+        seen.append(cmd)
+        return 0
+
+    monkeypatch.setattr(cli, "run_train", record)
+    monkeypatch.setitem(cli.COMMANDS, "train", (cli.Train, cli.run_train))
+    out = str(tmp_path / "r")
+    assert main(["train", "stack", "--out", out]) == 0
+    assert main(["train", "--out", out, "--config.seed", "3", "stack"]) == 0
+    assert main(["train", "--preset", "stack", "--out", out]) == 0
+    assert main(["train", "--out", out]) == 0
+    stack = [c.config for c in seen[:3]]
+    assert all(c.loop.archive_prob == 0.5 for c in stack)
+    assert stack[1].seed == 3 and stack[0].seed == 0
+    assert seen[3].name == "tool-use" and seen[3].config.loop.affordance_probes == 4
+
+
+def test_help_lists_every_command_with_a_line(capsys: pytest.CaptureFixture[str]) -> None:
+    from daf.cli import COMMANDS
+
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for name in COMMANDS:
+        assert any(line.split()[:1] == [name] and len(line.split()) > 2
+                   for line in out.splitlines()), name

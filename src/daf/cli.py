@@ -133,13 +133,15 @@ def run_rollout(cmd: Rollout) -> int:
 
 @dataclass(frozen=True)
 class Train:
-    """Train DAF (Algorithm 1) from a preset; every field of the run config can be overridden,
-    e.g. ``daf train --preset stack-rnn --config.loop.total-episodes 500``."""
+    """Train DAF (Algorithm 1) from a named configuration (``daf configs`` lists them); every
+    field can be overridden, e.g. ``daf train stack --config.loop.total-episodes 500``."""
 
-    preset: str = "tool-use-rnn"
-    """Named run configuration (synthetic-fast, tool-use-rnn, tool-use-mlp, stack-rnn, ...)."""
+    name: tyro.conf.Positional[str] = "tool-use"
+    """Named configuration (tool-use, stack, kitchen-pixels, ...; ``daf configs``)."""
+    preset: str | None = None
+    """Alias of the positional name (the earlier spelling)."""
     out: Path | None = None
-    """Run folder (logs, checkpoints); default: runs/<preset>-seed<seed>."""
+    """Run folder (logs, checkpoints); default: runs/<name>-seed<seed>."""
     resume: Path | None = None
     """Continue the run in this folder from its latest checkpoint (other flags but
     --threads ignored)."""
@@ -147,7 +149,7 @@ class Train:
     """torch threads for this invocation, started or resumed (default: the run's
     loop.torch_threads); the run's config keeps its own."""
     config: RunConfig = field(default_factory=RunConfig)
-    """The run configuration (defaults: the preset's)."""
+    """The run configuration (defaults: the named configuration's)."""
 
 
 def run_train(cmd: Train) -> int:
@@ -157,13 +159,41 @@ def run_train(cmd: Train) -> int:
     if cmd.resume is not None:
         summary = resume(cmd.resume, threads=cmd.threads)
     else:
-        out = cmd.out or Path("runs") / f"{cmd.preset}-seed{cmd.config.seed}"
+        out = cmd.out or Path("runs") / f"{cmd.name}-seed{cmd.config.seed}"
         summary = train(cmd.config, out, threads=cmd.threads)
     result = {"run_dir": str(summary.run_dir), "episodes": summary.episodes,
               "updates": summary.updates}
     if summary.last_eval is not None:
         result.update(summary.last_eval.to_dict())
     print(json.dumps(result))
+    return 0
+
+
+@dataclass(frozen=True)
+class Configs:
+    """List the named configurations, or print one's every field as JSON."""
+
+    name: tyro.conf.Positional[str | None] = None
+    """A configuration to print in full (default: list them all, one line each)."""
+    json: bool = False
+    """List as JSON: [{"name": ..., "kind": ..., "description": ...}, ...]."""
+
+
+def run_configs(cmd: Configs) -> int:
+    from daf.configs import CONFIGS, config_names, named_config
+    from daf.training.config import config_to_dict
+
+    if cmd.name is not None:
+        print(json.dumps(config_to_dict(named_config(cmd.name).config), indent=2))
+        return 0
+    names = config_names()
+    if cmd.json:
+        print(json.dumps([{"name": n, "kind": CONFIGS[n].kind,
+                           "description": CONFIGS[n].description} for n in names]))
+        return 0
+    width = max(len(n) for n in names)
+    for n in names:
+        print(f"{n:<{width}}  {CONFIGS[n].kind:<11}  {CONFIGS[n].description}")
     return 0
 
 
@@ -414,29 +444,59 @@ COMMANDS: dict[str, tuple[type, Callable[[Any], int]]] = {
     "demo": (Demo, run_demo),
     "rollout": (Rollout, run_rollout),
     "train": (Train, run_train),
+    "configs": (Configs, run_configs),
     "eval": (Eval, run_eval),
     "experiment": (Experiment, run_experiment_cmd),
     "plot": (Plot, run_plot),
 }
 
 
+def _config_name(args: list[str]) -> tuple[str, list[str]]:
+    """The configuration named on a ``daf train`` line (positional or ``--preset``), and the
+    arguments with ``--preset X`` turned into the positional name."""
+    rest: list[str] = []
+    chosen: str | None = None
+    i = 0
+    while i < len(args):
+        a = args[i]
+        if a == "--preset" and i + 1 < len(args):
+            chosen, i = args[i + 1], i + 2
+            continue
+        if a.startswith("--preset="):
+            chosen = a.split("=", 1)[1]
+        else:
+            rest.append(a)
+        i += 1
+    if chosen is not None:
+        return chosen, [chosen, *rest]
+    if rest and not rest[0].startswith("-"):
+        return rest[0], rest
+    return "tool-use", rest
+
+
 def _parse(name: str, cls: type, args: list[str]) -> Any:
     if cls is not Train:
         return tyro.cli(cls, args=args, prog=f"daf {name}")
-    from daf.training import PRESETS
-    from daf.training import preset as get_preset
+    from daf.configs import get_config
 
-    chosen = "tool-use-rnn"
-    for i, a in enumerate(args):
-        if a == "--preset" and i + 1 < len(args):
-            chosen = args[i + 1]
-        elif a.startswith("--preset="):
-            chosen = a.split("=", 1)[1]
-    if chosen not in PRESETS:
-        raise DafError(f"unknown preset {chosen!r}; allowed: {', '.join(PRESETS)}")
+    chosen, args = _config_name(args)
+    for _ in range(2):  # a name after other flags: parse again with its defaults
+        cmd = tyro.cli(Train, args=args, prog=f"daf {name}",
+                       default=Train(name=chosen, config=get_config(chosen)))
+        if cmd.name == chosen:
+            return cmd
+        chosen = cmd.name
+    raise DafError(f"could not settle the configuration name {chosen!r}")
 
-    return tyro.cli(Train, args=args, prog=f"daf {name}",
-                    default=Train(preset=chosen, config=get_preset(chosen)))
+
+def _usage() -> str:
+    """``daf --help``: every subcommand with the first line of its docstring."""
+    width = max(len(n) for n in COMMANDS)
+    lines = ["usage: daf COMMAND [--help] ...", "", "commands:"]
+    for n, (cls, _) in COMMANDS.items():
+        first = (cls.__doc__ or "").strip().splitlines()[0]
+        lines.append(f"  {n:<{width}}  {first}")
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -448,8 +508,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"daf: error: unknown command {args[0]!r}; allowed: {', '.join(commands)}",
                   file=sys.stderr)
             return 2
-        print("usage: daf {" + ",".join(commands) + "} [--help]", file=sys.stderr)
-        return 0 if args and args[0] in ("-h", "--help") else 2
+        helping = bool(args) and args[0] in ("-h", "--help")
+        print(_usage(), file=sys.stdout if helping else sys.stderr)
+        return 0 if helping else 2
     name = args[0]
     cls, run = commands[name]
 

@@ -10,11 +10,12 @@ import torch
 
 import daf
 from daf.baselines.gc_planet import evaluate_snapshot
+from daf.configs import get_config as preset
 from daf.envs.synthetic import LockChainEnv
 from daf.models import DAFModel, ModelConfig
 from daf.planning import PlannerConfig, ReturnPlanner
 from daf.planning.explore import FeasibleWalk
-from daf.training import ConfigError, preset, train
+from daf.training import ConfigError, train
 from daf.training.buffer import ReplayBuffer
 from daf.training.collector import SerialCollector
 from daf.training.config import LoopConfig, RunConfig, validate
@@ -146,7 +147,7 @@ def test_gc_planet_config_needs_reward_head_and_an_f_a_free_explorer() -> None:
     with pytest.raises(ConfigError, match="feasible-walk"):
         validate(replace(cfg, loop=replace(cfg.loop, explorer="affordance")))
     for name in ("tool-use-gcplanet", "stack-gcplanet"):
-        p, daf_p = preset(name), preset(name.replace("gcplanet", "rnn"))
+        p, daf_p = preset(name), preset(name.replace("gcplanet", "paper"))
         assert p.method == "gc-planet" and p.model.reward_head
         # everything but the method, the model's head and the goal labels (GC-PlaNet reads
         # its sparse reward off the goal step and has no affordances to label) is DAF's

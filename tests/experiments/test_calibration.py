@@ -10,6 +10,7 @@ import pytest
 import torch
 
 import daf
+from daf.configs import get_config as preset
 from daf.envs.synthetic import LockChainEnv
 from daf.experiments.calibration import (
     CalibrationConfig,
@@ -20,7 +21,6 @@ from daf.experiments.calibration import (
 )
 from daf.models import DAFModel
 from daf.planning.shooting import Plan
-from daf.training import preset
 from daf.training.checkpoint import PolicyFile, save_policy
 
 

@@ -4,9 +4,9 @@ import json
 from pathlib import Path
 
 import pytest
-import torch
 
 import daf
+from daf.configs import get_config as preset
 from daf.errors import DafError
 from daf.experiments.figures import (
     PAPER_LABELS,
@@ -14,11 +14,9 @@ from daf.experiments.figures import (
     plot_experiment,
     reference_success,
 )
-from daf.experiments.sweeps import EXPERIMENTS, collect_snapshots, nearest_snapshots
+from daf.experiments.sweeps import EXPERIMENTS, nearest_snapshots
 from daf.models import DAFModel
-from daf.training import preset
-from daf.training.checkpoint import PolicyFile, load_policy, save_policy
-from daf.training.evaluate import load_model
+from daf.training.checkpoint import PolicyFile, save_policy
 
 
 def _results(tmp_path: Path) -> Path:
@@ -84,15 +82,6 @@ def test_snapshots_nearest_the_targets_are_copied_small(tmp_path: Path) -> None:
         save_policy(run / "checkpoints" / f"model_{n:06d}.pt",
                     PolicyFile(cfg, env.library, shape, model.state_dict(), n))
     assert list(nearest_snapshots(run, (200, 400, 1000, 1100))) == [210, 400, 1000]
-    copied = collect_snapshots(run, tmp_path / "snaps", (200, 400))
-    assert [p.name for p in copied] == ["model_000210.pt", "model_000400.pt"]
-    small = load_policy(copied[0])
-    assert small.episodes == 210
-    assert all(v.dtype == torch.float16 for v in small.model.values() if v.is_floating_point())
-    assert copied[0].stat().st_size < 0.7 * (run / "checkpoints" / "model_000210.pt").stat().st_size
-    restored = load_model(copied[0])
-    for key, value in model.state_dict().items():
-        assert torch.allclose(restored.state_dict()[key], value, atol=2e-3, rtol=1e-2), key
     with pytest.raises(StopIteration):
         next(iter(nearest_snapshots(tmp_path / "empty", (200,))))
     env.close()

@@ -10,6 +10,7 @@ import pytest
 import torch
 
 import daf
+from daf.configs import get_config as preset
 from daf.experiments.heatmaps import (
     HeatmapConfig,
     cell_corners_world,
@@ -19,7 +20,6 @@ from daf.experiments.heatmaps import (
 )
 from daf.models import DAFModel
 from daf.planning import PlannerConfig
-from daf.training import preset
 from daf.training.checkpoint import PolicyFile, save_policy
 from daf.training.envs import make_env, obs_shape
 
@@ -106,8 +106,8 @@ def _snapshot(path: Path, name: str, episodes: int) -> Path:
 
 def test_heatmaps_of_both_methods_are_written(tmp_path: Path) -> None:
     snaps = {
-        "DAF": [_snapshot(tmp_path / "d400.pt", "tool-use-rnn", 400),
-                _snapshot(tmp_path / "d200.pt", "tool-use-rnn", 200)],
+        "DAF": [_snapshot(tmp_path / "d400.pt", "tool-use-paper", 400),
+                _snapshot(tmp_path / "d200.pt", "tool-use-paper", 200)],
         "GC-PlaNet": [_snapshot(tmp_path / "g200.pt", "tool-use-gcplanet", 200)],
     }
     out = plan_score_heatmaps(snaps, tmp_path / "fig" / "plan_scores.png",
@@ -120,7 +120,7 @@ def test_heatmaps_redraw_from_their_cache_until_a_snapshot_changes(
 ) -> None:
     import daf.experiments.heatmaps as H
 
-    snaps = {"DAF": [_snapshot(tmp_path / "d200.pt", "tool-use-rnn", 200)]}
+    snaps = {"DAF": [_snapshot(tmp_path / "d200.pt", "tool-use-paper", 200)]}
     cfg = HeatmapConfig(grid=4, continuations=2)
     cache = tmp_path / "plan_scores.npz"
     real = H._panels
@@ -147,7 +147,7 @@ def test_heatmaps_redraw_from_their_cache_until_a_snapshot_changes(
     assert len(calls) == 2
     plan_score_heatmaps(snaps, tmp_path / "c.png", replace(cfg, continuations=3), cache=cache)
     assert len(calls) == 3 and H.load_panels(cache, key) is None
-    _snapshot(tmp_path / "d200.pt", "tool-use-rnn", 201)
+    _snapshot(tmp_path / "d200.pt", "tool-use-paper", 201)
     plan_score_heatmaps(snaps, tmp_path / "c.png", cfg, cache=cache)
     assert len(calls) == 4
     cache.write_bytes(cache.read_bytes()[:100])

@@ -7,6 +7,7 @@ import pytest
 
 from daf.cli import main
 from daf.experiments import sweeps
+from daf.training.config import validate
 
 
 def test_sweep_runs_resumes_and_summarises(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
@@ -49,7 +50,8 @@ def test_fine_tuned_method_starts_from_its_source_run(tmp_path: Path,
                                                       capsys: pytest.CaptureFixture[str]) -> None:
     exp = sweeps.Experiment("ft", {"src": "synthetic-fast", "ft": "synthetic-fast"},
                             seeds=(0,), episodes=110, budgets={"ft": 105},
-                            sources={"ft": "src"})
+                            sources={"ft": "src"},
+                            overrides={"ft": {"optim.updates_per_iter": 7}})
     monkeypatch.setitem(sweeps.EXPERIMENTS, "ft", exp)
     runs, results = tmp_path / "runs", tmp_path / "results"
     base = ["experiment", "ft", "--runs", str(runs), "--results", str(results)]
@@ -61,24 +63,31 @@ def test_fine_tuned_method_starts_from_its_source_run(tmp_path: Path,
     assert main([*base, "--workers", "2"]) == 0
     cfg = json.loads((runs / "ft" / "ft-seed0" / "config.json").read_text())
     assert cfg["init_from"] == str(runs / "ft" / "src-seed0")
+    assert cfg["optim"]["updates_per_iter"] == 7  # the ablation's override
     summary = json.loads((results / "ft" / "summary.json").read_text())
     assert summary["src"]["chain"][-1]["episodes"] == 110
     assert summary["ft"]["chain"][-1]["episodes"] == 105
 
 
-def test_every_experiment_names_known_presets_and_sources() -> None:
-    from daf.training.presets import PRESETS
+def test_every_experiment_names_known_configurations_and_sources() -> None:
+    from daf.configs import CONFIGS
 
     for exp in sweeps.EXPERIMENTS.values():
-        assert set(exp.methods.values()) <= set(PRESETS), exp.name
+        assert set(exp.methods.values()) <= set(CONFIGS), exp.name
+        assert set(exp.overrides) <= set(exp.methods), exp.name
+        for method in exp.methods:
+            validate(exp.config(method))
         assert set(exp.sources) <= set(exp.methods), exp.name
         assert set(exp.sources.values()) <= set(exp.methods), exp.name
         assert set(exp.budgets) <= set(exp.methods), exp.name
     transfer = sweeps.EXPERIMENTS["kitchen-transfer"]
     for method, source in transfer.sources.items():  # weights can carry over
-        ft, src = PRESETS[transfer.methods[method]], PRESETS[transfer.methods[source]]
+        ft, src = transfer.config(method), transfer.config(source)
         assert ft.model == src.model and ft.env.domain == src.env.domain, method
-    assert transfer.budget("finetune") == 300
+    assert transfer.budget("kitchen-coffee-finetune") == 300
+    ablation = sweeps.EXPERIMENTS["tool-use-ablations"].config("no-probes")
+    assert ablation.loop.affordance_probes == 0
+    assert ablation.loop.eval_num_samples == 3000
 
 
 def test_threads_apply_to_started_and_resumed_runs(tmp_path: Path,
@@ -87,7 +96,8 @@ def test_threads_apply_to_started_and_resumed_runs(tmp_path: Path,
 
     import torch
 
-    from daf.training import preset, train
+    from daf.configs import get_config as preset
+    from daf.training import train
     from daf.training.checkpoint import load_checkpoint
 
     before = torch.get_num_threads()
@@ -100,7 +110,7 @@ def test_threads_apply_to_started_and_resumed_runs(tmp_path: Path,
         assert torch.get_num_threads() == 2
         first = (folder / "train.csv").read_text()
         # the sweep resumes it on one thread: it goes on from 30, its config untouched
-        sweeps._train_one("synthetic-fast", 0, 40, str(folder), threads=1)
+        sweeps._train_one(preset("synthetic-fast"), 0, 40, str(folder), threads=1)
         assert torch.get_num_threads() == 1
         assert (folder / "train.csv").read_text().startswith(first)
         ckpt = load_checkpoint(folder / "checkpoints" / "latest.pt")

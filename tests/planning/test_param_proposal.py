@@ -10,6 +10,7 @@ import pytest
 import torch
 
 import daf
+from daf.configs import get_config as preset
 from daf.envs.base import SkillEnv
 from daf.models import DAFModel, ModelConfig
 from daf.models.ensemble import EnsembleModel
@@ -18,7 +19,6 @@ from daf.planning import PlannerConfig, PlannerConfigError, ShootingPlanner
 from daf.training.config import ConfigError, validate
 from daf.training.envs import obs_shape
 from daf.training.overshooting import TensorBatch, goal_reaching_steps, overshooting_loss
-from daf.training.presets import preset
 
 BINS = 10
 

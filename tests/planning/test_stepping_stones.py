@@ -232,7 +232,7 @@ def test_unsure_steps_can_go_to_their_own_explorer() -> None:
 def test_unsure_explorer_is_checked(method: str, explorer: str, message: str) -> None:
     from dataclasses import replace
 
-    from daf.training.presets import preset
+    from daf.configs import get_config as preset
 
     base = preset("synthetic-gcplanet" if method == "gc-planet" else "synthetic-fast")
     cfg = replace(base, loop=replace(base.loop, unsure_explorer=explorer))

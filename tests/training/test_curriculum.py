@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from daf.agents import make_oracle
+from daf.configs import get_config as preset
 from daf.envs.tool_use import ToolUseEnv
 from daf.planning import PlannerConfig, RandomSkillPolicy
-from daf.training import preset
 from daf.training.collector import SerialCollector
 from daf.training.config import ConfigError, LoopConfig, RunConfig
 from daf.training.curriculum import ScriptedStart
@@ -63,7 +63,9 @@ def test_the_collector_records_the_episode_from_where_the_learner_took_over() ->
 
 
 def _scripted_cfg(**loop: object) -> RunConfig:
-    cfg = preset("stack-rnn-decoder-goals-scripted")
+    cfg = preset("stack-paper")
+    loop = {"scripted_start": "red", "scripted_start_tasks": ("stack",),
+            "scripted_start_prob": 0.5, **loop}
     return replace(cfg, loop=replace(cfg.loop, **loop))  # type: ignore[arg-type]
 
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 
+from daf.configs import get_config as preset
 from daf.models import DAFModel
 from daf.planning import PlannerConfig
 from daf.training import (
@@ -16,7 +17,6 @@ from daf.training import (
     RunConfig,
     evaluate_checkpoint,
     load_checkpoint,
-    preset,
     resume,
     train,
 )

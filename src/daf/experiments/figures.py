@@ -23,6 +23,7 @@ REFERENCE_AGENTS = {
 }
 """Reference agent -> (legend label, line style, colour)."""
 
+_SETTINGS = ("tool-use", "stack", "kitchen-pixels")
 PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-PlaNet",
                 "daf-unsure": "DAF + unsure exploration",
                 "daf-relative": "DAF + relative features",
@@ -106,7 +107,19 @@ PAPER_LABELS = {"daf": "DAF", "daf-no-rnn": "DAF (no RNN)", "gc-planet": "GC-Pla
                     "DAF + ... + beads drawn 3x their size + frames shifted 1 pixel",
                 "plan-skeleton": "plan skeleton", "oracle": "oracle",
                 "get-tea": "DAF on get-tea (the source)", "scratch": "DAF from scratch",
-                "finetune": "DAF fine-tuned from get-tea"}
+                "finetune": "DAF fine-tuned from get-tea",
+                # the named configurations, as the experiments now name their methods
+                **{f"{s}-paper": "DAF (the paper's)" for s in _SETTINGS},
+                **{f"{s}-mlp": "DAF (no RNN)" for s in _SETTINGS[:2]},
+                **{f"{s}-gcplanet": "GC-PlaNet" for s in _SETTINGS},
+                **{s: "DAF recipe" for s in _SETTINGS},
+                "kitchen-tea": "DAF recipe on get-tea (the source)",
+                "kitchen-coffee-finetune": "DAF recipe fine-tuned from get-tea",
+                "kitchen-coffee-scratch": "DAF recipe from scratch",
+                "no-probes": "DAF recipe without affordance probes",
+                "eval-n-1000": "DAF recipe, N = 1000 at evaluation",
+                "no-archive": "DAF recipe without archive starts",
+                "no-param-proposal": "DAF recipe without f_theta"}
 
 
 def reference_success(agents: Path, task: str) -> dict[str, tuple[float, int]]:

@@ -11,10 +11,8 @@ from daf.training.config import (
 )
 from daf.training.evaluate import EvalResult, evaluate, evaluate_checkpoint
 from daf.training.loop import Trainer, TrainSummary, resume, train
-from daf.training.presets import PRESETS, preset
 
 __all__ = [
-    "PRESETS",
     "CheckpointError",
     "ConfigError",
     "EnvConfig",
@@ -28,7 +26,6 @@ __all__ = [
     "evaluate",
     "evaluate_checkpoint",
     "load_checkpoint",
-    "preset",
     "resume",
     "train",
 ]
