@@ -1,0 +1,29 @@
+"""What the ``daf`` subcommands share: checks of common flags and the progress bar."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from daf.errors import DafError
+
+
+def check_threads(threads: int | None) -> None:
+    """``--threads``: unset, or a whole number of at least 1."""
+    if threads is not None and (isinstance(threads, bool) or threads < 1):
+        raise DafError(f"--threads must be at least 1, got {threads}")
+
+
+def check_seeds(first: int, episodes: int) -> None:
+    """Episodes use env seeds first .. first + episodes - 1, which must lie in [0, 2^32)."""
+    from daf.training.config import SEED_LIMIT
+
+    if not 0 <= first or first + episodes > SEED_LIMIT:
+        raise DafError(f"--seed must be an int in [0, 2^32 - episodes], got {first}")
+
+
+
+def progress_bar(total: int, desc: str) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, disable=None, file=sys.stderr, leave=False)

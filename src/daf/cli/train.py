@@ -1,0 +1,163 @@
+"""``daf train``, ``daf configs`` and ``daf eval``."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import tyro
+
+from daf.cli.common import check_seeds, check_threads
+from daf.errors import DafError
+from daf.training.config import RunConfig
+
+
+@dataclass(frozen=True)
+class Train:
+    """Train DAF (Algorithm 1) from a named configuration (``daf configs`` lists them); every
+    field can be overridden, e.g. ``daf train stack --config.loop.total-episodes 500``."""
+
+    name: tyro.conf.Positional[str] = "tool-use"
+    """Named configuration (tool-use, stack, kitchen-pixels, ...; ``daf configs``)."""
+    preset: str | None = None
+    """Alias of the positional name (the earlier spelling)."""
+    out: Path | None = None
+    """Run folder (logs, checkpoints); default: runs/<name>-seed<seed>."""
+    resume: Path | None = None
+    """Continue the run in this folder from its latest checkpoint (other flags but
+    --threads ignored)."""
+    threads: int | None = None
+    """torch threads for this invocation, started or resumed (default: the run's
+    loop.torch_threads); the run's config keeps its own."""
+    config: RunConfig = field(default_factory=RunConfig)
+    """The run configuration (defaults: the named configuration's)."""
+
+
+def run_train(cmd: Train) -> int:
+    from daf.training import resume, train
+
+    check_threads(cmd.threads)
+    if cmd.resume is not None:
+        summary = resume(cmd.resume, threads=cmd.threads)
+    else:
+        out = cmd.out or Path("runs") / f"{cmd.name}-seed{cmd.config.seed}"
+        summary = train(cmd.config, out, threads=cmd.threads)
+    result = {"run_dir": str(summary.run_dir), "episodes": summary.episodes,
+              "updates": summary.updates}
+    if summary.last_eval is not None:
+        result.update(summary.last_eval.to_dict())
+    print(json.dumps(result))
+    return 0
+
+
+@dataclass(frozen=True)
+class Configs:
+    """List the named configurations, or print one's every field as JSON."""
+
+    name: tyro.conf.Positional[str | None] = None
+    """A configuration to print in full (default: list them all, one line each)."""
+    json: bool = False
+    """List as JSON: [{"name": ..., "kind": ..., "description": ...}, ...]."""
+
+
+def run_configs(cmd: Configs) -> int:
+    from daf.configs import CONFIGS, config_names, named_config
+    from daf.training.config import config_to_dict
+
+    if cmd.name is not None:
+        print(json.dumps(config_to_dict(named_config(cmd.name).config), indent=2))
+        return 0
+    names = config_names()
+    if cmd.json:
+        print(json.dumps([{"name": n, "kind": CONFIGS[n].kind,
+                           "description": CONFIGS[n].description} for n in names]))
+        return 0
+    width = max(len(n) for n in names)
+    for n in names:
+        print(f"{n:<{width}}  {CONFIGS[n].kind:<11}  {CONFIGS[n].description}")
+    return 0
+
+
+@dataclass(frozen=True)
+class Eval:
+    """Evaluate a trained model (greedy MPC, no exploration) on held-out seeds, per task."""
+
+    checkpoint: Path
+    """A checkpoint (runs/NAME/checkpoints/latest.pt) or a model file (model_*.pt)."""
+    episodes: int = 20
+    """Episodes per task."""
+    seed: int = 1_000_000
+    """Episode j of every task uses seed + j."""
+    tasks: tuple[str, ...] = ()
+    """Evaluate only these of the run's tasks (default: all of them)."""
+    json: bool = False
+    num_samples: int | None = None
+    """Override the run's planner N (a planner ablation on the same model; default: the
+    run's evaluation N, ``loop.eval_num_samples`` where set)."""
+    refine_iters: int | None = None
+    """Override the run's rounds of parameter refinement (DAF only; 0 = random shooting)."""
+    precision: str | None = None
+    """Override the planner's arithmetic: float32 or bfloat16."""
+    length_penalty: float | None = None
+    """Override the planner's per-step length penalty on log C (>= 0; DAF only)."""
+    first_step_gain: float | None = None
+    """Override the planner's necessary-first-step filter (in [0, 1], 0 = off; DAF only)."""
+    selection: str | None = None
+    """Override which plan MPC executes: best (the paper) or medoid (DAF only)."""
+    goal_skills_inside: bool | None = None
+    """Override whether goal skills may be sampled before a plan's end (the paper: yes)."""
+    param_proposal: float | None = None
+    """Override the share of plan steps whose theta is drawn from the learned f_theta (in
+    [0, 1]; DAF models with ``model.param_bins`` > 0 only; 0 = uniform, the paper)."""
+    history_steps: int | None = None
+    """Override how many of the episode's last executed skills MPC plans through (>= 0;
+    0 = the paper, plan from the current observation; DAF only)."""
+    ensemble_combine: str | None = None
+    """Override how an ensemble checkpoint combines its members' f_A per step: mean (their
+    geometric mean) or min (the least of them); ensemble checkpoints only."""
+    compile: bool = False
+    """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
+    first decision takes 10-40 s)."""
+    threads: int | None = None
+    """torch threads for the planner (default: torch's own, one per core). Give 1 when
+    several evaluations or training runs share the machine, as ``daf train`` does
+    (``loop.torch_threads``): threads that outnumber the cores wait on each other."""
+
+
+def run_eval(cmd: Eval) -> int:
+    from daf.training import evaluate_checkpoint
+
+    if cmd.episodes < 1:
+        raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
+    check_threads(cmd.threads)
+    if cmd.threads is not None:
+        import torch
+
+        torch.set_num_threads(cmd.threads)
+    check_seeds(cmd.seed, cmd.episodes)
+    overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
+                                   ("refine_iters", cmd.refine_iters),
+                                   ("precision", cmd.precision),
+                                   ("length_penalty", cmd.length_penalty),
+                                   ("first_step_gain", cmd.first_step_gain),
+                                   ("selection", cmd.selection),
+                                   ("goal_skills_inside", cmd.goal_skills_inside),
+                                   ("param_proposal", cmd.param_proposal),
+                                   ("history_steps", cmd.history_steps))
+                 if v is not None}
+    if cmd.compile:
+        overrides["compile"] = True
+    result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,
+                                 planner_overrides=overrides, tasks=cmd.tasks or None,
+                                 ensemble_combine=cmd.ensemble_combine)
+    out = {"checkpoint": str(cmd.checkpoint), **result.to_dict(), "planner_overrides": overrides}
+    if cmd.ensemble_combine is not None:
+        out["ensemble_combine"] = cmd.ensemble_combine
+    if cmd.json:
+        print(json.dumps(out))
+    else:
+        for task, s in result.success.items():
+            print(f"{task:>12}: {s:.2f}")
+        print(f"{'mean':>12}: {result.mean:.2f}  ({cmd.episodes} episodes per task)")
+    return 0
