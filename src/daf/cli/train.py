@@ -15,8 +15,10 @@ from daf.training.config import RunConfig
 
 @dataclass(frozen=True)
 class Train:
-    """Train DAF (Algorithm 1) from a named configuration (``daf configs`` lists them); every
-    field can be overridden, e.g. ``daf train stack --config.loop.total-episodes 500``."""
+    """Train DAF (Algorithm 1) from a named configuration, any field overridden.
+
+    ``daf configs`` lists the names; e.g. ``daf train stack --config.loop.total-episodes 500
+    --out runs/stack``."""
 
     name: tyro.conf.Positional[str] = "tool-use"
     """Named configuration (tool-use, stack, kitchen-pixels, ...; ``daf configs``)."""
