@@ -13,6 +13,7 @@ from typing import Any
 import tyro
 
 from daf.cli.experiment import Experiment, Plot, run_experiment_cmd, run_plot
+from daf.cli.inspect import Inspect, run_inspect
 from daf.cli.rollout import (
     DEMO_CHECKPOINT,
     Demo,
@@ -35,6 +36,7 @@ COMMANDS: dict[str, tuple[type, Callable[[Any], int]]] = {
     "eval": (Eval, run_eval),
     "experiment": (Experiment, run_experiment_cmd),
     "plot": (Plot, run_plot),
+    "inspect": (Inspect, run_inspect),
 }
 
 
@@ -110,7 +112,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 
-__all__ = ["COMMANDS", "DEMO_CHECKPOINT", "Configs", "Demo", "Eval", "Experiment", "Plot",
-           "RandomAgent", "Rollout", "Train", "main", "make_agent", "packaged_checkpoint",
-           "run_configs", "run_demo", "run_eval", "run_experiment_cmd", "run_plot",
-           "run_rollout", "run_train"]
+__all__ = [
+    "COMMANDS", "DEMO_CHECKPOINT", "Configs", "Demo", "Eval", "Experiment", "Inspect", "Plot",
+    "RandomAgent", "Rollout", "Train", "main", "make_agent", "packaged_checkpoint",
+    "run_configs", "run_demo", "run_eval", "run_experiment_cmd", "run_inspect", "run_plot",
+    "run_rollout", "run_train",
+]
