@@ -120,3 +120,40 @@ def test_threads_apply_to_started_and_resumed_runs(tmp_path: Path,
     assert main(["experiment", "synthetic", "--threads", "0", "--runs", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--threads must be at least 1, got 0" in err[0]
+
+
+_REAL_TRAIN_ONE = sweeps._train_one
+
+
+def _dies_once(cfg: object, seed: int, episodes: int, run_dir: str,
+               init_from: str | None = None, threads: int | None = None) -> dict[str, object]:
+    """A sweep worker whose process dies (as if killed) at its first call for a run."""
+    import os
+
+    marker = Path(run_dir).parent / f".died-{Path(run_dir).name}"
+    if not marker.exists():
+        marker.parent.mkdir(parents=True, exist_ok=True)
+        marker.write_text("died")
+        os._exit(9)
+    return _REAL_TRAIN_ONE(cfg, seed, episodes, run_dir, init_from, threads)  # type: ignore[arg-type]
+
+
+def test_a_dead_worker_is_resumed_and_a_failing_run_is_reported_in_one_line(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    exp = sweeps.Experiment("flaky", {"ok": "synthetic-fast", "bad": "synthetic-fast"},
+                            seeds=(0,), episodes=110,
+                            overrides={"bad": {"optim.lr": -1.0}})
+    monkeypatch.setitem(sweeps.EXPERIMENTS, "flaky", exp)
+    monkeypatch.setattr(sweeps, "_train_one", _dies_once)
+    runs, results = tmp_path / "runs", tmp_path / "results"
+    args = ["experiment", "flaky", "--workers", "1", "--runs", str(runs),
+            "--results", str(results)]
+    assert main(args) == 2
+    captured = capsys.readouterr()
+    assert "ok-seed0: its worker process died; resuming it" in captured.out
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and "1 run(s) of flaky failed: bad-seed0 (" in err[0]
+    assert "optim.lr must be > 0" in err[0]
+    summary = json.loads((results / "flaky" / "summary.json").read_text())
+    assert summary["ok"]["chain"][-1]["episodes"] == 110  # the other run finished

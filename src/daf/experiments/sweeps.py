@@ -21,6 +21,7 @@ import json
 import shutil
 from collections.abc import Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -188,29 +189,81 @@ def run_experiment(
 
     pending = [(m, s) for m in chosen for s in (seeds or exp.seeds)]
     done: set[tuple[str, int]] = set()
+    failed: dict[tuple[str, int], str] = {}
+    tries: dict[tuple[str, int], int] = {}
     wall: dict[str, float] = {}
-    # workers tune malloc as the daf command does, whichever way they are started
-    with ProcessPoolExecutor(max_workers=workers, initializer=tune_malloc_from_env) as pool:
-        running: dict[Future[dict[str, object]], tuple[str, int]] = {}
-        while pending or running:
-            for m, s in list(pending):
-                source = exp.sources.get(m)
-                if source is None or source not in chosen or (source, s) in done:
-                    running[pool.submit(_train_one, *job(m, s))] = (m, s)
-                    pending.remove((m, s))
-            finished, _ = wait(running, return_when=FIRST_COMPLETED)
-            for fut in finished:
-                done.add(running.pop(fut))
-                res = fut.result()
-                name = Path(str(res["run_dir"])).name
-                wall[name] = float(res["iteration_s"])  # type: ignore[arg-type]
-                collect_logs(Path(str(res["run_dir"])), results_root / exp.name / "logs" / name)
-                _record_wall(results_root / exp.name, {name: wall[name]})
-                write_summary(results_root / exp.name)
-                print(f"{exp.name}/{name}: {res['episodes']} episodes, {wall[name]:.0f} s "
-                      "of iterations",
-                      flush=True)
+
+    def ready(m: str, s: int) -> bool:
+        source = exp.sources.get(m)
+        return source is None or source not in chosen or (source, s) in done
+
+    while pending:
+        # workers tune malloc as the daf command does, whichever way they are started; a
+        # worker that dies breaks the pool: its runs go back to pending, resumed from their
+        # last checkpoints in a fresh pool
+        with ProcessPoolExecutor(max_workers=workers, initializer=tune_malloc_from_env) as pool:
+            running: dict[Future[dict[str, object]], tuple[str, int]] = {}
+            broken = False
+            while (pending or running) and not broken:
+                for m, s in list(pending):
+                    if ready(m, s):
+                        running[pool.submit(_train_one, *job(m, s))] = (m, s)
+                        pending.remove((m, s))
+                if not running:
+                    break  # what is left waits on a source run that failed
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in finished:
+                    key = running.pop(fut)
+                    try:
+                        res = fut.result()
+                    except BrokenProcessPool:
+                        broken = True
+                        _retry(key, "its worker process died", tries, pending, failed)
+                        continue
+                    except Exception as err:  # a run's own error: report it, go on
+                        failed[key] = f"{type(err).__name__}: {err}"
+                        print(f"{exp.name}/{run_name(*key)}: failed: {failed[key]}", flush=True)
+                        continue
+                    done.add(key)
+                    _record(exp, results_root, res, wall)
+            if broken:  # the runs still in the broken pool are retried too
+                for key in running.values():
+                    _retry(key, "its pool broke", tries, pending, failed)
+        if not any(ready(m, s) for m, s in pending):
+            for key in pending:
+                failed[key] = f"its source run {exp.sources[key[0]]}-seed{key[1]} failed"
+            break
+    if failed:
+        names = ", ".join(f"{run_name(*k)} ({why})" for k, why in sorted(failed.items()))
+        raise DafError(f"{len(failed)} run(s) of {exp.name} failed: {names}; the others "
+                       "finished; run the same command again to resume")
     return write_summary(results_root / exp.name)
+
+
+MAX_RETRIES = 2
+"""Restarts of a run whose worker process died before it counts as failed."""
+
+
+def _retry(key: tuple[str, int], why: str, tries: dict[tuple[str, int], int],
+           pending: list[tuple[str, int]], failed: dict[tuple[str, int], str]) -> None:
+    tries[key] = tries.get(key, 0) + 1
+    if tries[key] > MAX_RETRIES:
+        failed[key] = f"{why}, {tries[key]} times"
+    else:
+        print(f"{run_name(*key)}: {why}; resuming it from its last checkpoint", flush=True)
+        pending.append(key)
+
+
+def _record(exp: Experiment, results_root: Path, res: dict[str, object],
+            wall: dict[str, float]) -> None:
+    """Copy a finished run's logs to the results and rewrite the summary."""
+    name = Path(str(res["run_dir"])).name
+    wall[name] = float(res["iteration_s"])  # type: ignore[arg-type]
+    collect_logs(Path(str(res["run_dir"])), results_root / exp.name / "logs" / name)
+    _record_wall(results_root / exp.name, {name: wall[name]})
+    write_summary(results_root / exp.name)
+    print(f"{exp.name}/{name}: {res['episodes']} episodes, {wall[name]:.0f} s of iterations",
+          flush=True)
 
 
 def _finished(exp_dir: Path, method: str, seeds: Sequence[int], budget: int) -> bool:
