@@ -21,7 +21,7 @@ import numpy as np
 
 import daf
 from daf.agents.oracle import ToolUseOracle
-from daf.agents.plan_skeleton import PlanSkeletonAgent
+from daf.baselines.plan_skeleton import PlanSkeletonAgent
 from daf.errors import run_script
 from daf.rollout import run_episodes
 from daf.skills.tool_use import SKELETONS

@@ -74,6 +74,8 @@ def test_console_script_runs() -> None:
                           "--episodes", "2", "--json"], capture_output=True, text=True,
                          check=True)
     assert json.loads(out.stdout)["agent"] == "random"
+    # pybullet's build banner reaches neither stream
+    assert "pybullet build time" not in out.stdout + out.stderr
 
 
 def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,

@@ -7,7 +7,7 @@ import pytest
 
 import daf
 from daf.agents.oracle import ToolUseOracle
-from daf.agents.plan_skeleton import PlanSkeletonAgent
+from daf.baselines.plan_skeleton import PlanSkeletonAgent
 from daf.rollout import run_episodes
 from daf.skills.tool_use import SKELETONS
 

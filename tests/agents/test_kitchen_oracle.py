@@ -7,7 +7,7 @@ import pytest
 
 import daf
 from daf.agents.kitchen_oracle import KitchenOracle
-from daf.agents.plan_skeleton import PlanSkeletonAgent
+from daf.baselines.plan_skeleton import PlanSkeletonAgent
 from daf.rollout import run_episodes
 from daf.skills.kitchen import SKELETONS
 

@@ -10,10 +10,11 @@ import torch
 
 import daf
 from daf.baselines.gc_planet import evaluate_snapshot
+from daf.baselines.returns import ReturnPlanner
 from daf.configs import get_config as preset
 from daf.envs.synthetic import LockChainEnv
 from daf.models import DAFModel, ModelConfig
-from daf.planning import PlannerConfig, ReturnPlanner
+from daf.planning import PlannerConfig
 from daf.planning.explore import FeasibleWalk
 from daf.training import ConfigError, train
 from daf.training.buffer import ReplayBuffer

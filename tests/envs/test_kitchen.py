@@ -11,7 +11,6 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import daf
-from daf.envs import kitchen_scene as S
 from daf.envs.kitchen import (
     CAMERAS,
     HOLDS_MUG,
@@ -23,6 +22,7 @@ from daf.envs.kitchen import (
     mug_under_tap,
 )
 from daf.sim.camera import pixels_showing
+from daf.skills import kitchen_scene as S
 from daf.skills.library import InvalidActionError
 
 OPEN = [0.0, 0.0, 0.03, 0.2]

@@ -11,9 +11,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import daf
-from daf.envs import tool_use_scene as S
 from daf.envs.base import SkillEnv
 from daf.envs.tool_use import ToolUseEnv
+from daf.skills import tool_use_scene as S
 from daf.skills.library import InvalidActionError
 
 GOOD_HOOK_GRASP = [0.1, 0.0, 0.045]

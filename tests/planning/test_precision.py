@@ -10,10 +10,10 @@ import pytest
 import torch
 
 import daf
+from daf.baselines.returns import ReturnPlanner
 from daf.envs.base import SkillEnv
 from daf.models import DAFModel, ModelConfig
 from daf.planning import PlannerConfig, PlannerConfigError, ShootingPlanner
-from daf.planning.returns import ReturnPlanner
 from daf.training.envs import obs_shape
 
 

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import numpy as np
 
-import daf.envs.tool_use_scene as S
+import daf.skills.tool_use_scene as S
 from daf.sim.collision import CollisionWorld
 
 

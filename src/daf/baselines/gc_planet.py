@@ -8,7 +8,7 @@ the observation model and the stochastic state, every other choice matched to DA
 * objective: :func:`~daf.training.overshooting.gc_planet_loss`, the reward BCE along the
   same overshooting rollouts plus the same f_pi likelihood (how rewards are read from the
   replay buffer is documented in :mod:`daf.training.overshooting`);
-* planner: :class:`~daf.planning.returns.ReturnPlanner`, DAF's sampler (same N, H, f_pi
+* planner: :class:`~daf.baselines.returns.ReturnPlanner`, DAF's sampler (same N, H, f_pi
   mixture, uniform theta) scored by predicted return;
 * run: ``RunConfig.method="gc-planet"`` (presets ``tool-use-gcplanet``, ``stack-gcplanet``,
   ``synthetic-gcplanet``) behind the same training loop, data budget and exploration.

@@ -70,7 +70,7 @@ def make_agent(name: str, env: Any, env_name: str, seed: int) -> Any:
     if not skeletons:
         raise DafError(f"the {env_name} env publishes no ground-truth skeletons, so it has no "
                        "plan-skeleton baseline; use --agent random")
-    from daf.agents.plan_skeleton import PlanSkeletonAgent
+    from daf.baselines.plan_skeleton import PlanSkeletonAgent
 
     return PlanSkeletonAgent(skeletons, seed=seed)
 

@@ -1,7 +1,7 @@
 """The Kitchen domain: fetch the mug from the drawer, re-grasp it, get tea or coffee.
 
 Tasks ``get-tea``, ``get-coffee`` and the mixture ``kitchen`` (one of the two drawn per
-episode, the paper's joint setting). The scene is in :mod:`daf.envs.kitchen_scene`, the
+episode, the paper's joint setting). The scene is in :mod:`daf.skills.kitchen_scene`, the
 skills in :mod:`daf.skills.kitchen`. Execution is physical, as in Tool-Use: a free-floating
 gripper driven along its planned path by a constraint (with gravity compensation), a grasp
 attaches what overlaps the finger gap (the mug, or the drawer's link at its handle), the
@@ -39,7 +39,6 @@ from typing import Any, ClassVar
 import numpy as np
 import pybullet as p
 
-from daf.envs import kitchen_scene as S
 from daf.envs.physical import PhysicalSkillEnv
 from daf.sim.articulated import build_prismatic_body, build_sphere
 from daf.sim.bodies import BodySpec, build_body
@@ -48,6 +47,7 @@ from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
 from daf.sim.transforms import Transform, compose, invert, quat_yaw
 from daf.skills import kitchen as K
+from daf.skills import kitchen_scene as S
 from daf.skills.library import InvalidActionError, SkillLibrary, SkillSpec
 from daf.skills.motions import Move, Release, Settle
 

@@ -1,7 +1,7 @@
 """The Tool-Use domain: hook a red cube across a virtual wall, poke a blue cube out of a pipe.
 
 Tasks ``red``, ``blue``, ``stack`` and the mixture ``tool-use`` (red or blue drawn per
-episode, the paper's joint setting). The scene is in :mod:`daf.envs.tool_use_scene`, the
+episode, the paper's joint setting). The scene is in :mod:`daf.skills.tool_use_scene`, the
 skills in :mod:`daf.skills.tool_use`. Execution is physical: a free-floating gripper is
 driven along its planned path by a constraint, a grasp attaches the object overlapping the
 space between its fingers, and hooking, poking, dropping and stacking are left to the
@@ -25,7 +25,6 @@ from typing import Any, ClassVar
 import numpy as np
 import pybullet as p
 
-from daf.envs import tool_use_scene as S
 from daf.envs.physical import PhysicalSkillEnv
 from daf.envs.tool_use_features import FEATURES, RELATIVE_DIM, WORLD_DIM, with_relative
 from daf.sim.bodies import build_body
@@ -35,6 +34,7 @@ from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
 from daf.sim.transforms import Transform, compose, invert, pose_to_transform, transform_to_pose
 from daf.skills import tool_use as K
+from daf.skills import tool_use_scene as S
 from daf.skills.library import InvalidActionError, SkillLibrary, SkillSpec
 from daf.skills.motions import Close, Motion, Move, Release, Settle
 

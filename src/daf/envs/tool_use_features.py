@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from daf.envs import tool_use_scene as S
+from daf.skills import tool_use_scene as S
 
 WORLD_DIM = 30
 """Length of the world-coordinate state (see :mod:`daf.envs.tool_use`)."""

@@ -8,7 +8,7 @@ uniform theta). A cell's plan score is the best over its K continuations of
 * DAF: the approximate completion probability of the goal-directed plan (Eq. 6),
   prod_i sigmoid(f_A(z_i, pi_i, theta_i)), maximised also over where the goal skill g is
   placed (positions 2..H, as :class:`~daf.planning.shooting.ShootingPlanner` does);
-* GC-PlaNet: the predicted return (:class:`~daf.planning.returns.ReturnPlanner`).
+* GC-PlaNet: the predicted return (:class:`~daf.baselines.returns.ReturnPlanner`).
 
 Grasp parameters live in the tool's frame, rotated by its yaw (``plan_grasp`` in
 :mod:`daf.skills.tool_use`), so the grid is mapped to world coordinates and drawn over the
@@ -35,11 +35,11 @@ from typing import cast
 import numpy as np
 import torch
 
+from daf.baselines.returns import ReturnPlanner
 from daf.errors import DafError
 from daf.experiments.derived import atomic_write, cache_key, save_figure
 from daf.models.world_model import LatentModel, RewardModel, obs_tensor
 from daf.planning.config import PlannerConfig
-from daf.planning.returns import ReturnPlanner
 from daf.planning.shooting import ShootingPlanner
 from daf.skills.library import SkillLibrary
 from daf.training.checkpoint import load_policy

@@ -1,9 +1,8 @@
-"""Planning with learned models: shooting MPC (Algorithm 2), the return-maximising
-GC-PlaNet planner, and policies."""
+"""Planning with learned models: shooting MPC (Algorithm 2), exploration and policies (the
+GC-PlaNet return planner is in :mod:`daf.baselines.returns`)."""
 
 from daf.planning.config import PlannerConfig, PlannerConfigError
 from daf.planning.policy import EpsilonExplore, PlannerPolicy, RandomSkillPolicy
-from daf.planning.returns import ReturnPlanner, ReturnSamples
 from daf.planning.shooting import Plan, PlanSamples, ShootingPlanner
 
 __all__ = [
@@ -14,7 +13,5 @@ __all__ = [
     "PlannerConfigError",
     "PlannerPolicy",
     "RandomSkillPolicy",
-    "ReturnPlanner",
-    "ReturnSamples",
     "ShootingPlanner",
 ]

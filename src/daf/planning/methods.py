@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import cast
 
+from daf.baselines.returns import ReturnPlanner
 from daf.models.world_model import LatentModel, RewardModel
 from daf.planning.config import PlannerConfig
 from daf.planning.policy import Planner
-from daf.planning.returns import ReturnPlanner
 from daf.planning.shooting import ShootingPlanner
 from daf.skills.library import SkillLibrary
 

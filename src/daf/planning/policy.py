@@ -43,7 +43,7 @@ def begin_episode(policy: Policy, obs: Mapping[str, Any]) -> None:
 
 class Planner(Protocol):
     """What MPC needs of a planner (:class:`~daf.planning.shooting.ShootingPlanner` for
-    DAF, :class:`~daf.planning.returns.ReturnPlanner` for GC-PlaNet)."""
+    DAF, :class:`~daf.baselines.returns.ReturnPlanner` for GC-PlaNet)."""
 
     def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
         """The chosen plan from observation ``obs`` for the task of goal skill ``goal``."""

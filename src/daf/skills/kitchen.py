@@ -47,7 +47,6 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as p
 
-from daf.envs import kitchen_scene as S
 from daf.sim.bodies import BodySpec, BoxPart, build_body
 from daf.sim.collision import CollisionWorld, spec_radius
 from daf.sim.motion import MotionPlanner
@@ -62,6 +61,7 @@ from daf.sim.transforms import (
     wrap_angle,
     yaw_quat,
 )
+from daf.skills import kitchen_scene as S
 from daf.skills.library import SkillLibrary, SkillSpec
 from daf.skills.motions import Move, Release, Settle
 

@@ -35,7 +35,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from daf.envs import tool_use_scene as S
 from daf.sim.collision import CollisionWorld
 from daf.sim.motion import MotionPlanner
 from daf.sim.transforms import (
@@ -47,6 +46,7 @@ from daf.sim.transforms import (
     transform_to_pose,
     yaw_quat,
 )
+from daf.skills import tool_use_scene as S
 from daf.skills.library import InvalidActionError, SkillLibrary, SkillSpec
 from daf.skills.motions import Close, Motion, Move, Release, Settle
 

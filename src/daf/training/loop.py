@@ -20,7 +20,7 @@ file, while the updates train the raw weights (:attr:`Trainer.model`).
 Method switch (``RunConfig.method``): "daf" fits the overshooting affordance objective and
 plans with :class:`~daf.planning.shooting.ShootingPlanner`; "gc-planet" fits the reward
 objective of :mod:`daf.baselines.gc_planet` on the same windows and plans with
-:class:`~daf.planning.returns.ReturnPlanner`. Collection, exploration, budgets and
+:class:`~daf.baselines.returns.ReturnPlanner`. Collection, exploration, budgets and
 evaluation are shared.
 Checkpoints are taken at iteration boundaries, so resuming from one replays exactly what an
 uninterrupted run does.

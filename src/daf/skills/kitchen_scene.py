@@ -28,8 +28,8 @@ Departures from the reference values, and why:
 
 from __future__ import annotations
 
-from daf.envs.tool_use_scene import FINGER_GAP_HALF, FINGER_LEN, GRASP_REGION, GRIPPER
 from daf.sim.bodies import BodySpec, BoxPart
+from daf.skills.tool_use_scene import FINGER_GAP_HALF, FINGER_LEN, GRASP_REGION, GRIPPER
 
 __all__ = ["FINGER_GAP_HALF", "FINGER_LEN", "GRASP_REGION", "GRIPPER"]
 
