@@ -12,6 +12,8 @@ from daf.cli import main
 
 DEMO = str(Path(__file__).parents[1] / "src" / "daf" / "assets" / "tool_use_demo.pt")
 
+RESULTS = str(Path(__file__).resolve().parents[1] / "results")
+
 
 def test_rollout_prints_one_json_object(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["rollout", "--env", "tool-use", "--task", "red", "--agent", "oracle",
@@ -46,6 +48,15 @@ def test_rollout_writes_a_video(tmp_path: Path, capsys: pytest.CaptureFixture[st
          "--seed must be an int in [0, 2^32"),
         (["plot", "no-such-experiment", "--results", "/nonexistent", "--recompute"],
          "no logs at /nonexistent/no-such-experiment/logs"),
+        (["plot", "/nonexistent/folder"], "/nonexistent/folder is no run folder (no eval.csv "
+         "or train.csv); allowed: an experiment with results/<name>/logs"),
+        (["plot", "tool-use", "--recompute", "--results", RESULTS], "--recompute needs --runs DIR"),
+        (["plot", "tool-use", "--runs", "runs", "--results", RESULTS],
+         "--runs is read only with --recompute"),
+        (["plot", "tool-use", "--recompute", "--runs", "/nonexistent/runs", "--results", RESULTS],
+         "--runs /nonexistent/runs: no such folder; allowed: run folders daf-seed<k>"),
+        (["plot", "tool-use", "--out", "/tmp/x.png", "--results", RESULTS],
+         "--out applies to a run folder"),
     ],
 )
 def test_user_errors_are_one_line(args: list[str], message: str,
@@ -53,6 +64,26 @@ def test_user_errors_are_one_line(args: list[str], message: str,
     assert main(args) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
+
+
+def test_plot_of_a_run_folder_draws_its_learning_curves(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "train.csv").write_text("episodes,train_success,train_success/red\n"
+                                   "10,0.0,0.0\n20,1.0,1.0\n30,0.5,\n")
+    (run / "eval.csv").write_text("episodes,success/red,success/mean\n20,0.5,0.5\n")
+    assert main(["plot", str(run)]) == 0
+    assert capsys.readouterr().out.strip() == str(run / "learning_curves.png")
+    assert (run / "learning_curves.png").stat().st_size > 10_000
+    assert main(["plot", str(run), "--out", str(tmp_path / "c.png"), "--window", "20"]) == 0
+    assert (tmp_path / "c.png").is_file()
+    assert main(["plot", str(run), "--recompute", "--runs", str(tmp_path)]) == 2
+    assert main(["plot", str(run), "--window", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "apply to an experiment, not to the run folder" in err[0]
+    assert "--window must be at least 1" in err[1]
 
 
 def test_plot_draws_a_subset_of_methods(tmp_path: Path,

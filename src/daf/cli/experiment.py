@@ -51,31 +51,61 @@ def run_experiment_cmd(cmd: Experiment) -> int:
 
 @dataclass(frozen=True)
 class Plot:
-    """Draw an experiment's figures from its committed logs (results/<name>/)."""
+    """Draw an experiment's figures from its committed logs and caches (results/<name>/),
+    or one run folder's learning curves (``daf plot RUN_DIR``); no model snapshot is read
+    unless --recompute --runs names run folders."""
 
     name: tyro.conf.Positional[str]
+    """An experiment (results/<name>/ with logs/, or that folder itself), or a run folder
+    (with eval.csv or train.csv, e.g. one written by ``daf train``)."""
     results: Path = Path("results")
     recompute: bool = False
-    """Re-run the snapshots for the heatmaps and the calibration diagram even where the data
-    cached beside them (plan_scores.npz, calibration.json) matches the snapshot files."""
+    """Recompute the plan-score heatmaps and the calibration diagram (plan_scores.npz,
+    calibration.json) from the snapshots of the runs named by --runs."""
+    runs: tuple[Path, ...] = ()
+    """With --recompute: the DAF and GC-PlaNet run folders (<method>-seed<k>/, their
+    checkpoints/model_*.pt), or a folder holding them (runs/<experiment>/, whose -seed0 runs
+    are used)."""
     methods: tuple[str, ...] = ()
     """Draw only the learning curves of these methods (for example ``daf daf-no-rnn
     gc-planet``, the paper's Fig. 3), to ``learning_curves_<methods>.png``; the other
     figures are left as they are."""
+    out: Path | None = None
+    """For a run folder: where to write its learning curves (default
+    RUN_DIR/learning_curves.png)."""
+    window: int = 100
+    """For a run folder: episodes of the moving mean of the training success."""
 
 
 def run_plot(cmd: Plot) -> int:
-    from daf.experiments.figures import learning_curves, plot_experiment
+    from daf.experiments.figures import is_run_folder, learning_curves, plot_experiment, run_curves
 
     folder = cmd.results / cmd.name
+    if not (folder / "logs").is_dir() and (Path(cmd.name) / "logs").is_dir():
+        folder = Path(cmd.name)
     if not (folder / "logs").is_dir():
-        raise DafError(f"no logs at {folder / 'logs'}; run `daf experiment {cmd.name}` first")
+        if not is_run_folder(Path(cmd.name)):
+            raise DafError(f"no logs at {folder / 'logs'}, and {cmd.name} is no run folder (no "
+                           "eval.csv or train.csv); allowed: an experiment with results/<name>/"
+                           "logs (`daf experiment NAME` writes it), or a run folder of `daf train`")
+        if cmd.recompute or cmd.runs or cmd.methods:
+            raise DafError("--recompute, --runs and --methods apply to an experiment, not to "
+                           f"the run folder {cmd.name}")
+        print(run_curves(Path(cmd.name), cmd.out, cmd.window))
+        return 0
+    if cmd.out is not None:
+        raise DafError("--out applies to a run folder; an experiment's figures go to "
+                       f"{folder}")
+    if cmd.recompute != bool(cmd.runs):
+        raise DafError("--recompute needs --runs DIR (the run folders whose checkpoints/"
+                       "model_*.pt are re-run; results/ keeps no snapshots)" if cmd.recompute
+                       else "--runs is read only with --recompute")
     if cmd.methods:
         from daf.experiments.sweeps import write_summary
 
         write_summary(folder)
         print(learning_curves(folder, methods=cmd.methods))
         return 0
-    for path in plot_experiment(folder, recompute=cmd.recompute):
+    for path in plot_experiment(folder, runs=cmd.runs):
         print(path)
     return 0

@@ -233,11 +233,30 @@ def calibration_figure(
     preds, outs = cached if cached is not None else collect_pairs(path, cfg)
     rel = reliability(preds, outs, cfg.bins)
     episodes = load_policy(path).episodes
-    draw_reliability(rel, f"DAF at {episodes} ep.: ECE {rel.ece:.3f} "
-                          f"({int(rel.counts.sum())} plans)", out_png)
+    draw_reliability(rel, _title(rel, episodes), out_png)
     record = {"snapshot": path.name, "episodes": episodes, "config": {
         "episodes_per_task": cfg.episodes, "seed": cfg.seed, "bins": cfg.bins,
         "tasks": list(cfg.tasks)}, **rel.to_dict(), "key": json.loads(key),
         "predictions": [float(v) for v in preds], "outcomes": [float(v) for v in outs]}
     atomic_write(out_json, json.dumps(record, indent=2) + "\n")
+    return rel
+
+
+def _title(rel: Reliability, episodes: int) -> str:
+    return f"DAF at {episodes} ep.: ECE {rel.ece:.3f} ({int(rel.counts.sum())} plans)"
+
+
+def redraw_calibration(out_json: Path, out_png: Path) -> Reliability:
+    """Draw the reliability diagram of the pairs in ``out_json`` (written by
+    :func:`calibration_figure`) to ``out_png``, reading no snapshot."""
+    try:
+        record = json.loads(out_json.read_text())
+        preds = np.asarray(record["predictions"], dtype=np.float64)
+        outs = np.asarray(record["outcomes"], dtype=np.float64)
+        rel = reliability(preds, outs, int(record["config"]["bins"]))
+        episodes = int(record["episodes"])
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as err:
+        raise DafError(f"unreadable calibration record {out_json} ({err}); recompute it with "
+                       "--recompute --runs DIR") from None
+    draw_reliability(rel, _title(rel, episodes), out_png)
     return rel

@@ -4,8 +4,11 @@
 standard deviation over seeds per method, like the paper's Fig. 3, with the scripted
 agents' measured success (``results/agents/<agent>_<task>.json``: the plan-skeleton baseline
 and the oracle) as labelled horizontal reference lines. The plan-score heatmaps and the
-calibration diagram re-run snapshots once and then redraw from what they cached beside
-their PNGs (:mod:`daf.experiments.derived`).
+calibration diagram are redrawn from what re-running model snapshots once cached beside
+their PNGs (``plan_scores.npz``, ``calibration.json``, :mod:`daf.experiments.derived`);
+no snapshot is kept in ``results/``: recomputing those caches reads the snapshots of run
+folders named explicitly (:func:`recompute_from_runs`). ``run_curves``: one run folder's
+training and evaluation success.
 """
 
 from __future__ import annotations
@@ -197,43 +200,198 @@ def learning_curves(
     return out
 
 
-def plot_experiment(folder: Path, agents: Path | None = None, recompute: bool = False
+def plot_experiment(folder: Path, agents: Path | None = None, runs: Sequence[Path] = ()
                     ) -> list[Path]:
-    """Every figure of an experiment from its committed files: the learning curves (from
-    ``logs/`` and ``summary.json``, with the reference agents), and, where
-    ``snapshots/<method>/`` holds model snapshots of a Tool-Use run, the plan-score heatmaps
-    (``plan_scores.png``, DAF and GC-PlaNet side by side) and DAF's calibration at its last
-    snapshot (``calibration.png``, ``calibration.json``). Those two are drawn from the data
-    cached in ``plan_scores.npz`` and ``calibration.json`` while it matches the snapshot files
-    and settings; ``recompute`` re-runs the snapshots regardless."""
-    from daf.experiments.calibration import calibration_figure
-    from daf.experiments.heatmaps import HeatmapConfig, plan_score_heatmaps, snapshot_files
+    """Every figure of an experiment from its committed files, reading no model snapshot:
+    the learning curves (from ``logs/`` and ``summary.json``, with the reference agents),
+    and where their caches are present the plan-score heatmaps (``plan_scores.png`` from
+    ``plan_scores.npz``) and DAF's calibration (``calibration.png`` from
+    ``calibration.json``).
+
+    ``runs`` (run folders, or folders holding them) recomputes those caches first from the
+    runs' snapshots (:func:`recompute_from_runs`)."""
+    from daf.experiments.calibration import redraw_calibration
+    from daf.experiments.heatmaps import redraw_heatmaps
     from daf.experiments.sweeps import write_summary
-    from daf.training.checkpoint import load_policy
 
     if not (folder / "logs").is_dir():
         raise DafError(f"no logs at {folder / 'logs'}; run `daf experiment {folder.name}` first")
+    snaps = run_snapshots(folder, runs) if runs else {}  # a mistake in runs: nothing drawn
     write_summary(folder)
     out = [learning_curves(folder, agents=agents)]
-    snaps = {PAPER_LABELS.get(m, m): snapshot_files(folder / "snapshots" / m)
-             for m in ("daf", "gc-planet")}
-    snaps = {k: v for k, v in snaps.items() if v}
-    if not snaps:
-        return out
+    if snaps:
+        return out + recompute_from_runs(folder, snaps)
+    if (folder / "plan_scores.npz").is_file():
+        out += [redraw_heatmaps(folder / "plan_scores.npz", folder / "plan_scores.png"),
+                folder / "plan_scores.npz"]
+    if (folder / "calibration.json").is_file():
+        redraw_calibration(folder / "calibration.json", folder / "calibration.png")
+        out += [folder / "calibration.png", folder / "calibration.json"]
+    return out
+
+
+HEATMAP_METHODS = {"daf": "DAF", "tool-use-paper": "DAF", "stack-paper": "DAF",
+                   "gc-planet": "GC-PlaNet", "tool-use-gcplanet": "GC-PlaNet",
+                   "stack-gcplanet": "GC-PlaNet"}
+"""The experiment methods whose seed-0 snapshots the heatmaps (and, DAF, calibration) use,
+with their panel labels: the paper's DAF and GC-PlaNet (Fig. 4), under the earlier method
+names and the named configurations'."""
+
+
+def find_runs(paths: Sequence[Path]) -> dict[str, Path]:
+    """{method: run folder} of the DAF and GC-PlaNet runs among ``paths``: each a run folder
+    (``<method>-seed<k>/checkpoints/``) or a folder holding run folders, of which the
+    ``<method>-seed0`` ones count (the sweeps' layout, ``runs/<experiment>/``)."""
+    allowed = ("allowed: run folders daf-seed<k> or gc-planet-seed<k> (or tool-use-paper, "
+               "stack-paper, tool-use-gcplanet, stack-gcplanet) holding checkpoints/model_*.pt, "
+               "or a folder holding them (runs/<experiment>)")
+    found: dict[str, Path] = {}
+    for path in paths:
+        if not path.is_dir():
+            raise DafError(f"--runs {path}: no such folder; {allowed}")
+        explicit = (path / "checkpoints").is_dir()
+        candidates = [path] if explicit else sorted(
+            c for c in path.iterdir() if (c / "checkpoints").is_dir() and c.name.endswith("-seed0"))
+        for run in candidates:
+            method = run.name.rsplit("-seed", 1)[0] if "-seed" in run.name else ""
+            if method not in HEATMAP_METHODS:
+                if explicit:
+                    raise DafError(f"--runs {run}: not a DAF or GC-PlaNet run; {allowed}")
+                continue
+            same = [m for m in found if HEATMAP_METHODS[m] == HEATMAP_METHODS[method]]
+            if same and found[same[0]] != run:
+                raise DafError(f"--runs names two {HEATMAP_METHODS[method]} runs, "
+                               f"{found[same[0]]} and {run}; name one")
+            found[method] = run
+    if not found:
+        raise DafError(f"--runs {' '.join(map(str, paths))}: no DAF or GC-PlaNet run; {allowed}")
+    return found
+
+
+def run_snapshots(folder: Path, runs: Sequence[Path]) -> dict[str, list[Path]]:
+    """{method label: snapshot files} of the DAF and GC-PlaNet runs in ``runs``
+    (:func:`find_runs`): each run's ``checkpoints/model_*.pt`` nearest the episodes of the
+    panels already cached in ``folder/plan_scores.npz`` (the experiment's
+    ``snapshot_episodes`` where none are), as the sweeps chose them."""
+    from daf.experiments.heatmaps import UNREADABLE, read_panels
+    from daf.experiments.sweeps import EXPERIMENTS, Experiment, nearest_snapshots
+
+    found = find_runs(runs)
+    cached: dict[str, list[int]] = {}
+    if (folder / "plan_scores.npz").is_file():
+        try:
+            for panel in read_panels(folder / "plan_scores.npz")[2]:
+                cached.setdefault(panel.label, []).append(panel.episodes)
+        except UNREADABLE:
+            cached = {}
+    exp = EXPERIMENTS.get(folder.name)
+    default = exp.snapshot_episodes if exp else Experiment("", {}).snapshot_episodes
+    snaps: dict[str, list[Path]] = {}
+    for method, run in found.items():
+        label = HEATMAP_METHODS[method]
+        chosen = list(nearest_snapshots(run, cached.get(label) or default).values())
+        if not chosen:
+            raise DafError(f"--runs {run}: no checkpoints/model_*.pt in it")
+        snaps[label] = chosen
+    return snaps
+
+
+def recompute_from_runs(folder: Path, snaps: dict[str, list[Path]]) -> list[Path]:
+    """Re-run the snapshots ``snaps`` (:func:`run_snapshots`) for the plan-score heatmaps
+    and, on DAF's last snapshot, the calibration diagram, rewriting their caches and PNGs in
+    ``folder``. Tool-Use runs only."""
+    from daf.envs.tool_use import ToolUseEnv
+    from daf.experiments.calibration import calibration_figure
+    from daf.experiments.heatmaps import HeatmapConfig, plan_score_heatmaps
+    from daf.training.checkpoint import load_policy
+
     env_cfg = load_policy(next(iter(snaps.values()))[0]).config.env
     if env_cfg.domain != "tool-use":
-        # The heatmaps grid grasp(tool) over the hook, and calibration replays episodes
-        # (minutes for Kitchen); both are drawn for Tool-Use experiments only.
-        return out
-    from daf.envs.tool_use import ToolUseEnv
-
+        # The heatmaps grid grasp(tool) over the hook, and calibration replays episodes.
+        raise DafError(f"the plan-score heatmaps and calibration are drawn for Tool-Use runs "
+                       f"only; these are {env_cfg.domain} runs")
     tasks = tuple(ToolUseEnv.task_mixtures.get(env_cfg.task, (env_cfg.task,)))
-    out.append(plan_score_heatmaps(snaps, folder / "plan_scores.png",
-                                   HeatmapConfig(tasks=tasks), cache=folder / "plan_scores.npz",
-                                   recompute=recompute))
-    out.append(folder / "plan_scores.npz")
+    cache = folder / "plan_scores.npz"
+    out = [plan_score_heatmaps(snaps, folder / "plan_scores.png", HeatmapConfig(tasks=tasks),
+                               cache=cache, recompute=True), cache]
     if "DAF" in snaps:
         calibration_figure(snaps["DAF"][-1], folder / "calibration.png",
-                           folder / "calibration.json", recompute=recompute)
+                           folder / "calibration.json", recompute=True)
         out += [folder / "calibration.png", folder / "calibration.json"]
+    return out
+
+
+def is_run_folder(folder: Path) -> bool:
+    """Whether ``folder`` holds a run's scalar logs (``eval.csv`` or ``train.csv``)."""
+    return (folder / "eval.csv").is_file() or (folder / "train.csv").is_file()
+
+
+def read_train(path: Path) -> dict[str, list[tuple[int, float]]]:
+    """``train.csv`` -> {task: [(episodes, training success), ...]} (the column
+    ``train_success/<task>``; ``""`` for ``train_success``, every task together); empty
+    and NaN cells (an iteration without an episode of the task) are left out."""
+    import csv
+    import math
+
+    out: dict[str, list[tuple[int, float]]] = {}
+    with path.open() as f:
+        for row in csv.DictReader(f):
+            n = int(float(row["episodes"]))
+            for key, value in row.items():
+                if key == "train_success" or key.startswith("train_success/"):
+                    if value not in ("", None) and not math.isnan(float(value)):
+                        out.setdefault(key.partition("/")[2], []).append((n, float(value)))
+    return out
+
+
+def moving_mean(points: Sequence[tuple[int, float]], window: int) -> list[float]:
+    """At each point, the mean of the values within the last ``window`` episodes (the
+    point's included)."""
+    return [sum(v for m, v in points if n - window < m <= n)
+            / sum(1 for m, _ in points if n - window < m <= n) for n, _ in points]
+
+
+def run_curves(run: Path, out: Path | None = None, window: int = 100) -> Path:
+    """Draw one run folder's learning curves, one panel per task: training success per
+    logged iteration (``train.csv``, faint), its moving mean over ``window`` episodes, and
+    the evaluation success (``eval.csv``), to ``out`` (default
+    ``run/learning_curves.png``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from daf.experiments.sweeps import read_eval
+
+    if not is_run_folder(run):
+        raise DafError(f"{run} is not a run folder: no eval.csv or train.csv in it")
+    if window < 1:
+        raise DafError(f"--window must be at least 1 episode, not {window}")
+    train = read_train(run / "train.csv") if (run / "train.csv").is_file() else {}
+    evals = read_eval(run / "eval.csv") if (run / "eval.csv").is_file() else {}
+    tasks = sorted((set(train) - {""}) | set(evals)) or [""]
+    fig, axes = plt.subplots(1, len(tasks), figsize=(4.4 * len(tasks), 4.0), squeeze=False)
+    for ax, task in zip(axes[0], tasks, strict=True):
+        which = task if task in train else ""
+        pts = train.get(which, [])
+        if pts:
+            what = "training success" + ("" if which or task == "" else " (all tasks)")
+            n = [p[0] for p in pts]
+            ax.plot(n, [p[1] for p in pts], color="C0", alpha=0.25, lw=0.8,
+                    label=f"{what}, per iteration")
+            ax.plot(n, moving_mean(pts, window), color="C0",
+                    label=f"{what}, mean over {window} episodes")
+        if evals.get(task):
+            ax.plot(*zip(*evals[task], strict=True), "o-", color="C3", ms=3,
+                    label="evaluation success")
+        ax.set_title(f"{run.name}: {task or 'all tasks'}")
+        ax.set_xlabel("collected episodes")
+        ax.set_ylabel("success rate")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="lower right")
+    fig.tight_layout()
+    out = out or run / "learning_curves.png"
+    save_figure(fig, out, dpi=120)
+    plt.close(fig)
     return out

@@ -17,7 +17,8 @@ world y, rows world x). Each panel is normalised by its own maximum (the paper's
 "normalized score"; red high, blue low); the raw maximum is in the panel title.
 
 The scores and the renders are cached in ``plan_scores.npz`` beside the PNG
-(:mod:`daf.experiments.derived`), so the figure redraws in seconds from committed files.
+(:mod:`daf.experiments.derived`), so the figure redraws in seconds from that file alone
+(:func:`redraw_heatmaps`, no snapshot read: the settings are in the cache's key).
 """
 
 from __future__ import annotations
@@ -208,26 +209,35 @@ def save_panels(path: Path, key: str, panels: Sequence[Panel], scenes: Mapping[s
     atomic_write(path, buf.getvalue())
 
 
+UNREADABLE = (OSError, EOFError, ValueError, KeyError, IndexError, TypeError,
+               zipfile.BadZipFile)
+
+
+def read_panels(path: Path) -> tuple[str, HeatmapConfig, list[Panel], dict[str, Scene]]:
+    """The key, settings, panels and scenes of the cache ``path``; raises on a bad file."""
+    with np.load(path, allow_pickle=False) as data:
+        meta = json.loads(str(data["meta"]))
+        settings = json.loads(meta["key"])["settings"]["heatmaps"]
+        cfg = HeatmapConfig(**{**settings, "tasks": tuple(settings["tasks"])})
+        scores = data["scores"]
+        panels = [Panel(str(label), str(task), int(n), scores[i])
+                  for i, (label, task, n) in enumerate(meta["panels"])]
+        scenes = {t: (data[f"image_{i}"], tuple(meta["extents"][i]), data[f"wx_{i}"],
+                      data[f"wy_{i}"]) for i, t in enumerate(meta["tasks"])}
+    return meta["key"], cfg, panels, scenes
+
+
 def load_panels(path: Path, key: str) -> tuple[list[Panel], dict[str, Scene]] | None:
     """Panels and scenes cached at ``path`` if written under ``key``; None otherwise (no file,
     another key, or an unreadable file, which is then recomputed: it is derived data)."""
     if not path.is_file():
         return None
     try:
-        with np.load(path, allow_pickle=False) as data:
-            meta = json.loads(str(data["meta"]))
-            if meta["key"] != key:
-                return None
-            scores = data["scores"]
-            panels = [Panel(str(label), str(task), int(n), scores[i])
-                      for i, (label, task, n) in enumerate(meta["panels"])]
-            scenes = {t: (data[f"image_{i}"], tuple(meta["extents"][i]), data[f"wx_{i}"],
-                          data[f"wy_{i}"]) for i, t in enumerate(meta["tasks"])}
-    except (OSError, EOFError, ValueError, KeyError, IndexError, TypeError,
-            zipfile.BadZipFile) as err:
+        found, _, panels, scenes = read_panels(path)
+    except UNREADABLE as err:
         log.warning("ignoring unreadable heatmap cache %s (%s); recomputing", path, err)
         return None
-    return panels, scenes
+    return (panels, scenes) if found == key else None
 
 
 def plan_score_heatmaps(
@@ -241,11 +251,6 @@ def plan_score_heatmaps(
     With ``cache`` (an ``.npz`` path) the scores are read from it when it was written for
     these snapshot files and settings (unless ``recompute``), and written to it otherwise.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     cfg = cfg or HeatmapConfig()
     snapshots = {k: sorted(v, key=lambda p: load_policy(p).episodes)
                  for k, v in snapshots.items() if v}
@@ -261,8 +266,32 @@ def plan_score_heatmaps(
             save_panels(cache, key, panels, scenes)
         else:
             panels, scenes = cached
-    rows = [(task, label) for task in cfg.tasks for label in snapshots]
-    cols = max(len(v) for v in snapshots.values())
+    return draw_heatmaps(panels, scenes, cfg, out)
+
+
+def redraw_heatmaps(cache: Path, out: Path) -> Path:
+    """Draw Fig. 4 from ``cache`` (a ``plan_scores.npz``) alone, reading no snapshot: the
+    settings come from the key it was written under."""
+    try:
+        _, cfg, panels, scenes = read_panels(cache)
+    except UNREADABLE as err:
+        raise DafError(f"unreadable heatmap cache {cache} ({err}); recompute it with "
+                       "--recompute --runs DIR") from None
+    return draw_heatmaps(panels, scenes, cfg, out)
+
+
+def draw_heatmaps(panels: Sequence[Panel], scenes: Mapping[str, Scene], cfg: HeatmapConfig,
+                  out: Path) -> Path:
+    """Draw ``panels`` (method labels in order of first appearance, each label's panels in
+    order of collected episodes) over ``scenes`` to ``out`` (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(dict.fromkeys(p.label for p in panels))
+    rows = [(task, label) for task in cfg.tasks for label in labels]
+    cols = max(sum(p.label == label and p.task == task for p in panels) for task, label in rows)
     fig, axes = plt.subplots(len(rows), cols, figsize=(2.8 * cols, 2.8 * len(rows)),
                              squeeze=False)
     for ax in axes.flat:
