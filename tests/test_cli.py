@@ -166,7 +166,10 @@ def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
     threads = torch.get_num_threads()
     try:
         assert main(["eval", "--checkpoint", str(snapshots[-1]), "--episodes", "1",
-                     "--threads", "1"]) == 0
+                     "--threads", "2"]) == 0
+        assert torch.get_num_threads() == 2
+        # one thread unless --threads says otherwise, as daf train
+        assert main(["eval", "--checkpoint", str(snapshots[-1]), "--episodes", "1"]) == 0
         assert torch.get_num_threads() == 1
     finally:
         torch.set_num_threads(threads)

@@ -121,10 +121,10 @@ class Eval:
     compile: bool = False
     """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
     first decision takes 10-40 s)."""
-    threads: int | None = None
-    """torch threads for the planner (default: torch's own, one per core). Give 1 when
-    several evaluations or training runs share the machine, as ``daf train`` does
-    (``loop.torch_threads``): threads that outnumber the cores wait on each other."""
+    threads: int = 1
+    """torch threads for the planner: one by default, as ``daf train`` uses, so that several
+    evaluations and training runs can share a machine (threads that outnumber the cores wait
+    on each other); give more on an otherwise idle machine."""
 
 
 def run_eval(cmd: Eval) -> int:
@@ -133,10 +133,9 @@ def run_eval(cmd: Eval) -> int:
     if cmd.episodes < 1:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
     check_threads(cmd.threads)
-    if cmd.threads is not None:
-        import torch
+    import torch
 
-        torch.set_num_threads(cmd.threads)
+    torch.set_num_threads(cmd.threads)
     check_seeds(cmd.seed, cmd.episodes)
     overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
                                    ("refine_iters", cmd.refine_iters),
