@@ -45,7 +45,7 @@ def test_rollout_writes_a_video(tmp_path: Path, capsys: pytest.CaptureFixture[st
         (["rollout", "--seed", "-1", "--task", "red"], "--seed must be an int in [0, 2^32"),
         (["demo", "--seed", "-3"], "--seed must be an int in [0, 2^32"),
         (["eval", "--checkpoint", DEMO, "--seed", "-1"],
-         "--seed must be an int in [0, 2^32"),
+         "--seed and --episodes must keep the episodes within the validation seeds"),
         (["plot", "no-such-experiment", "--results", "/nonexistent", "--recompute"],
          "no logs at /nonexistent/no-such-experiment/logs"),
         (["plot", "/nonexistent/folder"], "/nonexistent/folder is no run folder (no eval.csv "

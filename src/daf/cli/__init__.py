@@ -14,6 +14,7 @@ import tyro
 
 from daf.cli.experiment import Experiment, Plot, run_experiment_cmd, run_plot
 from daf.cli.inspect import Inspect, run_inspect
+from daf.cli.results import EvalTestSplit, Table, run_table, run_test_eval
 from daf.cli.rollout import (
     DEMO_CHECKPOINT,
     Demo,
@@ -37,6 +38,8 @@ COMMANDS: dict[str, tuple[type, Callable[[Any], int]]] = {
     "experiment": (Experiment, run_experiment_cmd),
     "plot": (Plot, run_plot),
     "inspect": (Inspect, run_inspect),
+    "test-eval": (EvalTestSplit, run_test_eval),
+    "table": (Table, run_table),
 }
 
 
@@ -113,8 +116,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 __all__ = [
-    "COMMANDS", "DEMO_CHECKPOINT", "Configs", "Demo", "Eval", "Experiment", "Inspect", "Plot",
-    "RandomAgent", "Rollout", "Train", "main", "make_agent", "packaged_checkpoint",
-    "run_configs", "run_demo", "run_eval", "run_experiment_cmd", "run_inspect", "run_plot",
-    "run_rollout", "run_train",
+    "COMMANDS", "DEMO_CHECKPOINT", "Configs", "Demo", "Eval", "EvalTestSplit", "Experiment",
+    "Inspect", "Plot", "RandomAgent", "Rollout", "Table", "Train", "main", "make_agent",
+    "packaged_checkpoint", "run_configs", "run_demo", "run_eval", "run_experiment_cmd",
+    "run_inspect", "run_plot", "run_rollout", "run_table", "run_test_eval", "run_train",
 ]

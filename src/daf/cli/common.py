@@ -22,6 +22,24 @@ def check_seeds(first: int, episodes: int) -> None:
         raise DafError(f"--seed must be an int in [0, 2^32 - episodes], got {first}")
 
 
+def check_split_seeds(split: str, seed: int | None, episodes: int) -> int:
+    """``daf eval``'s first seed: the split's first, or ``--seed``, which must keep the
+    episodes within the validation seeds and is refused with ``--split test``."""
+    from daf.training.seeds import SPLITS, VALIDATION
+
+    if split not in SPLITS:
+        raise DafError(f"--split must be one of {', '.join(SPLITS)}, got {split!r}")
+    chosen = SPLITS[split]
+    if seed is not None and chosen is not VALIDATION:
+        raise DafError(f"--seed applies to --split validation only; the {split} seeds are "
+                       f"fixed ({chosen.first}..)")
+    first = chosen.first if seed is None else seed
+    if not chosen.holds(first, episodes):
+        raise DafError(f"--seed and --episodes must keep the episodes within the {split} "
+                       f"seeds [{chosen.first}, {chosen.stop}), got seed {first} and "
+                       f"{episodes} episodes")
+    return first
+
 
 def progress_bar(total: int, desc: str) -> Any:
     from tqdm import tqdm

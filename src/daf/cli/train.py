@@ -8,7 +8,7 @@ from pathlib import Path
 
 import tyro
 
-from daf.cli.common import check_seeds, check_threads
+from daf.cli.common import check_split_seeds, check_threads
 from daf.errors import DafError
 from daf.training.config import RunConfig
 
@@ -83,14 +83,24 @@ def run_configs(cmd: Configs) -> int:
 
 @dataclass(frozen=True)
 class Eval:
-    """Evaluate a trained model (greedy MPC, no exploration) on held-out seeds, per task."""
+    """Evaluate a trained model (greedy MPC, no exploration) on held-out seeds, per task.
+
+    ``--split validation`` (the default) plays the seeds training evaluates on and variants
+    are chosen on; ``--split test`` the test seeds, for the numbers of record only (``daf
+    test-eval`` runs it for each run of an experiment and writes its test_summary.json)."""
 
     checkpoint: Path
     """A checkpoint (runs/NAME/checkpoints/latest.pt) or a model file (model_*.pt)."""
     episodes: int = 20
     """Episodes per task."""
-    seed: int = 1_000_000
-    """Episode j of every task uses seed + j."""
+    split: str = "validation"
+    """Which held-out seeds (``daf.training.seeds``): validation (1_000_000..1_999_999) or
+    test (3_000_000..3_999_999); episode j of every task uses the split's first seed + j."""
+    seed: int | None = None
+    """Another first seed within the validation seeds (episode j uses seed + j; default:
+    their first, 1_000_000). Refused with --split test, whose seeds are fixed."""
+    out: Path | None = None
+    """Also write the JSON result, each episode's success included, to this file."""
     tasks: tuple[str, ...] = ()
     """Evaluate only these of the run's tasks (default: all of them)."""
     json: bool = False
@@ -136,7 +146,7 @@ def run_eval(cmd: Eval) -> int:
     import torch
 
     torch.set_num_threads(cmd.threads)
-    check_seeds(cmd.seed, cmd.episodes)
+    first = check_split_seeds(cmd.split, cmd.seed, cmd.episodes)
     overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
                                    ("refine_iters", cmd.refine_iters),
                                    ("precision", cmd.precision),
@@ -149,16 +159,26 @@ def run_eval(cmd: Eval) -> int:
                  if v is not None}
     if cmd.compile:
         overrides["compile"] = True
-    result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=cmd.seed,
+    result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=first,
                                  planner_overrides=overrides, tasks=cmd.tasks or None,
                                  ensemble_combine=cmd.ensemble_combine)
-    out = {"checkpoint": str(cmd.checkpoint), **result.to_dict(), "planner_overrides": overrides}
+    out = {"checkpoint": str(cmd.checkpoint), "split": cmd.split,
+           "seeds": [first, first + cmd.episodes - 1], **result.to_dict(),
+           "model_episodes": result.model_episodes,
+           "episode_success": {t: [int(x) for x in v]
+                               for t, v in result.episode_success.items()},
+           "planner_overrides": overrides}
     if cmd.ensemble_combine is not None:
         out["ensemble_combine"] = cmd.ensemble_combine
+    if cmd.out is not None:
+        from daf.experiments.derived import atomic_write
+
+        atomic_write(cmd.out, json.dumps(out) + "\n")
     if cmd.json:
         print(json.dumps(out))
     else:
         for task, s in result.success.items():
             print(f"{task:>12}: {s:.2f}")
-        print(f"{'mean':>12}: {result.mean:.2f}  ({cmd.episodes} episodes per task)")
+        print(f"{'mean':>12}: {result.mean:.2f}  ({cmd.episodes} episodes per task, "
+              f"{cmd.split} seeds {first}..{first + cmd.episodes - 1})")
     return 0

@@ -46,6 +46,7 @@ from daf.planning.shooting import Plan, ShootingPlanner
 from daf.training.checkpoint import load_policy
 from daf.training.envs import make_env
 from daf.training.evaluate import load_model, task_members
+from daf.training.seeds import CALIBRATION
 
 log = logging.getLogger(__name__)
 CACHE_FORMAT = 1
@@ -57,8 +58,9 @@ class CalibrationConfig:
 
     episodes: int = 5
     """Greedy episodes per task."""
-    seed: int = 2_000_000
-    """First env seed (held out from training, apart from the evaluation seeds)."""
+    seed: int = CALIBRATION.first
+    """First env seed: the calibration seeds (``daf.training.seeds``), held out from
+    training, validation and test."""
     bins: int = 10
     """Equal-width bins of the reliability diagram."""
     tasks: tuple[str, ...] = ()

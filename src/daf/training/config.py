@@ -15,6 +15,7 @@ from typing import Any, Literal
 from daf.models.config import ModelConfig
 from daf.models.errors import ModelConfigError
 from daf.planning.config import EXPLORE_SELECTIONS, PlannerConfig, PlannerConfigError
+from daf.training.seeds import VALIDATION, eval_seed_error
 
 GOAL_LABELS = ("own", "all", "every-step")
 
@@ -192,8 +193,10 @@ class LoopConfig:
     """E: evaluate every E collected episodes (0: only at the end)."""
     eval_episodes: int = 20
     """Held-out evaluation episodes per task."""
-    eval_seed: int = 1_000_000
-    """First seed of the fixed held-out evaluation episodes."""
+    eval_seed: int = VALIDATION.first
+    """First seed of the fixed held-out evaluation episodes: the validation seeds
+    (``daf.training.seeds``); training episodes draw their seeds below it, and it may not
+    reach the test seeds (``eval_seed + eval_episodes <= 3_000_000``)."""
     eval_num_samples: int | None = None
     """Beyond the paper: N, the plans per decision of the greedy planner at evaluation
     (None: ``planner.num_samples``, the collection's N). More plans at evaluation alone
@@ -317,6 +320,9 @@ def validate(cfg: RunConfig) -> None:
                                  "buffer_capacity", "torch_threads"))
     _positive("loop", cfg.loop, ("seed_episodes", "eval_every", "eval_episodes"),
               allow_zero=True)
+    overlap = eval_seed_error(cfg.loop.eval_seed, cfg.loop.eval_episodes)
+    if overlap is not None:
+        raise ConfigError(overlap)
     if cfg.loop.seed_episodes == 0:
         raise ConfigError("loop.seed_episodes must be >= 1: the first updates need data")
     for name, allowed in (("explorer", ("affordance", "feasible-walk")),

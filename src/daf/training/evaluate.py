@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +23,7 @@ from daf.training.checkpoint import PolicyFile, load_policy
 from daf.training.collector import Collector, SerialCollector
 from daf.training.config import ConfigError, eval_planner_config
 from daf.training.envs import make_env
+from daf.training.seeds import VALIDATION
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,10 @@ class EvalResult:
     """Episodes per task."""
     seed: int
     """First seed; episode j of every task uses seed ``seed + j``."""
+    episode_success: dict[str, tuple[bool, ...]] = field(default_factory=dict)
+    """Per task, whether each episode succeeded, in seed order."""
+    model_episodes: int | None = None
+    """Collected training episodes of the evaluated model (where it was read from a file)."""
 
     @property
     def mean(self) -> float:
@@ -74,12 +79,14 @@ def evaluate_planner(
     seeded with ``seed`` per task) with any method's planner."""
     collector = collector or SerialCollector(env, record_goal_step=False)
     seeds = [seed + j for j in range(episodes)]
-    success = {}
+    success, per_episode = {}, {}
     for task in tasks:
         policy = PlannerPolicy(planner, env.library, torch.Generator().manual_seed(seed))
         eps = collector.collect(policy, seeds, task=task)
-        success[task] = float(np.mean([e.success for e in eps])) if eps else 0.0
-    return EvalResult(success=success, episodes=episodes, seed=seed)
+        per_episode[task] = tuple(bool(e.success) for e in eps)
+        success[task] = float(np.mean(per_episode[task])) if eps else 0.0
+    return EvalResult(success=success, episodes=episodes, seed=seed,
+                      episode_success=per_episode)
 
 
 SHOOTING_ONLY = ("refine_iters", "selection", "selection_min_ratio", "length_penalty",
@@ -126,7 +133,8 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
                                   f"allowed: {', '.join(run_tasks)}")
             run_tasks = tuple(dict.fromkeys(tasks))
         planner = make_planner(ckpt.config.method, load_model(ckpt), env.library, planner_cfg)
-        return evaluate_planner(planner, env, run_tasks, episodes, seed)
+        result = evaluate_planner(planner, env, run_tasks, episodes, seed)
+        return replace(result, model_episodes=ckpt.episodes)
     finally:
         env.close()
 
@@ -162,7 +170,7 @@ class EpisodeTrace:
                                                            strict=True)]
 
 
-def trace_episodes(path: Path, episodes: int, seed: int = 1_000_000,
+def trace_episodes(path: Path, episodes: int, seed: int = VALIDATION.first,
                    task: str | None = None) -> list[EpisodeTrace]:
     """Greedy MPC episodes of the model in ``path`` with its own planner and env, on seeds
     ``seed..seed+episodes-1`` of ``task`` (default: the run's task or mixture), one planner

@@ -11,7 +11,7 @@ random skills or feasible walks (``loop.seed_policy``). The planner itself also 
 (beyond the paper) a step whose chosen plan is predicted to complete with probability below
 it goes to the explorer (``loop.unsure_explorer``, by default ``loop.explorer``) with
 probability ``loop.unsure_epsilon`` (:class:`~daf.planning.policy.EpsilonExplore`).
-Every E episodes the greedy planner is evaluated on fixed held-out seeds, per task (with
+Every E episodes the greedy planner is evaluated on the validation seeds, per task (with
 ``loop.eval_num_samples`` plans per decision where that is set).
 With ``optim.ema_decay`` > 0 (beyond the paper) a moving average of the weights is the
 policy (:attr:`Trainer.acting`): it plans, explores, is evaluated and saved as the model
@@ -315,7 +315,8 @@ class Trainer:
 
     # ------------------------------------------------------------------ steps
     def _train_seeds(self, n: int) -> list[int]:
-        """Fresh env seeds below ``eval_seed``, so training never sees evaluation episodes."""
+        """Fresh env seeds below ``eval_seed``, so training never sees evaluation episodes
+        (nor the test seeds above them: ``daf.training.seeds``)."""
         return [int(s) for s in self.rng.integers(self.cfg.loop.eval_seed, size=n)]
 
     def _walk(self) -> FeasibleWalk:
