@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import tyro
 
@@ -44,9 +45,21 @@ def run_experiment_cmd(cmd: Experiment) -> int:
     run_experiment(exp, cmd.runs, cmd.results, cmd.workers, cmd.methods or None,
                    cmd.seeds or None, cmd.episodes, cmd.threads)
     print(f"summary: {cmd.results / exp.name / 'summary.json'}")
-    for path in plot_experiment(cmd.results / exp.name):
+    for path in plot_experiment(cmd.results / exp.name, runs=heatmap_runs(exp, cmd.runs)):
         print(f"figure: {path}")
     return 0
+
+
+def heatmap_runs(exp: Any, runs: Path) -> list[Path]:
+    """The seed-0 run folders of a Tool-Use experiment's paper DAF and GC-PlaNet methods
+    that hold snapshots, whose plan scores and calibration the sweep then recomputes (none
+    for other domains, which have no such figures)."""
+    from daf.experiments.figures import HEATMAP_METHODS
+
+    if any(exp.config(m).env.domain != "tool-use" for m in exp.methods):
+        return []
+    folders = [runs / exp.name / f"{m}-seed0" for m in exp.methods if m in HEATMAP_METHODS]
+    return [f for f in folders if any((f / "checkpoints").glob("model_*.pt"))]
 
 
 @dataclass(frozen=True)
