@@ -1,6 +1,6 @@
 """What a wider planner costs per decision: N sampled plans against the run's own N.
 
-On one trained model (a checkpoint or model file of any DAF run, an ensemble's included),
+On one trained model (a checkpoint or model file of any DAF run),
 decisions from the start states of a task's episodes are timed with the run's
 ``planner.num_samples`` and with each N of ``--num-samples``, interleaved decision by
 decision in one process (``paired_decisions.py``) so that all see the same machine load; the
@@ -8,7 +8,7 @@ median of each and the median of the per-decision ratios to the run's N are writ
 ``results/bench/num_samples.json``. The planner is otherwise the run's (branch and bound on).
 
     python benchmarks/bench_num_samples.py \\
-        runs/tool-use-ensemble-extra/daf-seed3/checkpoints/model_001000.pt \\
+        runs/tool-use/daf-seed0/checkpoints/model_001000.pt \\
         --task blue --num-samples 3000 10000 --decisions 40
 """
 
@@ -58,7 +58,7 @@ def main() -> None:
     out: dict[str, object] = {
         "model": str(args.model), "task": args.task, "decisions": args.decisions,
         "threads": args.threads, "horizon": policy.config.planner.horizon,
-        "ensemble_size": policy.config.model.ensemble_size, "run_num_samples": base_n,
+        "run_num_samples": base_n,
         "ms_median": {str(n): 1e3 * statistics.median(times[n]) for n in sizes},
     }
     ratios = {}

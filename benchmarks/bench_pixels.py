@@ -126,7 +126,7 @@ def training_update(model: DAFModel, buf: ReplayBuffer, batch_size: int, horizon
     def update() -> None:  # what Trainer._update does per update
         s = buf.sample(batch_size, horizon, rng)
         batch = TensorBatch.from_batch(s)
-        terms = overshooting_loss(model, batch, o.proposal_weight)
+        terms = overshooting_loss(model, batch)
         opt.zero_grad(set_to_none=True)
         terms.total.backward()  # type: ignore[no-untyped-call]
         torch.nn.utils.clip_grad_norm_(model.parameters(), o.grad_clip)

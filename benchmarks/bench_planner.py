@@ -1,11 +1,9 @@
 """One planning decision (Algorithm 2) at N = 1000, H = 9 with Tool-Use-sized dimensions.
 
-Reports, for the float32 planner and the bfloat16-autocast one (``planner.precision``), each
-eager and compiled (``planner.compile``; all four measured interleaved in the same run, after
-a first, compiling decision whose time is reported too), the median latency over repeats and
-the achieved FLOP rate (FLOPs of every matrix product the decision runs, counted by
-``torch.utils.flop_counter``) as a fraction of the FLOP rate of a dense 1024^3 matmul of the
-same dtype measured in the same run (``fraction_of_matmul``), and of a matmul of the planner's own
+Reports the median latency over repeats (after a first decision whose time is reported
+too) and the achieved FLOP rate (FLOPs of every matrix product the decision runs, counted by
+``torch.utils.flop_counter``) as a fraction of the FLOP rate of a dense float32 1024^3 matmul
+measured in the same run (``fraction_of_matmul``), and of a matmul of the planner's own
 largest layer shape, with the process's page faults per decision. These roll every plan out
 to H (``planner.bound = False``): an untrained model's affordances are all near 0.5, and
 branch and bound on them says nothing about a trained one. Branch and bound (the default
@@ -126,11 +124,11 @@ def trained_observations(policy: PolicyFile, episodes: int) -> list[tuple[object
 
 
 def trained_model(repeats: int, matmul_flops: float) -> dict[str, object]:
-    """The shipped trained Tool-Use model (``daf demo``'s) at N = 1000, H = 9, float32 eager,
-    on the observations of its own episodes: per observation the median decision time with
-    branch and bound (``planner.bound``, the default) and without, interleaved; the median
-    over observations of each and of their ratio, the share of (plan, position) rows the
-    bound evaluates, and the FLOP rate of the bounded decisions."""
+    """The shipped trained Tool-Use model (``daf demo``'s) at N = 1000, H = 9, on the
+    observations of its own episodes: per observation the median decision time with branch
+    and bound (``planner.bound``, the default) and without, interleaved; the median over
+    observations of each and of their ratio, the share of (plan, position) rows the bound
+    evaluates, and the FLOP rate of the bounded decisions."""
     policy = load_policy(Path(str(files("daf") / "assets" / DEMO_CHECKPOINT)))
     cfg = replace(policy.config.planner, num_samples=1000, horizon=9, bound=True)
     model = load_model(policy)
@@ -158,7 +156,7 @@ def trained_model(repeats: int, matmul_flops: float) -> dict[str, object]:
         flops.append(count_flops(lambda: bounded.plan(obs, goal, gen)))  # noqa: B023
     achieved = statistics.median(f / t for f, t in zip(flops, on, strict=True))
     return {
-        "what": "the shipped Tool-Use model (src/daf/assets/tool_use_demo.pt), float32 eager, "
+        "what": "the shipped Tool-Use model (src/daf/assets/tool_use_demo.pt), "
                 "the observations of its greedy episodes, 2 per task",
         "decisions": len(observations),
         "repeats_per_decision": per,
@@ -193,8 +191,6 @@ def main() -> None:
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--repeats", type=int, default=30)
     ap.add_argument("--dynamics", default="recurrent", choices=["recurrent", "mlp"])
-    ap.add_argument("--no-compile", action="store_true",
-                    help="skip the torch.compile-d variants (planner.compile)")
     ap.add_argument("--no-trained", action="store_true",
                     help="skip the shipped trained model's decisions (branch and bound)")
     add_allocator_args(ap, "planner")
@@ -207,53 +203,21 @@ def main() -> None:
     model = DAFModel(lib, (OBS_DIM,), replace(cfg, dynamics=args.dynamics)).eval()
     obs = torch.randn(OBS_DIM).numpy()
     goal = lib.goal_skill("stack")
-    variants = {"float32": ("float32", False), "bfloat16": ("bfloat16", False)}
-    if not args.no_compile:
-        variants.update({"float32_compiled": ("float32", True),
-                         "bfloat16_compiled": ("bfloat16", True)})
     # every plan rolled out to H (no branch and bound): the FLOPs of Algorithm 2 itself,
     # whatever the untrained weights predict
-    planners = {v: ShootingPlanner(model, lib, PlannerConfig(num_samples=1000, horizon=9,
-                                                             precision=p, compile=c,
-                                                             bound=False))
-                for v, (p, c) in variants.items()}
+    planner = ShootingPlanner(model, lib, PlannerConfig(num_samples=1000, horizon=9,
+                                                        bound=False))
     gen = torch.Generator().manual_seed(0)
-    flops = count_flops(lambda: planners["float32"].plan(obs, goal, gen))
-    compile_s = {}
-    for v, planner in planners.items():  # the first decision compiles
-        t = time.perf_counter()
-        planner.plan(obs, goal, gen)
-        compile_s[v] = time.perf_counter() - t
-    # interleave the variants so that machine load affects all alike
-    times: dict[str, list[float]] = {v: [] for v in planners}
-    faults = dict.fromkeys(planners, 0)
-    for _ in range(3):
-        for v, planner in planners.items():
-            t, f = decision_latency(planner, obs, goal, max(1, args.repeats // 3))
-            times[v] += t
-            faults[v] += f
-    dtypes = {"float32": torch.float32, "bfloat16": torch.bfloat16}
-    peaks = {p: matmul_rate(1024, 1024, 1024, args.repeats, dtypes[p]) for p in dtypes}
+    flops = count_flops(lambda: planner.plan(obs, goal, gen))
+    t = time.perf_counter()
+    planner.plan(obs, goal, gen)
+    first_s = time.perf_counter() - t
+    times, faults = decision_latency(planner, obs, goal, args.repeats)
+    peak = matmul_rate(1024, 1024, 1024, args.repeats, torch.float32)
     # the planner's largest layer shape: f_A's hidden layer on the 2N sampled+goal rows
-    same_shapes = {p: matmul_rate(2000, cfg.hidden_dim, cfg.hidden_dim, args.repeats, dtypes[p])
-                   for p in dtypes}
-    per_precision = {}
-    for v, (p, _) in variants.items():
-        latency = statistics.median(times[v])
-        achieved = flops / latency
-        peak, same_shape = peaks[p], same_shapes[p]
-        per_precision[v] = {
-            "median_latency_ms": latency * 1e3,
-            "min_latency_ms": min(times[v]) * 1e3,
-            "achieved_gflops": achieved / 1e9,
-            "matmul_1024_gflops": peak / 1e9,
-            "fraction_of_matmul": achieved / peak,
-            "matmul_2000x256x256_gflops": same_shape / 1e9,
-            "fraction_of_same_shape_matmul": achieved / same_shape,
-            "first_decision_s": compile_s[v],
-            "page_faults_per_decision": faults[v] / len(times[v]),
-        }
-    f32, b16 = per_precision["float32"], per_precision["bfloat16"]
+    same_shape = matmul_rate(2000, cfg.hidden_dim, cfg.hidden_dim, args.repeats, torch.float32)
+    latency = statistics.median(times)
+    achieved = flops / latency
     result = {
         "what": "one planning decision, N=1000 plans, H=9, tool-use-sized dims",
         "num_samples": 1000,
@@ -267,19 +231,22 @@ def main() -> None:
         "allocator": "tuned" if tuned else "default",
         "repeats": args.repeats,
         "flops_per_decision": flops,
-        **per_precision,
-        "bf16_speedup": f32["median_latency_ms"] / b16["median_latency_ms"],
-        **({"compiled_speedup_float32": f32["median_latency_ms"]
-            / per_precision["float32_compiled"]["median_latency_ms"],
-            "compiled_speedup_bfloat16": b16["median_latency_ms"]
-            / per_precision["bfloat16_compiled"]["median_latency_ms"]}
-           if "float32_compiled" in per_precision else {}),
-        "bf16_fraction_of_float32_matmul": b16["achieved_gflops"] / f32["matmul_1024_gflops"],
+        "float32": {
+            "median_latency_ms": latency * 1e3,
+            "min_latency_ms": min(times) * 1e3,
+            "achieved_gflops": achieved / 1e9,
+            "matmul_1024_gflops": peak / 1e9,
+            "fraction_of_matmul": achieved / peak,
+            "matmul_2000x256x256_gflops": same_shape / 1e9,
+            "fraction_of_same_shape_matmul": achieved / same_shape,
+            "first_decision_s": first_s,
+            "page_faults_per_decision": faults / len(times),
+        },
         "torch": torch.__version__,
         "cpu": platform.processor() or platform.machine(),
     }
     if not args.no_trained:
-        result["trained"] = trained_model(args.repeats, peaks["float32"])
+        result["trained"] = trained_model(args.repeats, peak)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result, indent=2))

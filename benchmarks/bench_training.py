@@ -2,10 +2,8 @@
 
 Times full updates (window sampling from the replay buffer, f_enc + H-step f_trans
 rollout, f_A BCE and f_pi NLL, backward, Adam) with the model sizes of a named
-configuration and reports sequences (training windows) per second; for a configuration that
-averages its weights
-(``optim.ema_decay``) each update includes the moving-average step, which is also timed on
-its own. ``--allocator`` as in ``bench_planner.py``. Writes
+configuration and reports sequences (training windows) per second. ``--allocator`` as in
+``bench_planner.py``. Writes
 ``results/bench/training.json`` (``training_default_malloc.json`` with ``--allocator default``).
 
     python benchmarks/bench_training.py [--config tool-use-paper] [--threads 1] [--updates 50]
@@ -14,7 +12,6 @@ its own. ``--allocator`` as in ``bench_planner.py``. Writes
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import statistics
 import time
@@ -31,7 +28,6 @@ from bench_planner import (  # a sibling script
 from daf.configs import get_config
 from daf.errors import run_script
 from daf.models import DAFModel
-from daf.training.averaging import update_average
 from daf.training.buffer import Episode, ReplayBuffer
 from daf.training.overshooting import TensorBatch, overshooting_loss
 
@@ -70,26 +66,18 @@ def main() -> None:
     model = DAFModel(lib, (OBS_DIM,), cfg.model)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.optim.lr)
     b, h = cfg.optim.batch_size, cfg.optim.overshoot
-    decay = cfg.optim.ema_decay
-    averaged = copy.deepcopy(model).requires_grad_(False) if decay > 0 else None
-    average_times: list[float] = []
 
     def update() -> None:
         s = buf.sample(b, h, rng)
         batch = TensorBatch.from_batch(s)
-        terms = overshooting_loss(model, batch, cfg.optim.proposal_weight)
+        terms = overshooting_loss(model, batch)
         opt.zero_grad(set_to_none=True)
         terms.total.backward()
         torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.optim.grad_clip)
         opt.step()
-        if averaged is not None:
-            t = time.perf_counter()
-            update_average(averaged, model, decay, 1000)  # past the warm-up
-            average_times.append(time.perf_counter() - t)
 
     for _ in range(5):
         update()
-    average_times.clear()
     times = []
     for _ in range(args.updates):
         t = time.perf_counter()
@@ -106,8 +94,6 @@ def main() -> None:
         "allocator": "tuned" if tuned else "default",
         "updates": args.updates,
         "median_update_ms": per_update * 1e3,
-        "ema_decay": decay,
-        "median_average_ms": statistics.median(average_times) * 1e3 if average_times else None,
         "parameters": sum(p.numel() for p in model.parameters()),
         "sequences_per_s": b / per_update,
         "steps_per_s": b * h / per_update,

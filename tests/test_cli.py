@@ -131,35 +131,16 @@ def test_train_eval_resume_on_the_synthetic_env(tmp_path: Path,
         assert set(result["success"]) == {"chain"}
     # a planner ablation on the same model: overrides are applied and recorded
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--episodes", "2", "--json",
-                 "--refine-iters", "1", "--num-samples", "64", "--length-penalty", "0.2",
-                 "--first-step-gain", "0.1", "--selection", "medoid", "--tasks", "chain",
-                 "--history-steps", "3"]) == 0
+                 "--num-samples", "64", "--length-penalty", "0.2", "--tasks", "chain"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["planner_overrides"] == {
-        "num_samples": 64, "refine_iters": 1, "length_penalty": 0.2, "first_step_gain": 0.1,
-        "selection": "medoid", "history_steps": 3}
+    assert out["planner_overrides"] == {"num_samples": 64, "length_penalty": 0.2}
     assert set(out["success"]) == {"chain"}
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--tasks", "red"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "task 'red' is not one of this run's tasks; allowed: chain" in err[0]
-    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--selection", "top"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "planner.selection must be one of best, medoid" in err[0]
-    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--refine-iters", "-2"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "planner.refine_iters must be a non-negative int" in err[0]
-    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--history-steps", "-1"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "planner.history_steps must be a non-negative int" in err[0]
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--length-penalty", "-1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "planner.length_penalty must be >= 0" in err[0]
-    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--first-step-gain", "2"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "planner.first_step_gain must be in [0, 1]" in err[0]
-    assert main(["eval", "--checkpoint", str(snapshots[-1]), "--ensemble-combine", "min"]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "applies to ensemble checkpoints only" in err[0]
     assert main(["eval", "--checkpoint", str(snapshots[-1]), "--threads", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--threads must be at least 1, got 0" in err[0]

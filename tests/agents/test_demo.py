@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
 
 import pytest
 
@@ -44,26 +43,3 @@ def test_demo_with_a_foreign_checkpoint_is_one_line(tmp_path: Path,
     assert "corrupt checkpoint" in capsys.readouterr().err
 
 
-def test_the_agent_reports_its_steps_to_a_planner_with_history() -> None:
-    """planner.history_steps: DAFAgent tells its policy how each step went (from the info
-    it is given), so after the first feasible step MPC plans from the rolled history."""
-    from dataclasses import replace
-
-    first = DAFAgent(packaged_checkpoint())
-    agent = DAFAgent(packaged_checkpoint(), seed=0,
-                     planner=replace(first.planner_cfg, num_samples=200, history_steps=2))
-    starts: list[object] = []
-    planner: Any = agent.planner  # DAF's shooting planner
-    plan = planner.plan
-
-    def spy(obs: object, goal: int, generator: object, start: object = None) -> object:
-        starts.append(start)
-        return plan(obs, goal, generator, start=start)
-
-    planner.plan = spy
-    env = daf.make("tool-use", task="red")
-    result = run_episodes(env, agent, episodes=1, seed=2_000_000)
-    env.close()
-    assert starts[0] is None  # the episode's first decision: nothing executed yet
-    assert result.results[0].feasible_steps >= 1
-    assert len(starts) > 1 and any(s is not None for s in starts[1:])

@@ -184,12 +184,8 @@ def test_tiny_gc_planet_run_trains_and_evaluates_through_the_loop(tmp_path: Path
     assert again.success["chain"] == pytest.approx(float(eval_rows[-1]["success/chain"]))
 
 
-@pytest.mark.parametrize("override, field", [({"refine_iters": 1}, "planner.refine_iters"),
-                                             ({"selection": "medoid"}, "planner.selection"),
-                                             ({"length_penalty": 0.5}, "planner.length_penalty"),
-                                             ({"first_step_gain": 0.1},
-                                              "planner.first_step_gain"),
-                                             ({"history_steps": 2}, "planner.history_steps")])
+@pytest.mark.parametrize("override, field", [({"length_penalty": 0.5}, "planner.length_penalty"),
+                                             ({"param_proposal": 0.5}, "planner.param_proposal")])
 def test_eval_refuses_shooting_options_for_gc_planet(tmp_path: Path, override: dict[str, object],
                                                      field: str) -> None:
     from daf.training.checkpoint import PolicyFile, save_policy

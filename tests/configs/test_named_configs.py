@@ -35,6 +35,7 @@ def test_the_named_configurations_are_few_valid_and_round_trip() -> None:
         assert named.name == name and named.kind in KINDS
         assert 20 < len(named.description) <= 200 and "\n" not in named.description
         validate(named.config)
+        assert leaves(named.config) <= 60, name
         text = json.dumps(config_to_dict(named.config))
         assert config_from_dict(json.loads(text)) == named.config, name
 

@@ -87,30 +87,6 @@ def test_keypoints_of_the_resnet_move_with_a_bright_spot_in_the_frame() -> None:
     assert dx.abs().mean() > 3 * dy.abs().mean()
 
 
-def test_keypoint_presence_gives_the_mlp_each_channels_mean_activation() -> None:
-    """keypoint_presence: the MLP reads the keypoints and each channel's mean activation,
-    which tells a large bright square from a small one centred at the same place."""
-    torch.manual_seed(0)
-    enc = ResNetEncoder((64, 64, 3), replace(SMALL, keypoint_presence=True))
-    frames = torch.zeros(2, 64, 64, 3, dtype=torch.uint8)
-    frames[0, 30:34, 30:34] = 255  # 16 pixels
-    frames[1, 24:40, 24:40] = 255  # 256 pixels, the same centre
-    seen: list[torch.Tensor] = []
-    enc.head.register_forward_pre_hook(lambda _m, args: seen.append(args[0]))
-    with torch.no_grad():
-        z = enc(frames)
-        features = enc.features(frames)
-    c = features.shape[1]
-    assert z.shape == (2, SMALL.latent_dim) and seen[0].shape == (2, 3 * c)
-    torch.testing.assert_close(seen[0][:, :2 * c], enc.keypoints(features))
-    torch.testing.assert_close(seen[0][:, 2 * c:], features.mean(dim=(2, 3)))
-    presence = seen[0][:, 2 * c:]
-    # the larger square lights more of every map; without presence the MLP reads 2C numbers
-    assert (presence[1] - presence[0]).abs().sum() > 0
-    plain = ResNetEncoder((64, 64, 3), SMALL)
-    assert plain.head[0].in_features == 2 * c and enc.head[0].in_features == 3 * c
-
-
 def test_gradients_reach_every_conv_and_the_temperature() -> None:
     torch.manual_seed(0)
     enc = ResNetEncoder((64, 64, 3), SMALL)
@@ -162,12 +138,11 @@ def test_resnet_config_survives_a_json_round_trip() -> None:
         (ModelConfig(encoder="resnet", conv_strides=(2, 3, 1)), "conv_strides"),
         (ModelConfig(encoder="resnet", blocks_per_stage=0), "blocks_per_stage"),
         (ModelConfig(encoder="resnet", stem_stride=4, stem_kernel=3), "stem_kernel"),
-        (ModelConfig(encoder="resnet", keypoint_temperature=0.0), "keypoint_temperature"),
-        (ModelConfig(encoder="resnet", keypoint_presence="yes"),  # type: ignore[arg-type]
-         "keypoint_presence"),
         (ModelConfig(encoder="vit"), "encoder"),  # type: ignore[arg-type]
     ],
 )
+
+
 def test_bad_resnet_config_is_one_line_naming_the_field(cfg: ModelConfig, field: str) -> None:
     with pytest.raises(ModelConfigError, match=f"model.{field}") as err:
         DAFModel(LIB, (64, 64, 3), cfg)
@@ -184,6 +159,8 @@ def test_bad_resnet_config_is_one_line_naming_the_field(cfg: ModelConfig, field:
         ("resnet", (8, 8, 3), "at least 2x2"),
     ],
 )
+
+
 def test_encoder_and_observation_shape_must_match(encoder: str, shape: tuple[int, ...],
                                                   match: str) -> None:
     cfg = ModelConfig(encoder=encoder)  # type: ignore[arg-type]

@@ -13,7 +13,6 @@ import daf
 from daf.configs import get_config as preset
 from daf.envs.base import SkillEnv
 from daf.models import DAFModel, ModelConfig
-from daf.models.ensemble import EnsembleModel
 from daf.models.errors import ModelConfigError
 from daf.planning import PlannerConfig, PlannerConfigError, ShootingPlanner
 from daf.training.config import ConfigError, validate
@@ -194,19 +193,6 @@ def test_branch_and_bound_with_param_proposal_chooses_the_full_rollouts_plan() -
         assert a.all_params is not None and b.all_params is not None
         torch.testing.assert_close(torch.as_tensor(a.all_params), torch.as_tensor(b.all_params))
         assert torch.equal(g1.get_state(), g2.get_state())
-
-
-def test_ensemble_param_proposal_is_the_mixture_of_the_members() -> None:
-    model, _ = _model()
-    a, b = _peaked(model, peak=2), _peaked(model, peak=8)
-    ens = EnsembleModel([a, b])
-    obs = torch.randn(3, *a.obs_shape)
-    z = ens.encode(obs)
-    probs = torch.softmax(ens.param_logits(z, torch.ones(3, dtype=torch.long)), dim=-1)
-    assert ens.param_bins == BINS
-    torch.testing.assert_close(probs[:, :, 2], torch.full((3, a.max_params), 0.5))
-    torch.testing.assert_close(probs[:, :, 8], torch.full((3, a.max_params), 0.5))
-    assert EnsembleModel([a, _model(bins=0)[0]]).param_bins == 0
 
 
 def test_param_proposal_errors_name_the_field() -> None:

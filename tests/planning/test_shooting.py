@@ -206,204 +206,14 @@ def test_mpc_with_perfect_model_solves_the_env(seed: int) -> None:
         (PlannerConfig(horizon=-1), "horizon"),
         (PlannerConfig(uniform_mix=1.5), "uniform_mix"),
         (PlannerConfig(length_penalty=-0.1), "length_penalty"),
-        (PlannerConfig(refine_iters=-1), "refine_iters"),
-        (PlannerConfig(refine_elites=0), "refine_elites"),
-        (PlannerConfig(refine_std=0.0), "refine_std"),
-        (PlannerConfig(first_step_gain=1.5), "first_step_gain"),
-        (PlannerConfig(selection="mean"), "selection"),
-        (PlannerConfig(selection_min_ratio=0.0), "selection_min_ratio"),
     ],
 )
+
+
 def test_bad_planner_config_names_the_field(cfg: PlannerConfig, field: str) -> None:
     env = _env()
     with pytest.raises(PlannerConfigError, match=f"planner.{field}"):
         ShootingPlanner(ChainOracleModel(env), env.library, cfg)
-
-
-class WindowModel(CounterModel):
-    """One skill whose affordance peaks smoothly at theta = 0.73; the goal is afforded after
-    it. Random shooting with few samples rarely lands near the peak."""
-
-    PEAK = 0.73
-
-    def transition(
-        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
-    ) -> torch.Tensor:
-        return torch.where((skill == 0)[:, None], torch.ones_like(s), s)
-
-    def affordance_logits(
-        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
-    ) -> torch.Tensor:
-        push = 8.0 * torch.exp(-(((params[:, 0] - self.PEAK) / 0.1) ** 2)) - 4.0
-        return torch.where(skill == 0, push, torch.where(z[:, 0] > 0.5, BIG, -BIG))
-
-
-def test_refinement_never_loses_the_best_plan_and_finds_narrow_parameters() -> None:
-    from daf.skills.library import SkillSpec
-
-    lib = SkillLibrary(skills=(SkillSpec("push", "box", (-1.0,), (1.0,), ("a",)),
-                               SkillSpec("done", "box", goal_for=("t",))), tasks=("t",))
-    model = WindowModel(lib, goal=1)
-    obs = np.zeros(1, dtype=np.float32)
-    base = PlannerConfig(num_samples=16, horizon=2, uniform_mix=0.0)
-    plain = ShootingPlanner(model, lib, base)
-    refined = ShootingPlanner(model, lib, PlannerConfig(
-        num_samples=16, horizon=2, uniform_mix=0.0, refine_iters=3, refine_elites=4))
-    gains = []
-    for seed in range(20):
-        a = plain.plan(obs, 1, torch.Generator().manual_seed(seed))
-        b = refined.plan(obs, 1, torch.Generator().manual_seed(seed))
-        assert b.score >= a.score - 1e-6  # the originals' best is kept
-        assert b.skills == (0, 1)
-        gains.append(abs(a.params[0] - WindowModel.PEAK) - abs(b.params[0] - WindowModel.PEAK))
-    assert np.mean(gains) > 0.01  # refined parameters sit closer to the narrow peak
-
-
-class EdgyModel(CounterModel):
-    """push(a) is believed afforded for a in [0.1, 0.9] (the goal then holds), most
-    optimistically at the edges of that band, as a model that believes a grasp holds in a band
-    wider than the object: the best plan opens at an edge."""
-
-    def transition(
-        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
-    ) -> torch.Tensor:
-        inside = (skill == 0) & ((params[:, 0] - 0.5).abs() <= 0.4)
-        return torch.where(inside[:, None], torch.ones_like(s), s)
-
-    def affordance_logits(
-        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
-    ) -> torch.Tensor:
-        off = (params[:, 0] - 0.5).abs()
-        push = torch.where(off <= 0.4, 3.0 + 2.0 * off, torch.full_like(off, -BIG))
-        return torch.where(skill == 0, push, torch.where(z[:, 0] > 0.5, BIG, -BIG))
-
-
-def test_medoid_selection_executes_the_middle_of_the_believed_band() -> None:
-    from daf.skills.library import SkillSpec
-
-    lib = SkillLibrary(skills=(SkillSpec("push", "box", (-1.0,), (1.0,), ("a",)),
-                               SkillSpec("done", "box", goal_for=("t",))), tasks=("t",))
-    model = EdgyModel(lib, goal=1)
-    obs = np.zeros(1, dtype=np.float32)
-    cfg = PlannerConfig(num_samples=256, horizon=3, uniform_mix=0.0)
-    best = ShootingPlanner(model, lib, cfg)
-    medoid = ShootingPlanner(model, lib, replace(cfg, selection="medoid"))
-    off_best, off_medoid = [], []
-    for seed in range(20):
-        a = best.plan(obs, 1, torch.Generator().manual_seed(seed))
-        b = medoid.plan(obs, 1, torch.Generator().manual_seed(seed))
-        assert a.skill == b.skill == 0 and b.skills[-1] == 1
-        # the medoid is an elite: within selection_min_ratio of the best plan's completion
-        assert b.score >= 0.5 * a.score - 1e-6 and b.score <= a.score + 1e-6
-        off_best.append(abs(float(a.params[0]) - 0.5))
-        off_medoid.append(abs(float(b.params[0]) - 0.5))
-    assert np.mean(off_best) > 0.3  # the argmax sits at the band's optimistic edge
-    assert np.mean(off_medoid) < 0.15  # the medoid in its middle
-
-
-def test_medoid_selection_keeps_a_goal_that_already_holds() -> None:
-    from daf.skills.library import SkillSpec
-
-    class Holding(EdgyModel):
-        def encode(self, obs: torch.Tensor) -> torch.Tensor:
-            return torch.ones(obs.shape[0], 1)  # the goal holds from the start
-
-    lib = SkillLibrary(skills=(SkillSpec("push", "box", (-1.0,), (1.0,), ("a",)),
-                               SkillSpec("done", "box", goal_for=("t",))), tasks=("t",))
-    planner = ShootingPlanner(Holding(lib, goal=1), lib, PlannerConfig(
-        num_samples=32, horizon=3, uniform_mix=0.0, selection="medoid"))
-    plan = planner.plan(np.zeros(1, dtype=np.float32), 1, torch.Generator().manual_seed(0))
-    assert plan.skills == (1,)  # the goal skill alone, not the medoid of longer plans
-
-
-class GrabModel(CounterModel):
-    """z = [held]. grab(a) holds the object where a > 0, and there it is predicted feasible
-    with probability 0.5 + 0.49 a; where a <= 0 it closes on nothing, a sure no-op (as a
-    grasp of the hook that misses it). wiggle is a sure no-op; the goal needs the hold."""
-
-    def transition(
-        self, s: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
-    ) -> torch.Tensor:
-        hit = (skill == 0) & (params[:, 0] > 0)
-        return torch.where(hit[:, None], torch.ones_like(s), s)
-
-    def affordance_logits(
-        self, z: torch.Tensor, skill: torch.Tensor, params: torch.Tensor
-    ) -> torch.Tensor:
-        held = z[:, 0] > 0.5
-        p = (0.5 + 0.49 * params[:, 0]).clamp(1e-3, 1 - 1e-3)
-        grab = torch.where(params[:, 0] > 0, torch.log(p / (1 - p)), torch.full_like(p, BIG))
-        grab = torch.where(held, torch.full_like(p, -BIG), grab)
-        goal = torch.where(held, BIG, -BIG)
-        return torch.where(skill == 0, grab, torch.where(skill == 2, goal, BIG))
-
-
-def test_necessary_first_steps_are_the_ones_executed() -> None:
-    from daf.skills.library import SkillSpec
-
-    lib = SkillLibrary(skills=(SkillSpec("grab", "box", (-1.0,), (1.0,), ("a",)),
-                               SkillSpec("wiggle", "box"),
-                               SkillSpec("done", "box", goal_for=("t",))), tasks=("t",))
-    model = GrabModel(lib, goal=2)
-    obs = np.zeros(1, dtype=np.float32)
-    base = PlannerConfig(num_samples=64, horizon=4, uniform_mix=0.0, length_penalty=0.0)
-    plain = ShootingPlanner(model, lib, base)
-    necessary = ShootingPlanner(model, lib, PlannerConfig(
-        num_samples=64, horizon=4, uniform_mix=0.0, length_penalty=0.0, first_step_gain=0.05))
-    padded = 0
-    for seed in range(40):
-        a = plain.plan(obs, 2, torch.Generator().manual_seed(seed))
-        b = necessary.plan(obs, 2, torch.Generator().manual_seed(seed))
-        padded += not (a.skill == 0 and a.params[0] > 0)
-        # with the filter the first step is always the grab that holds, and the plan is the
-        # direct one: grab, done
-        assert b.skill == 0 and b.params[0] > 0 and b.skills == (0, 2)
-        assert b.score <= a.score + 1e-6  # the filter only removes candidates
-    assert padded >= 10  # without it MPC often opens with a no-op (a miss or a wiggle)
-    # the tail of each candidate is its own plan without the first step, scored from z_1:
-    # recomputed here step by step from GrabModel's rules
-    x = torch.zeros(1, 1)
-    samples = necessary.sample(x, 2, torch.Generator().manual_seed(0))
-    tails = necessary.tail_scores(x, 2, samples)
-    torch.testing.assert_close(tails[0], samples.log_scores[0])
-
-    def completion(steps: list[tuple[int, float]]) -> float:
-        held, prob = False, 1.0
-        for k, t in [*steps, (2, 0.0)]:  # the goal ends every candidate
-            if k == 0:
-                prob *= 0.0 if held else (0.5 + 0.49 * t if t > 0 else 1.0)
-                held = held or t > 0
-            elif k == 2:
-                prob *= 1.0 if held else 0.0
-        return prob
-
-    for row in range(64):
-        for end in range(1, 4):
-            tail = list(zip(samples.skills[row, 1:end].tolist(),
-                            samples.params[row, 1:end, 0].tolist(), strict=True))
-            assert abs(float(tails[end, row].exp()) - completion(tail)) < 1e-3
-
-
-def test_goal_skills_can_be_kept_out_of_the_inside_of_plans() -> None:
-    env = _env()
-    lib = env.library
-    goals = [k for k, s in enumerate(lib.skills) if s.is_goal]
-    model = CounterModel(lib, goal=lib.goal_skill("chain"))
-    x = torch.zeros(1, 1)
-    drawn = {}
-    for inside in (True, False):
-        planner = ShootingPlanner(model, lib, PlannerConfig(num_samples=256, horizon=5,
-                                                            goal_skills_inside=inside))
-        samples = planner.sample(x, lib.goal_skill("chain"), torch.Generator().manual_seed(0))
-        drawn[inside] = set(samples.skills.flatten().tolist())
-        plan = planner.plan(np.zeros(1, dtype=np.float32), lib.goal_skill("chain"),
-                            torch.Generator().manual_seed(0))
-        assert plan.skills[-1] == lib.goal_skill("chain")
-    assert set(goals) <= drawn[True]  # the paper's sampler proposes them (f_pi is uniform)
-    assert not set(goals) & drawn[False]
-    assert drawn[False] == set(range(lib.num_skills)) - set(goals)
-    with pytest.raises(PlannerConfigError, match="planner.goal_skills_inside must be true"):
-        ShootingPlanner(model, lib, PlannerConfig(goal_skills_inside=1))  # type: ignore[arg-type]
 
 
 def _assert_same_plan(a: Plan, b: Plan) -> None:
@@ -443,7 +253,6 @@ def test_branch_and_bound_chooses_the_plan_of_the_full_rollout(penalty: float) -
                                 torch.Generator().manual_seed(seed), bound=True).log_scores
         dropped += int(torch.isinf(scores).sum())
     assert dropped > 0  # plans were dropped, so the comparison tested the bound
-
 
 
 class RisingGoalModel(CounterModel):
@@ -493,29 +302,3 @@ def test_branch_and_bound_with_a_model_that_expands_the_first_state() -> None:
         assert torch.equal(g1.get_state(), g2.get_state())
 
 
-def test_planner_gives_a_task_conditioned_proposal_the_task_it_plans_for() -> None:
-    from daf.models import DAFModel, ModelConfig
-
-    env = daf.make("tool-use")
-    lib, shape = env.library, obs_shape(env)
-    obs = torch.as_tensor(env.reset(seed=0)[0]["state"])[None]
-    env.close()
-    seen: dict[bool, list[object]] = {}
-    for conditioned in (False, True):
-        torch.manual_seed(0)
-        model = DAFModel(lib, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32,
-                                                 task_proposal=conditioned))
-        calls: list[object] = []
-        inner = model.proposal_logits
-
-        def record(z: torch.Tensor, *task: torch.Tensor, inner=inner, calls=calls):  # type: ignore[no-untyped-def]
-            calls.append(task[0].tolist() if task else None)
-            return inner(z, *task)
-
-        model.proposal_logits = record  # type: ignore[method-assign,assignment]
-        planner = ShootingPlanner(model, lib, PlannerConfig(num_samples=16, horizon=4))
-        planner.sample(obs, lib.goal_skill("blue"), torch.Generator().manual_seed(0))
-        seen[conditioned] = calls
-    blue = list(lib.tasks).index("blue")
-    assert seen[False] and all(c is None for c in seen[False])  # f_pi(z): never given a task
-    assert seen[True] and all(c == [blue] for c in seen[True])

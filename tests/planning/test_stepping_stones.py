@@ -56,7 +56,7 @@ def _stones(scores: dict[str, float], prob: float = 1.0) -> tuple[SteppingStones
                                                                   FakeWorld]:
     planner, world = FakePlanner(scores), FakeWorld()
     stones = SteppingStones(planner, LIB, TASKS, world.is_feasible, torch.Generator(),
-                            np.random.default_rng(0), prob=prob, below=0.2)
+                            np.random.default_rng(0), prob=prob)
     return stones, planner, world
 
 
@@ -87,7 +87,7 @@ def test_every_reachable_stone_comes_before_the_own_goal_in_some_order() -> None
     for seed in range(20):
         planner, world = FakePlanner({"red": 0.9, "blue": 0.8, "stack": 0.0}), FakeWorld()
         stones = SteppingStones(planner, LIB, TASKS, world.is_feasible, torch.Generator(),
-                                np.random.default_rng(seed), prob=1.0, below=0.2)
+                                np.random.default_rng(seed), prob=1.0)
         stones.begin_episode(_obs("stack"))
         assert stones.chain[-1] == "stack" and sorted(stones.chain[:-1]) == ["blue", "red"]
         orders.add(tuple(stones.chain))
@@ -112,7 +112,7 @@ def test_no_chain_means_plain_mpc_for_the_own_goal(scores: dict[str, float],
 def test_lead_chains_put_reachable_goals_in_front_of_a_plannable_task() -> None:
     planner, world = FakePlanner({"red": 0.9, "blue": 0.8, "stack": 0.0}), FakeWorld()
     stones = SteppingStones(planner, LIB, TASKS, world.is_feasible, torch.Generator(),
-                            np.random.default_rng(0), prob=0.0, below=0.2, lead_prob=1.0)
+                            np.random.default_rng(0), prob=0.0, lead_prob=1.0)
     stones.begin_episode(_obs("blue"))
     assert stones.chain == ["red", "blue"]  # stack is not reachable: not a stone
     assert (stones.led_episodes, stones.chained_episodes) == (1, 0)
@@ -130,7 +130,7 @@ def test_lead_prob_leaves_unplannable_chains_and_their_draws_alone(lead: float) 
     def chains(lead_prob: float) -> list[tuple[str, ...]]:
         planner, world = FakePlanner({"red": 0.9, "blue": 0.8, "stack": 0.0}), FakeWorld()
         stones = SteppingStones(planner, LIB, TASKS, world.is_feasible, torch.Generator(),
-                                np.random.default_rng(7), prob=0.5, below=0.2,
+                                np.random.default_rng(7), prob=0.5,
                                 lead_prob=lead_prob)
         out = []
         for task in ["stack", "red", "stack", "blue"] * 10:
@@ -168,8 +168,8 @@ def test_the_collector_starts_every_episode_of_a_wrapped_policy() -> None:
     env.close()
 
 
-@pytest.mark.parametrize("field, value", [("chain_prob", 1.5), ("chain_below", -0.1),
-                                          ("chain_prob", True), ("lead_prob", 2.0),
+@pytest.mark.parametrize("field, value", [("chain_prob", 1.5), ("chain_prob", True),
+                                          ("lead_prob", 2.0),
                                           ("unsure_below", -0.5), ("unsure_epsilon", 1.1)])
 def test_chain_fields_outside_the_unit_interval_are_rejected(field: str, value: Any) -> None:
     from dataclasses import replace

@@ -111,7 +111,7 @@ def test_archive_runs_resume_as_if_never_stopped(tmp_path: Path) -> None:
         assert torch.equal(tensor, b.model[name]), name
 
 
-def test_archive_starts_need_cells_and_exclude_scripted_starts(tmp_path: Path) -> None:
+def test_archive_starts_need_cells_and_a_probability(tmp_path: Path) -> None:
     from daf.envs.base import SkillEnv
 
     class NoCells(LockChainEnv):
@@ -120,10 +120,6 @@ def test_archive_starts_need_cells_and_exclude_scripted_starts(tmp_path: Path) -
     cfg = replace(tiny(), loop=replace(tiny().loop, archive_prob=0.5))
     with pytest.raises(ConfigError, match="needs exploration cells, which NoCells does not"):
         Trainer(cfg, tmp_path / "run", env=NoCells(num_locks=3, window=0.4, step_budget=12))
-    both = replace(cfg, loop=replace(cfg.loop, scripted_start="red",
-                                     scripted_start_tasks=("stack",), scripted_start_prob=0.5))
-    with pytest.raises(ConfigError, match="cannot both be on"):
-        train(both, tmp_path / "both")
     with pytest.raises(ConfigError, match=r"loop.archive_prob must be in \[0, 1\]"):
         train(replace(cfg, loop=replace(cfg.loop, archive_prob=1.5)), tmp_path / "bad")
 
@@ -148,59 +144,3 @@ def test_tool_use_replays_reach_their_cells_exactly() -> None:
     env.close()
 
 
-def test_progress_weights_draw_the_cells_further_along_the_plan() -> None:
-    """With rho = 1 a cell two milestones further is drawn e^2 times as often at equal
-    visits; rho = 0 (the default) ignores progress; progress survives the checkpoint."""
-    def shares(rho: float) -> float:
-        archive = CellArchive(1.0, progress_weight=rho)
-        archive.observe("chain", (0,), 1, "chain", [], 10, progress=0)
-        archive.observe("chain", (2,), 2, "chain", [(0, [0.5])], 10, progress=2)
-        drawn = [archive.draw(seed) for seed in range(2000)]
-        return sum(c is archive.cells["chain:2"] for c in drawn) / len(drawn)
-
-    assert abs(shares(0.0) - 0.5) < 0.05
-    assert abs(shares(1.0) - np.e**2 / (1 + np.e**2)) < 0.03  # about 0.88
-    archive = CellArchive(1.0, progress_weight=1.0)
-    archive.observe("chain", (2,), 2, "chain", [], 10, progress=3)
-    copy = CellArchive(1.0, progress_weight=1.0)
-    copy.load(archive.state())
-    assert copy.cells["chain:2"].progress == 3
-    old = archive.state()  # a checkpoint written before progress existed reads as 0
-    del old["cells"]["chain:2"]["progress"]
-    copy.load(old)
-    assert copy.cells["chain:2"].progress == 0
-
-
-def test_tool_use_progress_follows_the_stack_skeleton() -> None:
-    """The oracle's red steps inside a stack episode raise the stack progress at every
-    milestone and never lower it; blue's milestones count only once red is on the target."""
-    env = ToolUseEnv(task="stack", render_mode=None)
-    obs, info = env.reset(seed=4)
-    oracle = make_oracle("tool-use", 0)
-    oracle.reset(env, obs, info, task="red")
-    seen = [env.exploration_progress(env.exploration_cell())]
-    while not env.goal_reached("red") and len(seen) < 9:
-        obs, _, _, _, info = env.step(oracle.act(obs, info))
-        seen.append(env.exploration_progress(env.exploration_cell()))
-    assert env.exploration_cell() == (0, 2, 0)
-    assert seen == sorted(seen) and seen[0] == 0 and seen[-1] == 3, seen
-    # blue out, then held, with red on the target; blue out with red beyond the wall is not
-    assert [env.exploration_progress(c) for c in ((0, 2, 1), (3, 2, 1), (3, 0, 1))] == [4, 5, 0]
-    env.close()
-    red = ToolUseEnv(task="red", render_mode=None)
-    assert [red.exploration_progress(c) for c in ((0, 1, 0), (2, 1, 0), (0, 1, 1))] == [1, 2, 1]
-    red.close()
-
-
-def test_progress_weights_need_archive_starts_and_an_env_that_measures_progress(
-        tmp_path: Path) -> None:
-    base = replace(tiny(), loop=replace(tiny().loop, archive_prob=0.5, archive_progress=0.5))
-    with pytest.raises(ConfigError, match="needs the progress of exploration cells, which "
-                                          "LockChainEnv does not define"):
-        Trainer(base, tmp_path / "run", env=LockChainEnv(num_locks=3, window=0.4,
-                                                         step_budget=12))
-    off = replace(base, loop=replace(base.loop, archive_prob=0.0))
-    with pytest.raises(ConfigError, match="archive_progress > 0 needs loop.archive_prob"):
-        train(off, tmp_path / "off")
-    with pytest.raises(ConfigError, match=r"loop.archive_progress must be in \[0, 10\]"):
-        train(replace(base, loop=replace(base.loop, archive_progress=-1.0)), tmp_path / "bad")

@@ -100,58 +100,16 @@ def test_unknown_goal_labels_are_rejected() -> None:
         SerialCollector(daf.make("synthetic"), goal_labels="some")
 
 
-class FollowUpOracle(ChainOracle):
-    """Opens the next lock and names a follow-up: lock k + 2 after the first step
-    (infeasible: lock k + 1 is still closed), the next lock after the others."""
-
-    def __init__(self, env: LockChainEnv) -> None:
-        super().__init__(env)
-        self.calls = 0
-
-    def __call__(self, obs: Mapping[str, Any]) -> dict[str, Any]:
-        k = int(np.sum(obs["state"][: self.env.num_locks]))
-        then = min(k + (2 if self.calls == 0 else 1), self.env.num_locks - 1)
-        self.calls += 1
-        follow = self.env.open_action(then)
-        return {**super().__call__(obs), "then": follow}
-
-
-def test_an_infeasible_follow_up_is_recorded_at_the_next_observation() -> None:
-    env = daf.make("synthetic", num_locks=3)
-    assert isinstance(env, LockChainEnv)
-    collector = SerialCollector(env, probe_follow_ups=True)
-    (ep,) = collector.collect(FollowUpOracle(env), [5])
-    goal = env.library.goal_skill("chain")
-    # open(lock_2) probed after lock 0 opened: infeasible, recorded with label 0 at the
-    # state the first step left; open(lock_2) after lock 1: feasible, not recorded; after
-    # the last step the episode is over and nothing is probed
-    np.testing.assert_array_equal(ep.skills, [0, 2, 1, 2, goal])
-    np.testing.assert_array_equal(ep.feasible, [1, 0, 1, 1, 1])
-    np.testing.assert_array_equal(ep.obs[:, :3], [[0, 0, 0], [1, 0, 0], [1, 0, 0], [1, 1, 0],
-                                                  [1, 1, 1]])
-    assert ep.success and ep.env_steps == 3
-    assert (collector.follow_ups, collector.refuted) == (2, 1)
-
-
-def test_without_probes_a_follow_up_is_dropped() -> None:
-    env = daf.make("synthetic", num_locks=3)
-    assert isinstance(env, LockChainEnv)
-    collector = SerialCollector(env)
-    (ep,) = collector.collect(FollowUpOracle(env), [5])
-    np.testing.assert_array_equal(ep.skills, [0, 1, 2, env.library.goal_skill("chain")])
-    assert (collector.follow_ups, collector.refuted) == (0, 0)
-
-
 def test_every_step_goal_labels_say_which_goals_hold_at_each_rows_observation() -> None:
     env = daf.make("synthetic", num_locks=3)
     assert isinstance(env, LockChainEnv)
-    collector = SerialCollector(env, goal_labels="every-step", probe_follow_ups=True)
-    (ep,) = collector.collect(FollowUpOracle(env), [5])
+    collector = SerialCollector(env, goal_labels="every-step")
+    (ep,) = collector.collect(ChainOracle(env), [5])
     assert ep.goals is not None and ep.goals.shape == (len(ep), 1)
     # one label per row, taken at the row's observation: the chain is open only in the
-    # final state (the goal step's row), not at the refuted follow-up's row
+    # final state (the goal step's row)
     np.testing.assert_array_equal(ep.goals[:, 0], ep.obs[:, :3].min(axis=1))
-    np.testing.assert_array_equal(ep.goals[:, 0], [0, 0, 0, 0, 1])
+    np.testing.assert_array_equal(ep.goals[:, 0], [0, 0, 0, 1])
     walk = RandomSkillPolicy(env.library, np.random.default_rng(0))
     for failed in collector.collect(walk, [1, 2]):
         assert failed.goals is not None

@@ -20,7 +20,6 @@ from daf.training import (
     resume,
     train,
 )
-from daf.training.buffer import ReplayBuffer
 from daf.training.checkpoint import load_policy
 from daf.training.config import ConfigError, LoopConfig, OptimConfig
 from daf.training.evaluate import trace_episodes, write_classes
@@ -153,8 +152,6 @@ def test_checkpoint_round_trip_restores_every_rng(tmp_path: Path) -> None:
     assert again.rng.random() == trainer.rng.random()
     assert torch.equal(torch.rand(3, generator=again.planner_gen),
                        torch.rand(3, generator=trainer.planner_gen))
-    assert torch.equal(torch.rand(3, generator=again.update_gen),
-                       torch.rand(3, generator=trainer.update_gen))
     assert len(again.buffer) == len(trainer.buffer)
     assert again.counters == trainer.counters
     opt_a, opt_b = again.optimizer.state_dict(), trainer.optimizer.state_dict()
@@ -255,23 +252,6 @@ def test_init_from_rejects_missing_and_mismatched_sources(tmp_path: Path) -> Non
     assert not (tmp_path / "b").exists()
 
 
-def test_follow_up_probes_are_logged_and_add_refuted_steps(tmp_path: Path) -> None:
-    # enough seed data that the planner proposes multi-step plans (an untrained model's
-    # best plan is the goal skill alone, which has no follow-up)
-    cfg = preset("synthetic-fast")
-    cfg = replace(cfg, loop=replace(cfg.loop, total_episodes=140, eval_episodes=0))
-    probed = replace(cfg, loop=replace(cfg.loop, probe_follow_ups=True))
-    train(probed, tmp_path / "probed")
-    rows = read_csv(tmp_path / "probed" / "train.csv")
-    checked = [int(r["follow_ups"]) for r in rows]
-    refuted = [int(r["follow_ups_refuted"]) for r in rows]
-    assert all(0 <= r <= c for r, c in zip(refuted, checked, strict=True))
-    assert sum(checked) > 0 and sum(refuted) > 0
-    plain = tmp_path / "plain"
-    train(replace(cfg, loop=replace(cfg.loop, total_episodes=100 + 5)), plain)
-    assert "follow_ups" not in read_csv(plain / "train.csv")[0]
-
-
 def test_every_step_goal_labels_reach_the_buffer_and_the_loss(tmp_path: Path) -> None:
     cfg = tiny()
     labelled = replace(cfg, loop=replace(cfg.loop, goal_labels="every-step"))
@@ -306,47 +286,6 @@ def first_weight(model: DAFModel) -> torch.Tensor:
     return layer.weight
 
 
-def test_an_ensemble_run_trains_every_member_and_resumes_as_if_uninterrupted(
-    tmp_path: Path,
-) -> None:
-    from daf.models.ensemble import DAFEnsemble, build_model
-    from daf.training.checkpoint import load_policy
-    from daf.training.evaluate import load_model
-
-    base = tiny()
-    cfg = replace(base, model=replace(base.model, ensemble_size=2))
-    full = _full_and_resumed(cfg, tmp_path)
-    model = load_model(full / "checkpoints" / "latest.pt")
-    assert isinstance(model, DAFEnsemble)
-    torch.manual_seed(cfg.seed)  # the weights the run started from
-    first = model.member_models()[0]
-    start = build_model(load_policy(full / "checkpoints" / "latest.pt").library,
-                        first.obs_shape, cfg.model)
-    assert isinstance(start, DAFEnsemble)
-    for trained, initial in zip(model.member_models(), start.member_models(), strict=True):
-        assert not torch.equal(first_weight(trained), first_weight(initial))  # all updated
-    a, b = model.member_models()
-    assert not torch.equal(first_weight(a), first_weight(b))
-    result = evaluate_checkpoint(full / "checkpoints" / "latest.pt", episodes=3, seed=1_000_000)
-    assert result.success["chain"] == pytest.approx(
-        float(read_csv(full / "eval.csv")[-1]["success/chain"]))
-
-
-
-def test_daf_eval_can_replace_an_ensembles_combine_rule(
-        tmp_path: Path, evaluated_planners: list[Any]) -> None:
-    base = tiny()
-    run = tmp_path / "run"
-    train(replace(base, model=replace(base.model, ensemble_size=2)), run)
-    evaluated_planners.clear()
-    ckpt = run / "checkpoints" / "latest.pt"
-    evaluate_checkpoint(ckpt, episodes=1, seed=5)
-    evaluate_checkpoint(ckpt, episodes=1, seed=5, ensemble_combine="min")
-    assert [p.model.combine for p in evaluated_planners] == ["mean", "min"]
-    with pytest.raises(ConfigError, match="ensemble combine 'max' is unknown; allowed: mean, min"):
-        evaluate_checkpoint(ckpt, episodes=1, seed=5, ensemble_combine="max")
-
-
 def test_an_image_run_with_a_state_decoder_records_states_and_resumes(tmp_path: Path) -> None:
     """model.decoder_target="state": the image run's rows carry the env's state vector, the
     decoder's target, through checkpoints; the model files keep its size for planning."""
@@ -377,126 +316,16 @@ def test_an_image_run_with_a_state_decoder_records_states_and_resumes(tmp_path: 
         train(replace(cfg, model=replace(cfg.model, decoder_target="obs")), tmp_path / "bad")
 
 
-def test_obs_norm_is_fitted_on_the_seed_episodes_once_and_resumes(tmp_path: Path) -> None:
-    base = tiny()
-    cfg = replace(base, model=replace(base.model, obs_norm=True))
-    full = _full_and_resumed(cfg, tmp_path)
-    ckpt = load_checkpoint(full / "checkpoints" / "latest.pt")
-    buf = ReplayBuffer(ckpt.obs_shape, ckpt.library.max_params, cfg.loop.buffer_capacity)
-    buf.load_arrays(ckpt.buffer)
-    obs = torch.from_numpy(buf.obs)
-    seeds = obs[torch.from_numpy(buf.episode < base.loop.seed_episodes)]
-    # mu and sigma are the seed episodes' (fitted before update 1), not the final buffer's
-    torch.testing.assert_close(ckpt.model["obs_shift"], seeds.to(torch.float64).mean(0).float())
-    assert not torch.allclose(ckpt.model["obs_shift"], obs.mean(0))
-    assert bool(ckpt.model["obs_norm_set"])
-
-
-def test_averaged_weights_plan_are_saved_as_the_policy_and_resume(tmp_path: Path) -> None:
-    """optim.ema_decay: the moving average of the weights is what plans and is evaluated
-    (the checkpoint's evaluation repeats the run's last one), what the model files hold, and
-    it resumes with the run; the raw weights keep training."""
-    from daf.training.averaging import ema_beta, update_average
-    from daf.training.checkpoint import load_policy
-    from daf.training.loop import Trainer
-
-    base = tiny()
-    cfg = replace(base, optim=replace(base.optim, ema_decay=0.9))
-    full = _full_and_resumed(cfg, tmp_path)
-    ckpt = load_checkpoint(full / "checkpoints" / "latest.pt")
-    assert ckpt.averaged is not None and ckpt.averaged.keys() == ckpt.model.keys()
-    differs = [k for k in ckpt.model if not torch.equal(ckpt.model[k], ckpt.averaged[k])]
-    assert differs and all(".weight" in k or ".bias" in k or "_ih" in k or "_hh" in k
-                           for k in differs)  # parameters are averaged, buffers copied
-    for path in (full / "checkpoints" / "latest.pt", full / "checkpoints" / "model_000030.pt"):
-        policy = load_policy(path).model
-        assert all(torch.equal(policy[k], ckpt.averaged[k]) for k in ckpt.averaged)
-    result = evaluate_checkpoint(full / "checkpoints" / "latest.pt", episodes=3, seed=1_000_000)
-    assert result.success["chain"] == pytest.approx(
-        float(read_csv(full / "eval.csv")[-1]["success/chain"]))
-    # the average by hand: avg <- beta avg + (1 - beta) raw, beta = min(0.9, (1 + t) / (10 + t))
-    trainer = Trainer(cfg, tmp_path / "by-hand")
-    trainer.restore(ckpt, full / "checkpoints" / "latest.pt")
-    assert trainer.averaged is not None and trainer.acting is trainer.averaged
-    key = differs[0]
-    for t, beta in ((2, 0.25), (1000, 0.9)):
-        assert ema_beta(0.9, t) == pytest.approx(beta)
-        before, raw = trainer.averaged.state_dict()[key].clone(), ckpt.model[key]
-        update_average(trainer.averaged, trainer.model, 0.9, t)
-        torch.testing.assert_close(trainer.averaged.state_dict()[key],
-                                   beta * before + (1 - beta) * raw)
-    trainer.update()  # updates train the raw weights and move the average
-    assert not torch.equal(trainer.model.state_dict()[key], ckpt.model[key])
-    assert not torch.equal(trainer.averaged.state_dict()[key], before)
-    trainer.env.close()
-    # a run that averages cannot resume from a checkpoint without averaged weights
-    plain = tmp_path / "plain"
-    train(base, plain, stop_after=16)
-    with pytest.raises(CheckpointError, match="holds no averaged weights"):
-        Trainer(cfg, tmp_path / "other").restore(
-            load_checkpoint(plain / "checkpoints" / "latest.pt"),
-            plain / "checkpoints" / "latest.pt")
-
-
-def test_weight_decay_trains_with_adamw_and_resumes_as_if_uninterrupted(
-    tmp_path: Path,
-) -> None:
-    from daf.training.loop import Trainer
-
-    base = tiny()
-    cfg = replace(base, optim=replace(base.optim, weight_decay=0.1))
-    full = _full_and_resumed(cfg, tmp_path)
-    trainer = Trainer(cfg, tmp_path / "probe")
-    assert isinstance(trainer.optimizer, torch.optim.AdamW)
-    assert trainer.optimizer.param_groups[0]["weight_decay"] == 0.1
-    assert type(Trainer(base, tmp_path / "plain").optimizer) is torch.optim.Adam
-    plain = tmp_path / "plain-run"
-    train(base, plain)
-    decayed = load_checkpoint(full / "checkpoints" / "latest.pt").model
-    undecayed = load_checkpoint(plain / "checkpoints" / "latest.pt").model
-    assert any(not torch.equal(decayed[k], undecayed[k]) for k in decayed)
-
-
-def test_dropout_runs_repeat_and_resume_exactly_and_leave_the_global_generator(
-    tmp_path: Path,
-) -> None:
-    """The masks come from the trainer's own generator: two runs in one process, one of
-    them stopped and resumed, log the same rows although the global generator has moved
-    on between them, and training leaves the global generator where it was."""
-    from daf.training.loop import Trainer
-
-    base = tiny()
-    cfg = replace(base, model=replace(base.model, dropout=0.2))
-    before = torch.get_rng_state()
-    full = _full_and_resumed(cfg, tmp_path)
-    assert torch.equal(torch.get_rng_state(), before)  # train() (no resume) leaves it
-    plain = tmp_path / "plain"
-    train(base, plain)
-    dropped = load_checkpoint(full / "checkpoints" / "latest.pt").model
-    undropped = load_checkpoint(plain / "checkpoints" / "latest.pt").model
-    assert dropped.keys() != undropped.keys()  # Dropout layers shift the indices
-    trainer = Trainer(cfg, tmp_path / "probe")
-    assert not trainer.model.training  # built for planning; update() trains, then plans
-    trainer.run(stop_after=12)
-    assert not trainer.model.training
-
-
-def test_a_checkpoint_without_the_updates_generator_still_resumes(tmp_path: Path) -> None:
-    """Checkpoints written before the updates had their own generator hold no state for
-    it; they load, and the generator keeps its seeded state."""
-    from daf.training.checkpoint import save_checkpoint
-    from daf.training.loop import Trainer
-
+def test_a_checkpoint_with_the_removed_updates_generator_still_resumes(tmp_path: Path) -> None:
+    """Checkpoints written while model.dropout existed (up to 46cf119) also hold the state
+    of the generator its masks drew from; they load, and it is ignored."""
     run = tmp_path / "run"
     train(tiny(), run, stop_after=12)
     path = run / "checkpoints" / "latest.pt"
-    ckpt = load_checkpoint(path)
-    save_checkpoint(path, replace(ckpt, rng=replace(ckpt.rng, updates=None)))
-    assert load_checkpoint(path).rng.updates is None
-    again = Trainer(tiny(), run)
-    seeded = again.update_gen.get_state()
-    again.restore(load_checkpoint(path), path)
-    assert torch.equal(again.update_gen.get_state(), seeded)
+    raw = torch.load(path, weights_only=True)
+    raw["rng"]["updates"] = torch.Generator().manual_seed(7).get_state()
+    torch.save(raw, path)
+    load_checkpoint(path)
     assert resume(run).episodes == 30
 
 
@@ -549,20 +378,6 @@ def test_the_evaluation_n_plans_the_evaluations_and_daf_eval_but_not_collection(
     assert [p.cfg.num_samples for p in evaluated_planners] == [48, 20]
 
 
-def test_encoder_distillation_is_trained_logged_and_resumes(tmp_path: Path) -> None:
-    cfg = tiny()
-    distilled = replace(cfg, model=replace(cfg.model, obs_decoder=True),
-                        optim=replace(cfg.optim, distill_weight=1.0, reconstruction_weight=0.05))
-    full = _full_and_resumed(distilled, tmp_path)
-    rows = read_csv(full / "train.csv")
-    assert all(float(r["loss_distill"]) > 0 for r in rows)
-    assert all(float(r["loss_later_affordance"]) > 0 for r in rows)
-    # the decoder's error at the encoded later frames: the encoder's own reading
-    assert all(float(r["loss_later_reconstruction"]) > 0 for r in rows)
-    train(cfg, tmp_path / "plain")
-    assert "loss_distill" not in read_csv(tmp_path / "plain" / "train.csv")[0]
-
-
 def test_random_shifts_reach_the_minibatches_of_an_image_run_only(tmp_path: Path) -> None:
     from daf.models import ModelConfig
     from daf.training.loop import Trainer
@@ -572,7 +387,7 @@ def test_random_shifts_reach_the_minibatches_of_an_image_run_only(tmp_path: Path
         cfg, env=replace(cfg.env, kwargs={**cfg.env.kwargs, "obs": "image", "image_size": 32}),
         model=ModelConfig(encoder="resnet", latent_dim=16, hidden_dim=32, rnn_dim=32,
                           conv_channels=(8, 16), conv_strides=(2, 1)),
-        optim=replace(cfg.optim, augment_shift=3, distill_weight=1.0))
+        optim=replace(cfg.optim, augment_shift=3))
     _full_and_resumed(cfg, tmp_path)  # trains, and resumes as if uninterrupted
     plain = Trainer(replace(cfg, optim=replace(cfg.optim, augment_shift=0)), tmp_path / "p")
     shifted = Trainer(cfg, tmp_path / "s")
@@ -580,8 +395,7 @@ def test_random_shifts_reach_the_minibatches_of_an_image_run_only(tmp_path: Path
     plain.rng, shifted.rng = np.random.default_rng(7), np.random.default_rng(7)
     a, b = plain._sample_batch(), shifted._sample_batch()
     assert torch.equal(a.skills, b.skills)  # the same windows, drawn before the shifts
-    assert a.later_obs is not None and b.later_obs is not None
-    assert not torch.equal(a.obs, b.obs) and not torch.equal(a.later_obs, b.later_obs)
+    assert not torch.equal(a.obs, b.obs)
     with pytest.raises(ConfigError, match="augment_shift applies to image observations"):
         train(replace(tiny(), optim=replace(tiny().optim, augment_shift=2)), tmp_path / "state")
     assert not (tmp_path / "state").exists()

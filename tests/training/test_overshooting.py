@@ -117,36 +117,6 @@ def test_window_observations_are_the_rows_of_the_window() -> None:
     torch.testing.assert_close(batch.window_obs[same, 1], batch.window_obs[same, 0])
 
 
-def test_consistency_term_pulls_the_rollout_to_the_encodings() -> None:
-    model, batch, _ = _setup(window_obs=True)
-    off = overshooting_loss(model, batch)
-    assert off.consistency is None
-    first = overshooting_loss(model, batch, consistency_weight=1.0)
-    assert first.consistency is not None and float(first.consistency) > 0
-    torch.testing.assert_close(first.total, off.total + first.consistency)
-    encoder_before = [p.detach().clone() for p in model.encoder.parameters()]
-    opt = torch.optim.SGD(model.dynamics.parameters(), lr=0.0)  # only to zero grads
-    terms = overshooting_loss(model, batch, consistency_weight=1.0)
-    opt.zero_grad()
-    assert terms.consistency is not None
-    terms.consistency.backward()
-    # the targets are held fixed: gradient reaches the encoder only through z_1's rollout
-    assert any(p.grad is not None and p.grad.abs().sum() > 0 for p in model.dynamics.parameters())
-    # the same training with and without the term, from the same weights
-    def train(weight: float) -> tuple[float, float, DAFModel]:
-        m = _fit(model, batch, 60, consistency_weight=weight)
-        last = overshooting_loss(m, batch, consistency_weight=1.0)
-        assert last.consistency is not None
-        return float(last.consistency), float(last.affordance), m
-
-    without, _, _ = train(0.0)
-    with_term, affordance, trained = train(1.0)
-    assert with_term < 0.5 * without
-    assert affordance < 0.5 * float(first.affordance)  # f_A still learns
-    assert any(not torch.equal(a, b.detach())
-               for a, b in zip(encoder_before, trained.encoder.parameters(), strict=True))
-
-
 def test_reconstruction_term_teaches_the_dynamics_the_observed_state() -> None:
     model, batch, _ = _setup(window_obs=True, obs_decoder=True)
     off = overshooting_loss(model, batch)
@@ -248,55 +218,6 @@ def test_goal_label_term_trains_goal_skills_at_every_rollout_position() -> None:
     assert float(overshooting_loss(trained, batch).affordance) < 0.5 * float(off.affordance)
 
 
-def test_task_conditioned_proposal_learns_what_each_task_executes() -> None:
-    """One observation, two tasks that execute different skills from it: f_pi(z, g) learns
-    each task's skill; f_pi(z), the paper's, can only split its mass between them."""
-    env = daf.make("tool-use")
-    lib, shape = env.library, obs_shape(env)
-    env.close()
-    b, first, second = 32, 1, 2
-    obs = torch.randn(1, *shape).expand(b, *shape).contiguous()
-    task = torch.arange(b) % 2  # windows of task 0 and task 1 alternate
-    skills = torch.where(task == 0, first, second)[:, None]  # (B, 1)
-    batch = TensorBatch(obs, skills, torch.zeros(b, 1, lib.max_params), torch.ones(b, 1),
-                        torch.ones(b, 1), task=task)
-    probs = {}
-    for conditioned in (False, True):
-        torch.manual_seed(0)
-        model = DAFModel(lib, shape, ModelConfig(latent_dim=16, hidden_dim=32, rnn_dim=32,
-                                                 task_proposal=conditioned))
-        fitted = _fit(model, batch, 200)
-        with torch.no_grad():
-            z = fitted.encode(obs[:2])
-            logits = (fitted.proposal_logits(z, task[:2]) if conditioned
-                      else fitted.proposal_logits(z))
-        probs[conditioned] = torch.softmax(logits, dim=-1)
-    assert probs[True][0, first] > 0.95 and probs[True][1, second] > 0.95
-    for row in probs[False]:
-        assert row[first] < 0.6 and row[second] < 0.6
-        assert row[first] + row[second] > 0.95
-
-
-def test_with_obs_norm_the_reconstruction_error_is_in_standardised_units() -> None:
-    _, batch, buf = _setup(window_obs=True)
-    env = daf.make("synthetic", num_locks=3)
-    torch.manual_seed(0)
-    model = DAFModel(env.library, obs_shape(env), ModelConfig(
-        latent_dim=16, hidden_dim=32, rnn_dim=32, obs_decoder=True, obs_norm=True))
-    model.fit_obs_norm(torch.from_numpy(buf.obs))
-    assert batch.window_obs is not None
-    got = overshooting_loss(model, batch, reconstruction_weight=1.0).reconstruction
-    with torch.no_grad():
-        z = rollout_latents(model, batch)
-        b, h, d = z.shape
-        standardised = model.normalize_obs(batch.window_obs.reshape(b * h, -1))
-        assert model.decoder is not None
-        sq = ((model.decoder(z.reshape(b * h, d)) - standardised) ** 2).sum(-1).reshape(b, h)
-        want = (sq * batch.mask).sum() / batch.mask.sum()
-    assert got is not None
-    torch.testing.assert_close(got.detach(), want)
-
-
 def _probe_batch() -> tuple[DAFModel, TensorBatch]:
     """Windows with 4 affordance probes per row: oracle and random lock-chain episodes."""
     env = daf.make("synthetic", num_locks=3)
@@ -370,55 +291,3 @@ def test_a_tensor_batch_from_a_batch_carries_every_field_and_shares_its_memory()
     assert TensorBatch.from_batch(with_states, states=False).states is None
 
 
-def _later_setup() -> tuple[DAFModel, TensorBatch, ReplayBuffer]:
-    """A model and a batch of 64 windows of 5 steps, each with its later frame."""
-    model, _, buf = _setup()
-    b = buf.sample(64, 5, np.random.default_rng(0), window_obs=True, later_frame=True)
-    return model, TensorBatch.from_batch(b), buf
-
-
-def test_the_later_frame_is_a_step_of_the_window_after_its_first() -> None:
-    _, batch, buf = _later_setup()
-    plain = buf.sample(64, 5, np.random.default_rng(0), window_obs=True)
-    np.testing.assert_array_equal(batch.skills.numpy(), plain.skills)  # the same windows
-    assert batch.later_pos is not None and batch.later_obs is not None
-    assert batch.window_obs is not None
-    pos, steps = batch.later_pos.numpy(), batch.mask.sum(dim=1).numpy().astype(int)
-    assert ((pos >= 1) & (pos < steps))[steps > 1].all()
-    assert (pos[steps == 1] == 0).all() and (steps == 1).any()
-    assert len(set(pos[steps == 5].tolist())) == 4  # 1..4 all drawn
-    rows = torch.arange(64)
-    torch.testing.assert_close(batch.later_obs, batch.window_obs[rows, batch.later_pos])
-    step = batch.later_step()
-    assert step.skills.shape == (64, 1)
-    torch.testing.assert_close(step.feasible[:, 0], batch.feasible[rows, batch.later_pos])
-    # a window of one step has no later step: it is masked out
-    np.testing.assert_array_equal(step.mask[:, 0].numpy(), (steps > 1).astype(np.float32))
-
-
-def test_distill_term_trains_the_encoder_to_the_rollout_at_the_later_frame() -> None:
-    model, batch, _ = _later_setup()
-    off = overshooting_loss(model, batch)
-    assert off.distill is None and off.later is None
-    on = overshooting_loss(model, batch, distill_weight=2.0)
-    assert on.distill is not None and on.later is not None and float(on.distill.detach()) > 0
-    torch.testing.assert_close(on.total, off.total + on.later.total + 2.0 * on.distill)
-    # the later frame's own terms are the one-step objective of the windows starting there
-    step = batch.later_step()
-    torch.testing.assert_close(on.later.total, overshooting_loss(model, step).total)
-    on.distill.backward()
-    # the rollout is the target, held fixed: the gradient reaches the encoder alone
-    assert all(p.grad is None or not p.grad.any() for p in model.dynamics.parameters())
-    assert any(p.grad is not None and p.grad.any() for p in model.encoder.parameters())
-    with pytest.raises(ValueError, match="needs a later frame"):
-        overshooting_loss(model, _setup()[1], distill_weight=1.0)
-
-    def distance(m: DAFModel) -> float:
-        with torch.no_grad():
-            terms = overshooting_loss(m, batch, distill_weight=1.0)
-        assert terms.distill is not None
-        return float(terms.distill)
-
-    with_term = distance(_fit(model, batch, 60, distill_weight=1.0))
-    without = distance(_fit(model, batch, 60))
-    assert with_term < 0.5 * without

@@ -17,14 +17,11 @@ from daf.training.config import OptimConfig, config_to_dict, validate
         (replace(RunConfig(), optim=OptimConfig(batch_size=-1)), "optim.batch_size"),
         (replace(RunConfig(), optim=OptimConfig(overshoot=0)), "optim.overshoot"),
         (replace(RunConfig(), optim=OptimConfig(lr=0.0)), "optim.lr"),
-        (replace(RunConfig(), optim=OptimConfig(ema_decay=1.0)),
-         r"optim.ema_decay must be a number in \[0, 1\), got 1.0"),
-        (replace(RunConfig(), optim=OptimConfig(ema_decay=-0.5)), "optim.ema_decay"),
-        (replace(RunConfig(), optim=OptimConfig(weight_decay=-0.1)),
-         "optim.weight_decay must be a number >= 0, got -0.1"),
         (replace(RunConfig(), planner=PlannerConfig(num_samples=-5)), "planner.num_samples"),
     ],
 )
+
+
 def test_bad_sizes_raise_a_config_error_naming_the_field(cfg: RunConfig, message: str) -> None:
     with pytest.raises(ConfigError, match=message):
         validate(cfg)

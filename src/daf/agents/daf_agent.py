@@ -5,11 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
 from daf.envs.base import SkillEnv
-from daf.models.world_model import obs_array
 from daf.planning.config import PlannerConfig
 from daf.planning.methods import make_planner
 from daf.planning.policy import PlannerPolicy
@@ -36,22 +34,13 @@ class DAFAgent:
         """Episodes collected when the model was saved."""
         self.policy = PlannerPolicy(self.planner, self.library,
                                     torch.Generator().manual_seed(seed))
-        self._last: tuple[np.ndarray, dict[str, Any]] | None = None
-        """The observation and action of the step chosen last (history planning only)."""
 
     def reset(self, env: SkillEnv, obs: dict[str, Any], info: dict[str, Any]) -> None:
         if env.library.describe() != self.library.describe():
             from daf.errors import DafError
 
             raise DafError("the checkpoint was trained on an env with another skill library")
-        self.policy.begin_episode(obs)
-        self._last = None
 
     def act(self, obs: dict[str, Any], info: dict[str, Any]) -> dict[str, Any]:
-        if self._last is not None and "feasible" in info:  # how the last step chosen went
-            self.policy.observe_step(*self._last, bool(info["feasible"]), obs_array(obs))
         with torch.no_grad():
-            action = self.policy(obs)
-        if self.policy.history.steps:
-            self._last = (np.array(obs_array(obs), copy=True), action)
-        return action
+            return self.policy(obs)

@@ -73,22 +73,19 @@ class ReturnPlanner(SkillSampler):
         n = self.cfg.num_samples if first_skill is None else int(first_skill.shape[0])
         h = self.cfg.horizon
         tasks = torch.full((n,), task, dtype=torch.long)
-        with self._arithmetic():
-            z1 = self.model.encode(obs)  # (1, D)
-            s = self.model.initial(z1.expand(n, -1))  # (N, S_dyn)
+        z1 = self.model.encode(obs)  # (1, D)
+        s = self.model.initial(z1.expand(n, -1))  # (N, S_dyn)
         skills, params, rewards = [], [], []
         for i in range(h):
             z = self.model.latent(s)  # (N, D)
-            pi = self._sample_skills(z1 if i == 0 else z, n, generator,
-                                     task=tasks[:1] if self.task_proposal else None)  # (N,)
+            pi = self._sample_skills(z1 if i == 0 else z, n, generator)  # (N,)
             theta = self._uniform_params(pi, generator)  # (N, P)
             if i == 0 and first_skill is not None:
                 pi = first_skill
                 if first_params is not None:
                     theta = first_params * self.param_mask[pi]
-            with self._arithmetic():
-                s = self.model.transition(s, pi, theta)
-                r = self.reward_model.reward_logits(self.model.latent(s), tasks)  # (N,)
+            s = self.model.transition(s, pi, theta)
+            r = self.reward_model.reward_logits(self.model.latent(s), tasks)  # (N,)
             skills.append(pi)
             params.append(theta)
             rewards.append(torch.sigmoid(r.float()))

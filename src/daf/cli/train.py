@@ -107,30 +107,11 @@ class Eval:
     num_samples: int | None = None
     """Override the run's planner N (a planner ablation on the same model; default: the
     run's evaluation N, ``loop.eval_num_samples`` where set)."""
-    refine_iters: int | None = None
-    """Override the run's rounds of parameter refinement (DAF only; 0 = random shooting)."""
-    precision: str | None = None
-    """Override the planner's arithmetic: float32 or bfloat16."""
     length_penalty: float | None = None
     """Override the planner's per-step length penalty on log C (>= 0; DAF only)."""
-    first_step_gain: float | None = None
-    """Override the planner's necessary-first-step filter (in [0, 1], 0 = off; DAF only)."""
-    selection: str | None = None
-    """Override which plan MPC executes: best (the paper) or medoid (DAF only)."""
-    goal_skills_inside: bool | None = None
-    """Override whether goal skills may be sampled before a plan's end (the paper: yes)."""
     param_proposal: float | None = None
     """Override the share of plan steps whose theta is drawn from the learned f_theta (in
     [0, 1]; DAF models with ``model.param_bins`` > 0 only; 0 = uniform, the paper)."""
-    history_steps: int | None = None
-    """Override how many of the episode's last executed skills MPC plans through (>= 0;
-    0 = the paper, plan from the current observation; DAF only)."""
-    ensemble_combine: str | None = None
-    """Override how an ensemble checkpoint combines its members' f_A per step: mean (their
-    geometric mean) or min (the least of them); ensemble checkpoints only."""
-    compile: bool = False
-    """Compile the planner's network calls (torch.compile; a C++ compiler is needed, the
-    first decision takes 10-40 s)."""
     threads: int = 1
     """torch threads for the planner: one by default, as ``daf train`` uses, so that several
     evaluations and training runs can share a machine (threads that outnumber the cores wait
@@ -148,28 +129,17 @@ def run_eval(cmd: Eval) -> int:
     torch.set_num_threads(cmd.threads)
     first = check_split_seeds(cmd.split, cmd.seed, cmd.episodes)
     overrides = {k: v for k, v in (("num_samples", cmd.num_samples),
-                                   ("refine_iters", cmd.refine_iters),
-                                   ("precision", cmd.precision),
                                    ("length_penalty", cmd.length_penalty),
-                                   ("first_step_gain", cmd.first_step_gain),
-                                   ("selection", cmd.selection),
-                                   ("goal_skills_inside", cmd.goal_skills_inside),
-                                   ("param_proposal", cmd.param_proposal),
-                                   ("history_steps", cmd.history_steps))
+                                   ("param_proposal", cmd.param_proposal))
                  if v is not None}
-    if cmd.compile:
-        overrides["compile"] = True
     result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=first,
-                                 planner_overrides=overrides, tasks=cmd.tasks or None,
-                                 ensemble_combine=cmd.ensemble_combine)
+                                 planner_overrides=overrides, tasks=cmd.tasks or None)
     out = {"checkpoint": str(cmd.checkpoint), "split": cmd.split,
            "seeds": [first, first + cmd.episodes - 1], **result.to_dict(),
            "model_episodes": result.model_episodes,
            "episode_success": {t: [int(x) for x in v]
                                for t, v in result.episode_success.items()},
            "planner_overrides": overrides}
-    if cmd.ensemble_combine is not None:
-        out["ensemble_combine"] = cmd.ensemble_combine
     if cmd.out is not None:
         from daf.experiments.derived import atomic_write
 

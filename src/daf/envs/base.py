@@ -185,14 +185,6 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         env defines none. States in one cell count as the same progress."""
         return None
 
-    def exploration_progress(self, cell: tuple[int, ...]) -> int | None:
-        """How far ``cell`` (one of :meth:`exploration_cell`) is along the current task, in
-        milestones of its plan (domain knowledge, beyond the paper), or None if the env
-        defines no such measure. Archive starts with ``loop.archive_progress`` > 0 weight
-        their draws by it (:mod:`daf.training.archive`). A function of the task and the
-        cell only: every state of a cell has the same progress."""
-        return None
-
     # ------------------------------------------------------------------ helpers
     def _observe(self) -> dict[str, Any]:
         out: dict[str, Any] = {"task": self.library.task_index(self.task)}

@@ -247,16 +247,3 @@ class ToolUseEnv(PhysicalSkillEnv):
                 else int(not in_pipe))
         return (HELD_ORDER.index(self.held), red, blue)
 
-    def exploration_progress(self, cell: tuple[int, ...]) -> int:
-        """Milestones of the task's skeleton that ``cell`` has reached. Red: across the
-        wall 1, then held 2, on the target 3. Blue: out of the pipe 1, then held 2. Stack:
-        red's, and once red is on the target blue's on top (3 + 1 out, + 2 held); blue on
-        the target instead of on red counts as out."""
-        held, red, blue = cell
-        red_progress = 3 if red == 2 else red + int(red == 1 and HELD_ORDER[held] == "cube1")
-        blue_progress = int(blue >= 1) + int(blue >= 1 and HELD_ORDER[held] == "cube2")
-        if self.task == "red":
-            return red_progress
-        if self.task == "blue":
-            return blue_progress
-        return red_progress + (blue_progress if red == 2 else 0)

@@ -9,13 +9,8 @@ from daf.models.errors import ModelConfigError
 
 ENCODERS = ("mlp", "resnet")
 DYNAMICS = ("recurrent", "mlp")
-ENSEMBLE_COMBINES = ("mean", "min")
 DECODER_TARGETS = ("obs", "state")
 CONV_STRIDES = (1, 2)
-OBS_NORM_MIN_STD = 0.05
-"""Floor of the per-entry scale of ``ModelConfig.obs_norm``, so that entries constant in the
-seed episodes (a cube still in its pipe, an orientation at rest) are not divided by zero;
-they are still magnified up to 20 times when they later move."""
 
 
 def conv_out(size: int, kernel: int, stride: int) -> int:
@@ -44,15 +39,6 @@ class ModelConfig:
     """Size of the recurrent state h (recurrent dynamics only)."""
     reward_head: bool = False
     """Also build a task-conditioned reward head (for the GC-PlaNet baseline; unused by DAF)."""
-    param_octaves: int = 0
-    """Fourier features of the skill parameters (beyond the paper; 0 = theta as it is): L > 0
-    adds ``sin(2^k pi theta)`` and ``cos(2^k pi theta)`` for k < L to the skill vector. Aimed
-    at narrow parameter windows whose effect f_A sees only through f_trans (Tool-Use: the
-    hook is graspable in a band about 0.3 wide of grasp y's [-1, 1], and the trained models believe
-    it held in a band about three times wider); in isolation such a window is learned in
-    fewer updates with them (``tests/models/test_world_model.py``). Measured on Tool-Use
-    (``daf experiment tool-use-fourier``, L = 4, 3 seeds): blue 0.60 +- 0.04 at 1000
-    episodes against 0.83 +- 0.02 without, so the presets leave it at 0."""
     obs_decoder: bool = False
     """Also build an observation decoder o_hat = g(z) for state-vector observations (beyond
     the paper, which removed PlaNet's observation model; trained with
@@ -67,13 +53,6 @@ class ModelConfig:
     read pixels only, but training is told the simulator's state, so it is no longer a run
     from pixels alone (Kitchen: the bead counts of the features, a few pixels of the
     frame)."""
-    task_proposal: bool = False
-    """Condition f_pi on the task as well, f_pi(pi | z, g) with a one-hot of the library task
-    g beside z (beyond the paper, whose f_pi reads z alone; False = the paper's). Trained on
-    the skills each episode of task g executed; the planner reads the task whose goal it
-    plans for. Aimed at task mixtures whose tasks share their first skills (Kitchen: get-tea
-    and get-coffee), where one f_pi(z) learns the continuation of the task solved first
-    and draws the other task's candidate plans along it."""
     param_bins: int = 0
     """A learned proposal of skill parameters f_theta(theta | z, pi) (beyond the paper; 0 =
     none, the paper's theta ~ U[-1, 1]): each parameter dimension of the chosen skill is
@@ -81,44 +60,7 @@ class ModelConfig:
     per dimension (factorised over the dimensions), fitted like f_pi by maximum likelihood
     on the parameters of the executed, afforded steps. The continuous counterpart of f_pi:
     the planner can draw theta from it (``PlannerConfig.param_proposal``) instead of
-    uniformly, so that more of its N plans carry parameters that work. In Tool-Use a
-    uniform draw makes progress in about 0.09 of the grasps of the hook and the whole stack
-    skeleton in 4.4e-5 of the plans (``scripts/probe_skeleton_steps.py``)."""
-    ensemble_size: int = 1
-    """Members M of an ensemble of independently initialised models trained side by side
-    on the same replay buffer, each on its own minibatches (beyond the paper; 1 = one model,
-    as in the paper). The planner scores every plan step by the members' combined f_A
-    (``ensemble_combine``), so plans that only some members believe in rank lower.
-    Training and planning cost M times as much (:mod:`daf.models.ensemble`)."""
-    ensemble_combine: Literal["mean", "min"] = "mean"
-    """How the members' affordances are combined per step: "mean", their geometric mean;
-    "min", the least of them."""
-    dropout: float = 0.0
-    """Dropout rate after every hidden layer of the MLPs of f_enc, f_trans (the MLP
-    dynamics, or the GRU's decoder f_dec), f_A, f_pi and the decoders, in training only
-    (beyond the paper; 0 = none, as in the paper). Planning uses the whole network, whose
-    prediction approximates the geometric mean of the thinned networks' (the weight-scaling
-    rule), the combination an ensemble's ``"mean"`` takes, at the cost of one model. Aimed
-    at the single model's optimism on the plans it ranks best, which the ensemble halves
-    (Tool-Use). The thinning draws from a generator the trainer seeds from the run's seed
-    and checkpoints, so runs repeat and resume exactly. Measured on Tool-Use (``daf
-    experiment tool-use-dropout``, 3 seeds, 1000 episodes): at 0.1 blue 0.92 +- 0.06 and red
-    0.92 +- 0.02 (without dropout 0.83 and 1.00), but over 6 seeds blue 0.83 +- 0.12 (0.85
-    on 40 episodes per task, without dropout 0.84): no gain shown; at 0.2 blue 0.75 +- 0.04.
-    The presets leave it at 0."""
-    obs_norm: bool = False
-    """Standardise state-vector observations before f_enc (beyond the paper; False = raw
-    observations, as the paper's): o' = (o - mu) / max(sigma, OBS_NORM_MIN_STD), mu and
-    sigma per entry from the replay buffer at the first model update (the seed episodes),
-    then fixed and saved with the model. Positions in metres vary by a few centimetres where
-    a skill's feasibility turns (the grasp of the hook's short end, the end of a poke), which
-    raw inputs give the first layer as differences of 0.01-0.02. With an observation
-    decoder the reconstruction error is taken in the standardised units too, so that every
-    entry weighs alike (on raw entries a 1 cm error adds 1e-4). Measured on Tool-Use
-    (``daf experiment tool-use-obs-norm``, 3 seeds, stopped at 500 episodes): blue 0.30
-    against 0.65 without, because feasible-walk seed episodes hardly ever poke or hold
-    blue, so blue's entries get the floor's scale and later reach f_enc as values of 7-15;
-    only the ``*-obs-norm`` presets turn it on."""
+    uniformly, so that more of its N plans carry parameters that work."""
 
     # ------------------------------------------------ image encoder ("resnet")
     conv_channels: tuple[int, ...] = (16, 32, 32)
@@ -131,16 +73,6 @@ class ModelConfig:
     """Kernel size of the first (stem) conv, at least ``stem_stride``."""
     stem_stride: int = 4
     """Stride of the stem conv (128x128 frames: 4, then stage strides 2, 1, 1 give 16x16)."""
-    keypoint_temperature: float = 1.0
-    """Initial temperature of the spatial softmax (learned during training)."""
-    keypoint_presence: bool = False
-    """Also give the MLP each last-stage channel's mean activation over the feature map
-    beside its expected coordinates (beyond the paper; False = the paper's keypoints
-    alone). The spatial softmax says *where* a channel fires, not *how much*: how many
-    beads a mug holds (a few to 20 pixels of a 128 x 128 frame) reaches the keypoints only
-    as a shift of expected coordinates, while a channel's mean activation grows with the
-    area of what it detects. Adds ``conv_channels[-1]`` inputs to the MLP, nothing to the
-    convolutions."""
 
     def __post_init__(self) -> None:
         # configs read back from JSON carry lists where tuples were written
@@ -159,8 +91,7 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.dynamics={self.dynamics!r} is unknown; allowed: {', '.join(DYNAMICS)}"
             )
-        for name in ("reward_head", "obs_decoder", "task_proposal", "obs_norm",
-                     "keypoint_presence"):
+        for name in ("reward_head", "obs_decoder"):
             if not isinstance(getattr(self, name), bool):
                 raise ModelConfigError(
                     f"model.{name} must be true or false, got {getattr(self, name)!r}")
@@ -168,24 +99,11 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.decoder_target={self.decoder_target!r} is unknown; allowed: "
                 f"{', '.join(DECODER_TARGETS)}")
-        size = self.ensemble_size
-        if not _positive_int(size) or size > 16:
-            raise ModelConfigError(f"model.ensemble_size must be an int in 1..16, got {size!r}")
-        if self.ensemble_combine not in ENSEMBLE_COMBINES:
-            raise ModelConfigError(
-                f"model.ensemble_combine={self.ensemble_combine!r} is unknown; allowed: "
-                f"{', '.join(ENSEMBLE_COMBINES)}")
-        rate = self.dropout
-        if isinstance(rate, bool) or not isinstance(rate, int | float) or not 0 <= rate < 1:
-            raise ModelConfigError(f"model.dropout must be a number in [0, 1), got {rate!r}")
         bins = self.param_bins
         if isinstance(bins, bool) or not isinstance(bins, int) or not (bins == 0
                                                                         or 2 <= bins <= 64):
             raise ModelConfigError(f"model.param_bins must be 0 (off) or an int in 2..64, "
                                    f"got {bins!r}")
-        octaves = self.param_octaves
-        if isinstance(octaves, bool) or not isinstance(octaves, int) or not 0 <= octaves <= 8:
-            raise ModelConfigError(f"model.param_octaves must be an int in 0..8, got {octaves!r}")
         for name in ("latent_dim", "hidden_dim", "num_layers", "rnn_dim", "blocks_per_stage",
                      "stem_kernel", "stem_stride"):
             value = getattr(self, name)
@@ -206,9 +124,6 @@ class ModelConfig:
             raise ModelConfigError(
                 f"model.stem_kernel={self.stem_kernel} must be >= model.stem_stride="
                 f"{self.stem_stride} (a smaller kernel skips pixels)")
-        t = self.keypoint_temperature
-        if isinstance(t, bool) or not isinstance(t, int | float) or not t > 0:
-            raise ModelConfigError(f"model.keypoint_temperature must be a number > 0, got {t!r}")
 
     def feature_size(self, height: int, width: int) -> tuple[int, int]:
         """Spatial size of the last ResNet feature map for ``height`` x ``width`` frames."""
@@ -231,10 +146,6 @@ class ModelConfig:
                 f"model.decoder_target='obs' decodes state vectors only, got observations "
                 f"of shape {shape}; use model.decoder_target='state' or "
                 f"model.obs_decoder=False")
-        if self.obs_norm and len(shape) != 1:
-            raise ModelConfigError(
-                f"model.obs_norm standardises state vectors only, got observations of shape "
-                f"{shape}; use model.obs_norm=False for images")
         if self.encoder == "resnet":
             if len(shape) != 3 or shape[-1] != 3:
                 raise ModelConfigError(

@@ -37,7 +37,7 @@ class MLPDynamics(nn.Module):
         self.latent_dim = cfg.latent_dim
         self.state_dim = cfg.latent_dim
         self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, cfg.latent_dim,
-                       cfg.num_layers, cfg.dropout)
+                       cfg.num_layers)
 
     def initial(self, z: torch.Tensor) -> torch.Tensor:
         return z  # (B, D)
@@ -61,7 +61,7 @@ class RecurrentDynamics(nn.Module):
         self.state_dim = cfg.rnn_dim + cfg.latent_dim
         self.cell = nn.GRUCell(cfg.latent_dim + skill_dim, cfg.rnn_dim)
         self.decoder = mlp(cfg.rnn_dim, cfg.hidden_dim, cfg.latent_dim,
-                           cfg.num_layers - 1, cfg.dropout)
+                           cfg.num_layers - 1)
 
     def initial(self, z: torch.Tensor) -> torch.Tensor:
         h = z.new_zeros(z.shape[:-1] + (self.rnn_dim,))  # (B, Hd)

@@ -29,7 +29,7 @@ class MLPEncoder(nn.Module):
                 f"model.encoder='mlp' needs a state vector observation, got shape "
                 f"{tuple(obs_shape)}; use model.encoder='resnet' for images"
             )
-        self.net = mlp(obs_shape[0], cfg.hidden_dim, cfg.latent_dim, cfg.num_layers, cfg.dropout)
+        self.net = mlp(obs_shape[0], cfg.hidden_dim, cfg.latent_dim, cfg.num_layers)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.net(obs)  # type: ignore[no-any-return]  # (B, D)
@@ -71,7 +71,7 @@ class SpatialSoftmax(nn.Module):
     ``features / temperature``; the output holds its expected x (column, -1 = left edge,
     +1 = right edge) in the first C entries and expected y (row, -1 = top, +1 = bottom) in
     the last C, so every coordinate lies in [-1, 1]. The temperature is learned (stored as
-    its log, so it stays positive).
+    its log, so it stays positive); f_enc's starts at 1.
     """
 
     def __init__(self, temperature: float = 1.0) -> None:
@@ -106,9 +106,8 @@ class ResNetEncoder(nn.Module):
     with stride ``stem_stride`` to ``conv_channels[0]`` channels (GroupNorm, ReLU), then one
     stage per entry of ``conv_channels`` of ``blocks_per_stage`` residual blocks, the first
     block of stage i with stride ``conv_strides[i]``; a spatial softmax over the last
-    feature map gives 2 * ``conv_channels[-1]`` keypoint coordinates (with
-    ``keypoint_presence`` also each channel's mean activation, 3 * ``conv_channels[-1]``
-    numbers), and an MLP (``hidden_dim``, ``num_layers``) maps them to z of size
+    feature map gives 2 * ``conv_channels[-1]`` keypoint coordinates, and an MLP
+    (``hidden_dim``, ``num_layers``) maps them to z of size
     ``latent_dim``.
 
     Sizing for CPU (defaults): stem 5x5 stride 4, stages of 16/32/32 channels with strides
@@ -142,10 +141,8 @@ class ResNetEncoder(nn.Module):
                 blocks.append(ResidualBlock(width, out, stride if i == 0 else 1))
                 width = out
         self.blocks = nn.Sequential(*blocks)
-        self.keypoints = SpatialSoftmax(cfg.keypoint_temperature)
-        self.presence = cfg.keypoint_presence
-        head_in = (3 if self.presence else 2) * width
-        self.head = mlp(head_in, cfg.hidden_dim, cfg.latent_dim, cfg.num_layers, cfg.dropout)
+        self.keypoints = SpatialSoftmax()
+        self.head = mlp(2 * width, cfg.hidden_dim, cfg.latent_dim, cfg.num_layers)
         self.feature_size = cfg.feature_size(obs_shape[0], obs_shape[1])
 
     def features(self, obs: torch.Tensor) -> torch.Tensor:
@@ -159,10 +156,7 @@ class ResNetEncoder(nn.Module):
         lead = obs.shape[:-3]
         frames = obs.reshape(-1, *obs.shape[-3:])  # (B, H, W, 3)
         features = self.features(frames)  # (B, C, H', W')
-        summary = self.keypoints(features)  # (B, 2C)
-        if self.presence:
-            summary = torch.cat([summary, features.mean(dim=(2, 3))], dim=-1)  # (B, 3C)
-        z = self.head(summary)  # (B, D)
+        z = self.head(self.keypoints(features))  # (B, D)
         return z.reshape(*lead, -1)  # type: ignore[no-any-return]
 
 

@@ -15,7 +15,7 @@ class AffordanceHead(nn.Module):
 
     def __init__(self, cfg: ModelConfig, skill_dim: int) -> None:
         super().__init__()
-        self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, 1, cfg.num_layers, cfg.dropout)
+        self.net = mlp(cfg.latent_dim + skill_dim, cfg.hidden_dim, 1, cfg.num_layers)
 
     def forward(self, z: torch.Tensor, u: torch.Tensor) -> torch.Tensor:
         """Logits ``(B,)`` for skills u ``(B, .)`` and z ``(B, D)``, or z ``(M, D)`` with
@@ -36,26 +36,15 @@ class AffordanceHead(nn.Module):
 
 
 class SkillProposal(nn.Module):
-    """f_pi: logits of a categorical distribution over the discrete skills pi given z, or
-    given z and the task g (``num_tasks > 0``: f_pi(pi | z, g), a one-hot of g beside z;
-    ``ModelConfig.task_proposal``)."""
+    """f_pi: logits of a categorical distribution over the discrete skills pi given z."""
 
-    def __init__(self, cfg: ModelConfig, num_skills: int, num_tasks: int = 0) -> None:
+    def __init__(self, cfg: ModelConfig, num_skills: int) -> None:
         super().__init__()
-        self.num_tasks = num_tasks
-        self.net = mlp(cfg.latent_dim + num_tasks, cfg.hidden_dim, num_skills,
-                       cfg.num_layers, cfg.dropout)
+        self.net = mlp(cfg.latent_dim, cfg.hidden_dim, num_skills, cfg.num_layers)
 
-    def forward(self, z: torch.Tensor, task: torch.Tensor | None = None) -> torch.Tensor:
-        """Logits ``(B, S)`` for z ``(B, D)``; a task-conditioned f_pi needs ``task``, task
-        indices ``(B,)``, or ``(1,)`` for one task shared by every row (ignored otherwise)."""
-        if self.num_tasks == 0:
-            return self.net(z)  # type: ignore[no-any-return]
-        if task is None:
-            raise ValueError("this f_pi is conditioned on the task (model.task_proposal); "
-                             "proposal_logits needs task")
-        g = nn.functional.one_hot(task, self.num_tasks).to(z.dtype).expand(z.shape[0], -1)
-        return self.net(torch.cat([z, g], dim=-1))  # type: ignore[no-any-return]
+    def forward(self, z: torch.Tensor) -> torch.Tensor:
+        """Logits ``(B, S)`` for z ``(B, D)``."""
+        return self.net(z)  # type: ignore[no-any-return]
 
 
 class ParamProposal(nn.Module):
@@ -70,7 +59,7 @@ class ParamProposal(nn.Module):
         self.max_params = max_params
         self.bins = cfg.param_bins
         self.net = mlp(cfg.latent_dim + num_skills, cfg.hidden_dim, max_params * self.bins,
-                       cfg.num_layers, cfg.dropout)
+                       cfg.num_layers)
 
     def forward(self, z: torch.Tensor, skill: torch.Tensor) -> torch.Tensor:
         """Logits ``(B, P, K)`` for skills ``(B,)`` at z ``(B, D)`` (or one shared row
@@ -92,7 +81,7 @@ class RewardHead(nn.Module):
     def __init__(self, cfg: ModelConfig, num_tasks: int) -> None:
         super().__init__()
         self.num_tasks = num_tasks
-        self.net = mlp(cfg.latent_dim + num_tasks, cfg.hidden_dim, 1, cfg.num_layers, cfg.dropout)
+        self.net = mlp(cfg.latent_dim + num_tasks, cfg.hidden_dim, 1, cfg.num_layers)
 
     def forward(self, z: torch.Tensor, task: torch.Tensor) -> torch.Tensor:
         g = nn.functional.one_hot(task, self.num_tasks).to(z.dtype)  # (B, G)

@@ -2,9 +2,7 @@
 
 Skills enter every network as ``u = [one_hot(pi), theta * mask(pi)]`` of size S + P (S
 discrete skills, P = ``max_params``), with theta normalised to ``[-1, 1]`` and masked by the
-skill's parameter mask so unused entries never carry information. With
-``ModelConfig.param_octaves = L`` the masked Fourier features ``sin(2^k pi theta)``,
-``cos(2^k pi theta)`` (k < L) follow, S + P (1 + 2L) in all.
+skill's parameter mask so unused entries never carry information.
 
 :class:`LatentModel` is the interface the planner and the training loss rely on; the
 learned :class:`DAFModel` is one implementation, a hand-written oracle model in the tests
@@ -19,7 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from daf.models.config import OBS_NORM_MIN_STD, ModelConfig
+from daf.models.config import ModelConfig
 from daf.models.dynamics import build_dynamics
 from daf.models.encoder import build_encoder
 from daf.models.errors import ModelConfigError
@@ -58,9 +56,7 @@ class LatentModel(Protocol):
         ...
 
     def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
-        """f_pi logits ``(B, S)`` over the discrete skills. A model whose f_pi also reads
-        the task sets ``task_proposal = True`` and takes ``proposal_logits(z, task)``, task
-        indices ``(B,)`` or ``(1,)``; planner and loss then pass it."""
+        """f_pi logits ``(B, S)`` over the discrete skills."""
         ...
 
 
@@ -73,11 +69,6 @@ class ObservationModel(LatentModel, Protocol):
     def decode_obs(self, z: torch.Tensor) -> torch.Tensor:
         """o_hat = g(z): ``(B, D) -> (B, *obs_shape)``, or ``(B, state_dim)`` for a decoder
         of the state."""
-        ...
-
-    def reconstruction_scale(self) -> torch.Tensor | None:
-        """Per-entry units ``(d,)`` the reconstruction error is measured in (the error is
-        divided by them), or None for the raw entries."""
         ...
 
 
@@ -95,10 +86,6 @@ class RewardModel(LatentModel, Protocol):
 class DAFModel(nn.Module):
     """The learned model of Deep Affordance Foresight for one skill library."""
 
-    task_proposal: bool
-    """Whether f_pi reads the task (``ModelConfig.task_proposal``): ``proposal_logits(z,
-    task)``."""
-
     shares_first_state = True
     """``transition`` and ``affordance_logits`` accept one shared state or latent row
     against B skills (what every plan of a decision starts from) and compute its share once,
@@ -115,20 +102,14 @@ class DAFModel(nn.Module):
         super().__init__()
         cfg.validate()
         self.cfg = cfg
-        self.task_proposal = cfg.task_proposal
         self.num_skills = library.num_skills
         self.max_params = library.max_params
-        skill_dim = self.num_skills + self.max_params * (1 + 2 * cfg.param_octaves)
+        skill_dim = self.num_skills + self.max_params
         self.register_buffer("param_mask", torch.from_numpy(library.param_mask()))  # (S, P)
-        # not persistent: a constant of the config (state dicts without it still load), but
-        # a buffer, so it moves with the model to another device
-        self.register_buffer("frequencies", torch.pi * 2.0 ** torch.arange(cfg.param_octaves),
-                             persistent=False)  # (L,)
         self.encoder = build_encoder(obs_shape, cfg)
         self.dynamics = build_dynamics(cfg, skill_dim)
         self.affordance = AffordanceHead(cfg, skill_dim)
-        self.proposal = SkillProposal(cfg, self.num_skills,
-                                      len(library.tasks) if cfg.task_proposal else 0)
+        self.proposal = SkillProposal(cfg, self.num_skills)
         self.reward = RewardHead(cfg, len(library.tasks)) if cfg.reward_head else None
         self.param_bins = cfg.param_bins
         """K bins per parameter dimension of f_theta (0: the model has no f_theta)."""
@@ -138,12 +119,7 @@ class DAFModel(nn.Module):
         self.decoder_target = cfg.decoder_target
         self.decode_shape = self._decode_shape(cfg, state_dim)
         self.decoder = (mlp(cfg.latent_dim, cfg.hidden_dim, int(np.prod(self.decode_shape)),
-                            cfg.num_layers, cfg.dropout) if cfg.obs_decoder else None)
-        if cfg.obs_norm:  # registered only then: state dicts of older models still load
-            size = int(np.prod(self.obs_shape))
-            self.register_buffer("obs_shift", torch.zeros(size))
-            self.register_buffer("obs_scale", torch.ones(size))
-            self.register_buffer("obs_norm_set", torch.zeros((), dtype=torch.bool))
+                            cfg.num_layers) if cfg.obs_decoder else None)
         # not a registered buffer: state dicts of models saved before it existed still load
         self.goal_skills = torch.tensor([library.goal_skill(t) for t in library.tasks])  # (G,)
 
@@ -158,55 +134,14 @@ class DAFModel(nn.Module):
         return (state_dim,)
 
     def skill_vector(self, skill: torch.Tensor, params: torch.Tensor) -> torch.Tensor:
-        """u = [one_hot(pi), theta * mask(pi), Fourier features]: ``(B,), (B, P) ->
-        (B, S + P (1 + 2L))``."""
+        """u = [one_hot(pi), theta * mask(pi)]: ``(B,), (B, P) -> (B, S + P)``."""
         one_hot = nn.functional.one_hot(skill, self.num_skills).to(params.dtype)  # (B, S)
         mask: torch.Tensor = self.param_mask[skill]  # type: ignore[index]  # (B, P)
-        if self.cfg.param_octaves == 0:
-            return torch.cat([one_hot, params * mask], dim=-1)
-        freq: torch.Tensor = self.frequencies  # type: ignore[assignment]
-        angles = params[..., None] * freq.to(params.dtype)  # (B, P, L)
-        m = mask[..., None]
-        fourier = torch.cat([torch.sin(angles) * m, torch.cos(angles) * m], dim=-1)
-        return torch.cat([one_hot, params * mask, fourier.flatten(-2)], dim=-1)
-
-    # ------------------------------------------------------- observation norm
-    def _norm(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """mu ``(d,)``, sigma ``(d,)`` and whether they were set, of ``cfg.obs_norm``."""
-        shift, scale, done = (self._buffers[k] for k in ("obs_shift", "obs_scale",
-                                                         "obs_norm_set"))
-        assert shift is not None and scale is not None and done is not None
-        return shift, scale, done
-
-    @property
-    def obs_norm_fitted(self) -> bool:
-        """Whether ``fit_obs_norm`` has run (always True without ``cfg.obs_norm``)."""
-        return not self.cfg.obs_norm or bool(self._norm()[2])
-
-    def fit_obs_norm(self, obs: torch.Tensor) -> None:
-        """Set mu and sigma of ``cfg.obs_norm`` from observations ``(N, d)`` (N >= 2),
-        sigma floored at ``OBS_NORM_MIN_STD``; called once, before the first update."""
-        if not self.cfg.obs_norm:
-            raise RuntimeError("this model does not standardise observations "
-                               "(ModelConfig.obs_norm=False)")
-        flat = obs.reshape(obs.shape[0], -1).to(torch.float64)
-        if flat.shape[0] < 2:
-            raise ValueError(f"fit_obs_norm needs at least 2 observations, got {flat.shape[0]}")
-        shift, scale, done = self._norm()
-        shift.copy_(flat.mean(dim=0))
-        scale.copy_(flat.std(dim=0).clamp(min=OBS_NORM_MIN_STD))
-        done.fill_(True)
-
-    def normalize_obs(self, obs: torch.Tensor) -> torch.Tensor:
-        """What f_enc reads: ``(o - mu) / sigma`` with ``cfg.obs_norm``, else o itself."""
-        if not self.cfg.obs_norm:
-            return obs
-        shift, scale, _ = self._norm()
-        return (obs - shift) / scale
+        return torch.cat([one_hot, params * mask], dim=-1)
 
     # ------------------------------------------------------------ LatentModel
     def encode(self, obs: torch.Tensor) -> torch.Tensor:
-        return self.encoder(self.normalize_obs(obs))  # type: ignore[no-any-return]  # (B, D)
+        return self.encoder(obs)  # type: ignore[no-any-return]  # (B, D)
 
     def initial(self, z: torch.Tensor) -> torch.Tensor:
         return self.dynamics.initial(z)
@@ -224,8 +159,8 @@ class DAFModel(nn.Module):
     ) -> torch.Tensor:
         return self.affordance(z, self.skill_vector(skill, params))  # type: ignore[no-any-return]
 
-    def proposal_logits(self, z: torch.Tensor, task: torch.Tensor | None = None) -> torch.Tensor:
-        return self.proposal(z, task)  # type: ignore[no-any-return]
+    def proposal_logits(self, z: torch.Tensor) -> torch.Tensor:
+        return self.proposal(z)  # type: ignore[no-any-return]
 
     def param_logits(self, z: torch.Tensor, skill: torch.Tensor) -> torch.Tensor:
         """f_theta logits ``(B, P, K)`` over the K bins of each parameter dimension of
@@ -243,17 +178,7 @@ class DAFModel(nn.Module):
             raise RuntimeError("this model has no observation decoder "
                                "(ModelConfig.obs_decoder=False)")
         out: torch.Tensor = self.decoder(z)
-        if self.cfg.obs_norm and self.decoder_target == "obs":  # g predicts standardised o
-            shift, scale, _ = self._norm()
-            out = out * scale + shift
         return out.reshape(z.shape[0], *self.decode_shape)
-
-    def reconstruction_scale(self) -> torch.Tensor | None:
-        """sigma of ``cfg.obs_norm`` for a decoder of the observation (the error is taken in
-        the standardised units f_enc reads), else None (raw entries)."""
-        if self.cfg.obs_norm and self.decoder_target == "obs":
-            return self._norm()[1]
-        return None
 
     # ------------------------------------------------------------ RewardModel
     def reward_logits(self, z: torch.Tensor, task: torch.Tensor) -> torch.Tensor:
@@ -261,6 +186,14 @@ class DAFModel(nn.Module):
         if self.reward is None:
             raise RuntimeError("this model has no reward head (ModelConfig.reward_head=False)")
         return self.reward(z, task)  # type: ignore[no-any-return]
+
+
+def build_model(
+    library: SkillLibrary, obs_shape: tuple[int, ...], cfg: ModelConfig, state_dim: int = 0
+) -> DAFModel:
+    """The model a config asks for (``state_dim``: the env's state size, for a decoder of
+    the state)."""
+    return DAFModel(library, obs_shape, cfg, state_dim)
 
 
 def obs_array(obs: dict[str, object]) -> np.ndarray:

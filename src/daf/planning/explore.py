@@ -28,7 +28,7 @@ import torch
 
 from daf.models.world_model import LatentModel, obs_array, obs_tensor
 from daf.planning.config import EXPLORE_SELECTIONS
-from daf.planning.policy import history_of, plan_action
+from daf.planning.policy import plan_action
 from daf.skills.library import SkillLibrary
 
 
@@ -128,6 +128,11 @@ class FeasibleWalk:
         return {**action, "rejected": keep}
 
 
+CHAIN_BELOW = 0.2
+"""Predicted completion probability below which a task counts as not yet plannable (and at
+or above which another task's goal is a stepping stone)."""
+
+
 class SteppingStones:
     """Exploration through goals already learned: plan to other tasks' goals first.
 
@@ -139,9 +144,9 @@ class SteppingStones:
     the target is on the way to stacking blue on it).
 
     At the start of an episode whose own best plan is predicted to reach the goal with
-    probability below ``below`` (:attr:`~daf.planning.shooting.Plan.confidence`), with
+    probability below :data:`CHAIN_BELOW` (:attr:`~daf.planning.shooting.Plan.confidence`), with
     probability ``prob`` the episode becomes a chain: the goals of the other training tasks
-    the model believes it can reach from here (best plan at least ``below``), in random
+    the model believes it can reach from here (best plan at least :data:`CHAIN_BELOW`), in random
     order, then its own. At each step the planner plans for the first goal of the chain
     whose goal skill is not yet afforded (asked of the env's feasibility checker, as
     :class:`FeasibleWalk` does; goal skills are no-ops, so the check changes nothing), so the
@@ -168,20 +173,15 @@ class SteppingStones:
         generator: torch.Generator,
         rng: np.random.Generator,
         prob: float,
-        below: float,
         lead_prob: float = 0.0,
-        follow_up: bool = False,
     ) -> None:
         self.planner = planner
-        self.follow_up = follow_up
-        """Attach each plan's second step under ``"then"`` (as :class:`PlannerPolicy`)."""
         self.library = library
         self.tasks = tasks
         self.is_feasible = is_feasible
         self.generator = generator
         self.rng = rng
         self.prob = prob
-        self.below = below
         self.lead_prob = lead_prob
         self.chain: list[str] = []
         self.chained_episodes = 0
@@ -190,12 +190,6 @@ class SteppingStones:
         """Episodes chained although their own task was plannable (``lead_prob``)."""
         self.last_confidence = 1.0
         """Predicted completion of the last plan chosen (for unsure exploration)."""
-        self.history = history_of(planner)
-        """What ``planner.history_steps`` > 0 plans from (:mod:`daf.planning.history`)."""
-
-    def observe_step(self, before: np.ndarray, action: Mapping[str, Any], feasible: bool,
-                     after: np.ndarray) -> None:
-        self.history.observe(before, action, feasible, after)
 
     def _goal_holds(self, task: str) -> bool:
         goal = self.library.goal_skill(task)
@@ -204,17 +198,16 @@ class SteppingStones:
 
     def begin_episode(self, obs: Mapping[str, Any]) -> None:
         """Decide whether this episode is a chain (called by the collector after reset)."""
-        self.history.begin(obs)
         own = self.library.tasks[int(obs["task"])]
         self.chain = [own]
         others = [t for t in self.tasks if t != own]
         u = self.rng.random() if others else 1.0
         if u >= max(self.prob, self.lead_prob):
             return  # neither kind of chain this episode (decided before any planning)
-        plannable = self._score(obs, own) >= self.below
+        plannable = self._score(obs, own) >= CHAIN_BELOW
         if u >= (self.lead_prob if plannable else self.prob):
             return
-        stones = [t for t in others if self._score(obs, t) >= self.below]
+        stones = [t for t in others if self._score(obs, t) >= CHAIN_BELOW]
         if not stones:
             return
         order = self.rng.permutation(len(stones))
@@ -235,6 +228,6 @@ class SteppingStones:
         while len(self.chain) > 1 and self._goal_holds(self.chain[0]):
             self.chain.pop(0)
         goal = self.library.goal_skill(self.chain[0])
-        plan = self.history.plan(self.planner, obs_array(dict(obs)), goal, self.generator)
+        plan = self.planner.plan(obs_array(dict(obs)), goal, self.generator)
         self.last_confidence = plan.confidence
-        return plan_action(plan, self.follow_up)
+        return plan_action(plan)

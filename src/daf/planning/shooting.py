@@ -18,9 +18,6 @@ candidates; plans that do not end in g are never scored. Candidates are ranked b
 ``log C(n, i) - length_penalty * i``: with receding-horizon control and a step budget, a
 plan padded with always-feasible no-op skills completes just as surely as the direct one,
 and without the penalty MPC keeps postponing progress (exact ties go to the shorter plan).
-With ``PlannerConfig.selection = "medoid"`` (beyond the paper) the plan executed is instead
-the medoid of the plans that open with the best plan's first skill and score within
-``selection_min_ratio`` of it (:meth:`_medoid`).
 All N plans are evaluated as batched tensor operations; the only Python loop is over H.
 With ``PlannerConfig.bound`` (the default; beyond the paper, exact) :meth:`ShootingPlanner.plan`
 drops a plan from the batch once none of its later candidates can outrank the best one
@@ -34,8 +31,6 @@ step of every plan to a given skill and parameters; the rest is sampled as usual
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,26 +90,11 @@ class SkillSampler:
         self.num_skills = library.num_skills
         self.max_params = library.max_params
         self.param_mask = torch.from_numpy(library.param_mask())  # (S, P)
-        # goal skill -> the index of its task, what a task-conditioned f_pi reads
-        self.goal_task = {library.goal_skill(t): i for i, t in enumerate(library.tasks)}
-        self.task_proposal = bool(getattr(model, "task_proposal", False))
-        # (S,): 1 where a skill may be sampled inside a plan
-        self.inside = torch.tensor([0.0 if s.is_goal and not cfg.goal_skills_inside else 1.0
-                                    for s in library.skills])
-        if not bool(self.inside.any()):
-            raise PlannerConfigError("planner.goal_skills_inside=False leaves no skill to "
-                                     "sample: the library holds goal skills only")
         self.param_bins = int(getattr(model, "param_bins", 0))
         if cfg.param_proposal > 0 and not self.param_bins:
             raise PlannerConfigError(
                 f"planner.param_proposal={cfg.param_proposal} needs a model with a parameter "
                 "proposal (model.param_bins > 0); this model has none")
-
-    def _arithmetic(self) -> contextlib.AbstractContextManager[object]:
-        """The networks' arithmetic during a rollout (``cfg.precision``)."""
-        if self.cfg.precision == "bfloat16":
-            return torch.autocast("cpu", dtype=torch.bfloat16)
-        return contextlib.nullcontext()
 
     def _uniform_params(
         self, skills: torch.Tensor, generator: torch.Generator
@@ -161,9 +141,8 @@ class SkillSampler:
         sel = rows[drawn]
         if sel.numel():
             zs = z if z.shape[0] == 1 else z[drawn]
-            with self._arithmetic():
-                logits = self.model.param_logits(  # type: ignore[attr-defined]
-                    zs, pi[sel]).float()  # (R', P, K)
+            logits = self.model.param_logits(  # type: ignore[attr-defined]
+                zs, pi[sel]).float()  # (R', P, K)
             k = self.param_bins
             probs = (logits - logits.amax(dim=-1, keepdim=True)).exp_()
             cdf = probs.cumsum(dim=-1)  # (R', P, K)
@@ -175,7 +154,7 @@ class SkillSampler:
 
     def _sample_skills(
         self, z: torch.Tensor, n: int, generator: torch.Generator,
-        rows: torch.Tensor | None = None, task: torch.Tensor | None = None,
+        rows: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """pi ~ (1 - eps) f_pi(z) + eps * uniform: ``(N or 1, D) -> (N,)``.
 
@@ -185,19 +164,14 @@ class SkillSampler:
         cost on N rows of a few skills (it took 15% of a decision). With ``rows`` ``(R,)``
         z holds only those plans' latents ``(R, D)``: N uniform numbers are drawn all the
         same (the generator advances as for N plans) and the R plans' skills returned.
-        ``task`` ``(1,)``: the task planned for (what a task-conditioned f_pi reads).
         """
-        with self._arithmetic():
-            logits = (self.model.proposal_logits(z) if task is None else
-                      self.model.proposal_logits(z, task)).float()  # type: ignore[call-arg]
+        logits = self.model.proposal_logits(z).float()
         # softmax written out: F.softmax over a last dimension of a dozen skills cost
         # several times these three operations on N rows
         probs = (logits - logits.amax(dim=-1, keepdim=True)).exp_()
         probs.div_(probs.sum(dim=-1, keepdim=True))
         eps = self.cfg.uniform_mix
         probs = (1.0 - eps) * probs + eps / self.num_skills
-        if not self.cfg.goal_skills_inside:  # renormalising is left to the inverse CDF
-            probs = probs * self.inside
         cdf = probs.cumsum(dim=-1)  # (N or R or 1, S)
         u = torch.rand(n, 1, generator=generator)
         if rows is not None:
@@ -212,13 +186,6 @@ class SkillSampler:
 class ShootingPlanner(SkillSampler):
     """Random shooting MPC over skill plans scored by predicted affordances."""
 
-    def __init__(self, model: LatentModel, library: SkillLibrary, cfg: PlannerConfig) -> None:
-        super().__init__(model, library, cfg)
-        self._step = self._advance
-        """One plan position for all N plans (``torch.compile``-d if ``cfg.compile``)."""
-        if cfg.compile:
-            self._step = torch.compile(self._advance, dynamic=False)
-
     @torch.inference_mode()
     def sample(
         self,
@@ -228,7 +195,6 @@ class ShootingPlanner(SkillSampler):
         first_skill: torch.Tensor | None = None,
         first_params: torch.Tensor | None = None,
         bound: bool = False,
-        start: torch.Tensor | None = None,
     ) -> PlanSamples:
         """Sample and score N goal-directed plans from one observation ``obs`` (1, *obs).
 
@@ -240,19 +206,14 @@ class ShootingPlanner(SkillSampler):
         the most any of its later candidates can rank, is below the best ranked candidate
         so far; its later log C are -inf and its later skills and parameters are
         placeholders (skill 0). The random numbers drawn are those of the full rollout.
-
-        ``start`` ``(1, S_dyn)``, if given, is the dynamics state the plans start from in
-        place of f_enc(obs) (:meth:`history_state`; ``obs`` is then not read).
         """
         n = self.cfg.num_samples if first_skill is None else int(first_skill.shape[0])
         h = self.cfg.horizon
         goal_skill = torch.full((n,), goal, dtype=torch.long)
-        task = (torch.tensor([self.goal_task[goal]])
-                if self.task_proposal and goal in self.goal_task else None)
         goal_params = self._uniform_params(
             torch.full((n, h), goal, dtype=torch.long), generator
         )  # (N, H, P)
-        log_done = torch.zeros(n)  # log prod_{j<i} a_j, (N,), float32 whatever the precision
+        log_done = torch.zeros(n)  # log prod_{j<i} a_j, (N,)
         log_scores = torch.empty(h, n)
         rows: torch.Tensor | None = None  # the plans still rolled forward (None: all N)
         if bound:
@@ -261,7 +222,8 @@ class ShootingPlanner(SkillSampler):
             penalty = self.cfg.length_penalty * torch.arange(1, h + 2, dtype=torch.float32)
             best = torch.tensor(-torch.inf)  # the best ranked candidate so far
         skills, params = [], []
-        z1, s = self._start(obs, n, start)  # (1, D), (N or 1, S_dyn)
+        z1 = self.model.encode(obs)  # (1, D)
+        s = self._initial(z1, n)  # (N or 1, S_dyn)
         for i in range(h):
             if rows is not None and rows.numel() == 0:  # every plan is bounded
                 for _ in range(i, h - 1):  # the draws of the full rollout
@@ -272,9 +234,7 @@ class ShootingPlanner(SkillSampler):
             z = self.model.latent(s)  # (N or R, D); (1, D) at i = 0 from a shared state
             if i == h - 1:
                 goal_i = goal_params[:, i] if rows is None else goal_params[rows, i]
-                with self._arithmetic():
-                    g = self.model.affordance_logits(
-                        z, goal_skill[: goal_i.shape[0]], goal_i)
+                g = self.model.affordance_logits(z, goal_skill[: goal_i.shape[0]], goal_i)
                 last = log_done + F.logsigmoid(g.float())
                 if rows is None:
                     log_scores[i] = last
@@ -282,11 +242,10 @@ class ShootingPlanner(SkillSampler):
                     log_scores[i, rows] = last
                 break
             if rows is None:
-                pi = self._sample_skills(z1 if i == 0 else z, n, generator,
-                                         task=task)  # (N,)
+                pi = self._sample_skills(z1 if i == 0 else z, n, generator)  # (N,)
             else:
                 pi = torch.zeros(n, dtype=torch.long)
-                pi[rows] = self._sample_skills(z, n, generator, rows, task)
+                pi[rows] = self._sample_skills(z, n, generator, rows)
             theta = self._sample_params(pi, z1 if i == 0 else z, generator, rows)  # (N, P)
             if i == 0 and first_skill is not None:
                 pi = first_skill
@@ -297,11 +256,11 @@ class ShootingPlanner(SkillSampler):
             skills.append(pi)
             params.append(theta)
             if rows is None:
-                s, log_done, log_scores[i] = self._step(
+                s, log_done, log_scores[i] = self._advance(
                     s, z, pi, theta, goal_skill, goal_params[:, i], log_done)
                 score = log_scores[i]
             else:
-                s, log_done, score = self._step(
+                s, log_done, score = self._advance(
                     s, z, pi[rows], theta[rows], goal_skill[: rows.shape[0]],
                     goal_params[rows, i], log_done)
                 log_scores[i, rows] = score
@@ -320,38 +279,6 @@ class ShootingPlanner(SkillSampler):
             log_scores=log_scores,
         )
 
-    def _start(self, obs: torch.Tensor, n: int, start: torch.Tensor | None
-               ) -> tuple[torch.Tensor, torch.Tensor]:
-        """z_1 ``(1, D)`` and the dynamics state of N plans (as :meth:`_initial`): from
-        f_enc(obs), or from a given ``start`` state ``(1, S_dyn)``."""
-        with self._arithmetic():
-            if start is None:
-                z1 = self.model.encode(obs)  # (1, D)
-                return z1, self._initial(z1, n)
-            z1 = self.model.latent(start)
-        return z1, self._spread(start, n)
-
-    def _spread(self, start: torch.Tensor, n: int) -> torch.Tensor:
-        """A given start state ``(1, S_dyn)`` for N plans, shared or expanded as
-        :meth:`_initial` gives it."""
-        if getattr(self.model, "shares_first_state", False):
-            return start
-        return start.expand(n, -1)
-
-    @torch.inference_mode()
-    def history_state(self, frame: np.ndarray, skills: Sequence[int],
-                      params: Sequence[np.ndarray]) -> torch.Tensor:
-        """The dynamics state ``(1, S_dyn)`` rolled from f_enc(``frame``) through the
-        executed ``skills`` with their ``params`` (``planner.history_steps``), as the
-        overshooting objective rolls a window's feasible steps."""
-        with self._arithmetic():
-            s = self.model.initial(self.model.encode(obs_tensor(frame).unsqueeze(0)))
-            for skill, theta in zip(skills, params, strict=True):
-                s = self.model.transition(
-                    s, torch.tensor([int(skill)]),
-                    torch.as_tensor(np.asarray(theta, dtype=np.float32))[None])
-        return s.float()
-
     def _initial(self, z1: torch.Tensor, n: int) -> torch.Tensor:
         """The dynamics state every plan starts from: one shared row ``(1, S_dyn)`` if the
         model evaluates a shared first state against N skills (``shares_first_state``; the
@@ -366,164 +293,32 @@ class ShootingPlanner(SkillSampler):
     ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """One plan position for all N plans: (next state, log prod a_{<=i}, log C(., i))."""
         n = pi.shape[0]
-        with self._arithmetic():
-            # f_A for the sampled skill and the forced goal skill in one batched call; a
-            # model that shares first states reads z once for both (and a shared z_1 as
-            # one row), others get z twice
-            shared = z.shape[0] != n or getattr(self.model, "shares_first_state", False)
-            logits = self.model.affordance_logits(
-                z if shared else torch.cat([z, z]),
-                torch.cat([pi, goal_skill]),
-                torch.cat([theta, goal_theta]),
-            ).float()  # (2N,)
-            s = self.model.transition(s, pi, theta)
+        # f_A for the sampled skill and the forced goal skill in one batched call; a model
+        # that shares first states reads z once for both (and a shared z_1 as one row),
+        # others get z twice
+        shared = z.shape[0] != n or getattr(self.model, "shares_first_state", False)
+        logits = self.model.affordance_logits(
+            z if shared else torch.cat([z, z]),
+            torch.cat([pi, goal_skill]),
+            torch.cat([theta, goal_theta]),
+        ).float()  # (2N,)
+        s = self.model.transition(s, pi, theta)
         score = log_done + F.logsigmoid(logits[n:])
         log_done = log_done + F.logsigmoid(logits[:n])
         return s, log_done, score
-
-    @torch.inference_mode()
-    def score(
-        self, z1: torch.Tensor, skills: torch.Tensor, params: torch.Tensor,
-        goal: int, goal_params: torch.Tensor, start: torch.Tensor | None = None,
-    ) -> torch.Tensor:
-        """log C(n, i) ``(H, N)`` of given plans: skills ``(N, H - 1)``, params
-        ``(N, H - 1, P)``, goal params ``(N, H, P)`` from the latent z_1 ``(1, D)`` (or
-        from the dynamics state ``start`` ``(1, S_dyn)``, whose latent z_1 then is)."""
-        n, h = skills.shape[0], self.cfg.horizon
-        goal_skill = torch.full((n,), goal, dtype=torch.long)
-        if start is not None:
-            s = self._spread(start, n)
-        else:
-            with self._arithmetic():
-                s = self._initial(z1, n)
-        log_done = torch.zeros(n)
-        log_scores = torch.empty(h, n)
-        for i in range(h - 1):
-            z = self.model.latent(s)
-            s, log_done, log_scores[i] = self._step(
-                s, z, skills[:, i], params[:, i], goal_skill, goal_params[:, i], log_done)
-        with self._arithmetic():
-            g = self.model.affordance_logits(self.model.latent(s), goal_skill,
-                                             goal_params[:, h - 1])
-        log_scores[h - 1] = log_done + F.logsigmoid(g.float())
-        return log_scores
 
     def _ranked(self, log_scores: torch.Tensor) -> torch.Tensor:
         lengths = torch.arange(1, self.cfg.horizon + 1, dtype=torch.float32)[:, None]  # (H, 1)
         return log_scores - self.cfg.length_penalty * lengths  # (H, N)
 
-    def _refine(
-        self, obs: torch.Tensor, goal: int, samples: PlanSamples, generator: torch.Generator,
-        start: torch.Tensor | None = None,
-    ) -> PlanSamples:
-        """``cfg.refine_iters`` rounds of elite perturbation (beyond the paper): the plans
-        (rows) of the ``refine_elites`` best candidates are copied to fill N, their skill
-        sequences kept and every parameter moved by Gaussian noise of std
-        ``refine_std * 0.5^k`` (clipped to [-1, 1], masked), and re-scored; the returned
-        samples hold the best N plans of all rounds (the originals' best included)."""
-        cfg = self.cfg
-        with torch.inference_mode():
-            z1, _ = self._start(obs, 1, start)
-        n = samples.skills.shape[0]
-        for k in range(cfg.refine_iters):
-            best_per_row = self._ranked(samples.log_scores).max(dim=0).values  # (N,)
-            elites = torch.topk(best_per_row, min(cfg.refine_elites, n)).indices  # (E,)
-            rows = elites[torch.arange(n) % elites.shape[0]]  # (N,)
-            std = cfg.refine_std * 0.5**k
-            skills = samples.skills[rows]
-            noise = torch.randn(samples.params[rows].shape, generator=generator)
-            params = ((samples.params[rows] + std * noise).clamp(-1.0, 1.0)
-                      * self.param_mask[skills])
-            gnoise = torch.randn(samples.goal_params[rows].shape, generator=generator)
-            goal_params = ((samples.goal_params[rows] + std * gnoise).clamp(-1.0, 1.0)
-                           * self.param_mask[goal])
-            new_scores = self.score(z1, skills, params, goal, goal_params, start)
-            # keep the best N rows of old and new, so a round never loses the best plan
-            all_scores = torch.cat([samples.log_scores, new_scores], dim=1)  # (H, 2N)
-            keep = torch.topk(self._ranked(all_scores).max(dim=0).values, n).indices
-            samples = PlanSamples(
-                skills=torch.cat([samples.skills, skills])[keep],
-                params=torch.cat([samples.params, params])[keep],
-                goal_params=torch.cat([samples.goal_params, goal_params])[keep],
-                log_scores=all_scores[:, keep],
-            )
-        return samples
-
-    def tail_scores(self, obs: torch.Tensor, goal: int, samples: PlanSamples,
-                    start: torch.Tensor | None = None) -> torch.Tensor:
-        """log C of every candidate with its first step removed ``(H, N)``: row ``i`` (i >= 1)
-        scores ``(pi_2..pi_i, g)`` of plan n from the current state, with the goal
-        parameters of candidate (n, i); row 0 (the goal skill alone, no first step to
-        remove) is the candidate's own score."""
-        n, h = samples.log_scores.shape[1], self.cfg.horizon
-        with torch.inference_mode():
-            z1, _ = self._start(obs, 1, start)
-        # every plan shifted one position left: row j of its scores is (pi_2..pi_{j+1}, g)
-        # with the goal parameters of end j + 1, i.e. the tail of candidate j + 1; the
-        # padding at the end is read only by the last row, which no candidate uses
-        skills = torch.cat([samples.skills[:, 1:], samples.skills[:, -1:]], dim=1)
-        params = torch.cat([samples.params[:, 1:], samples.params[:, -1:]], dim=1)
-        goal_params = torch.cat([samples.goal_params[:, 1:], samples.goal_params[:, -1:]], dim=1)
-        shifted = self.score(z1, skills, params, goal, goal_params,
-                             start)  # (H, N): row j = end j
-        out = torch.empty(h, n)
-        out[0] = samples.log_scores[0]
-        out[1:] = shifted[:-1]
-        return out
-
-    def _necessary_first_steps(
-        self, obs: torch.Tensor, goal: int, samples: PlanSamples, ranked: torch.Tensor,
-        start: torch.Tensor | None = None,
-    ) -> torch.Tensor:
-        """``ranked`` with the candidates whose first step gains less than
-        ``cfg.first_step_gain`` of predicted completion set to -inf (unless no candidate
-        with a first step passes: then ``ranked`` as it is)."""
-        gain = (samples.log_scores.exp()
-                - self.tail_scores(obs, goal, samples, start).exp())  # (H, N)
-        keep = gain >= self.cfg.first_step_gain
-        if not bool(keep[1:].any()):
-            return ranked
-        keep[0] = True  # the goal skill alone has no first step to question
-        return ranked.masked_fill(~keep, float("-inf"))
-
-    def _medoid(
-        self, samples: PlanSamples, ranked: torch.Tensor, best_row: int
-    ) -> tuple[int, int]:
-        """(row, end) of the medoid elite (``cfg.selection == "medoid"``): of the rows (each
-        ranked by its best end with a first step before the goal) that open with
-        ``best_row``'s first skill and rank within ``log selection_min_ratio`` of it, the one
-        whose first-step parameters have the least summed Euclidean distance to the others',
-        with its best end. ``best_row`` itself is always an elite."""
-        per_row, ends = ranked[1:].max(dim=0)  # (N,): plans with at least one step
-        first = samples.skills[:, 0]  # (N,)
-        floor = per_row[best_row] + float(np.log(self.cfg.selection_min_ratio))
-        elites = torch.nonzero((first == first[best_row]) & (per_row >= floor)).squeeze(-1)
-        row = best_row
-        if elites.numel() > 2:  # the medoid of two is either; keep the best
-            theta = samples.params[elites, 0]  # (E, P), zero outside the skill's dimensions
-            summed = torch.cdist(theta[None], theta[None])[0].sum(dim=1)  # (E,)
-            row = int(elites[int(torch.argmin(summed))])
-        return row, 1 + int(ends[row])
-
-    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator,
-             start: torch.Tensor | None = None) -> Plan:
-        """The best goal-directed plan from observation ``obs`` for goal skill ``goal`` (from
-        the dynamics state ``start`` ``(1, S_dyn)`` instead, if given: :meth:`history_state`)."""
+    def plan(self, obs: np.ndarray, goal: int, generator: torch.Generator) -> Plan:
+        """The best goal-directed plan from observation ``obs`` for goal skill ``goal``."""
         x = obs_tensor(obs).unsqueeze(0)  # (1, *obs); uint8 frames stay uint8
-        cfg = self.cfg
-        bound = (cfg.bound and cfg.selection == "best" and cfg.refine_iters == 0
-                 and cfg.first_step_gain == 0 and not cfg.compile)
-        samples = self.sample(x, goal, generator, bound=bound, start=start)
-        if self.cfg.refine_iters > 0 and self.cfg.horizon > 1:
-            samples = self._refine(x, goal, samples, generator, start)
+        samples = self.sample(x, goal, generator, bound=self.cfg.bound)
         n = samples.log_scores.shape[1]
         ranked = self._ranked(samples.log_scores)  # (H, N)
-        if self.cfg.first_step_gain > 0 and self.cfg.horizon > 1:
-            ranked = self._necessary_first_steps(x, goal, samples, ranked, start)
         best = int(torch.argmax(ranked.reshape(-1)))  # first max: shortest plan
         end, row = divmod(best, n)
-        if self.cfg.selection == "medoid" and end > 0:
-            row, end = self._medoid(samples, ranked, row)
         plan_skills = (*samples.skills[row, :end].tolist(), goal)
         steps = torch.cat([samples.params[row, :end], samples.goal_params[row, end : end + 1]])
         return Plan(

@@ -21,15 +21,7 @@ resetting to an archived episode's seed and replaying its feasible skills (infea
 attempts change nothing, so they are left out), and the loop's own policy continues from
 there with the task horizon T ahead of it (the replayed steps are granted on top of the
 budget, reset option ``extra_steps``; paths are kept only while shorter than T). Cells
-are drawn with weight ``1 / sqrt(1 + visits)``, so rare cells are returned to most. With
-``loop.archive_progress`` = rho > 0 the weight is multiplied by ``exp(rho * progress)``,
-where progress counts the milestones of the task's plan the cell has reached
-(:meth:`~daf.envs.base.SkillEnv.exploration_progress`, domain knowledge like the cells and
-like Go-Explore's "level"): count-based weights alone spread the returns over every rare
-detour (blue held while red is still beyond the target, say) and send few episodes to the
-cell one step before a long goal, where the last skill's narrow parameter window has to be
-found (stack: blue placed within about 1.5 cm of red's centre). On stack this gives more
-stacked training episodes but not more successes from the start state (``docs/results.md``).
+are drawn with weight ``1 / sqrt(1 + visits)``, so rare cells are returned to most.
 
 The replayed steps are real env steps of this episode and are recorded like any other
 (rows, affordance labels): the data show the whole path from the start state,
@@ -63,9 +55,6 @@ class Cell:
     actions: list[tuple[int, list[float]]]
     """The feasible skills (skill, params) that led there from the reset, in order."""
     visits: int = 0
-    progress: int = 0
-    """The env's :meth:`~daf.envs.base.SkillEnv.exploration_progress` of the cell (0 when
-    the archive does not weight by it)."""
 
 
 @dataclass
@@ -75,8 +64,6 @@ class CellArchive:
     prob: float
     """Probability that a training episode starts from an archived cell."""
     cells: dict[str, Cell] = field(default_factory=dict)
-    progress_weight: float = 0.0
-    """rho of the draw weight ``exp(rho * progress) / sqrt(1 + visits)``."""
     started: int = 0
     """Episodes started from the archive since :meth:`reset_counts`."""
     replays_cut: int = 0
@@ -90,20 +77,18 @@ class CellArchive:
         return f"{task}:{','.join(str(int(c)) for c in cell)}"
 
     def observe(self, task: str, cell: tuple[int, ...], seed: int, reset_task: str,
-                actions: list[tuple[int, list[float]]], horizon: int,
-                progress: int = 0) -> bool:
+                actions: list[tuple[int, list[float]]], horizon: int) -> bool:
         """Count a visit of ``cell`` in an episode of ``task``; keep ``actions`` as its path
         if the cell is new or the path is shorter (paths of ``horizon`` steps or more, which
-        no episode of the task could extend to its goal, are not kept). ``progress`` is the
-        cell's, stored when it is new. Returns whether the cell was new."""
+        no episode of the task could extend to its goal, are not kept). Returns whether the
+        cell was new."""
         k = self.key(task, cell)
         known = self.cells.get(k)
         keep = len(actions) < horizon
         if known is None:
             if not keep:
                 return False
-            self.cells[k] = Cell(seed, reset_task, [(s, list(p)) for s, p in actions], 1,
-                                 int(progress))
+            self.cells[k] = Cell(seed, reset_task, [(s, list(p)) for s, p in actions], 1)
             return True
         known.visits += 1
         if keep and len(actions) < len(known.actions):
@@ -119,8 +104,7 @@ class CellArchive:
         if rng.random() >= self.prob:
             return None
         cells = list(self.cells.values())
-        weights = np.array([np.exp(self.progress_weight * c.progress) / np.sqrt(1.0 + c.visits)
-                            for c in cells])
+        weights = np.array([1.0 / np.sqrt(1.0 + c.visits) for c in cells])
         chosen = cells[int(rng.choice(len(cells), p=weights / weights.sum()))]
         self.started += 1
         return chosen
@@ -130,11 +114,11 @@ class CellArchive:
         """Plain data for the checkpoint (floats kept exactly)."""
         return {"cells": {k: {"seed": c.seed, "reset_task": c.reset_task,
                               "actions": [[s, [float(x) for x in p]] for s, p in c.actions],
-                              "visits": c.visits, "progress": c.progress}
+                              "visits": c.visits}
                           for k, c in self.cells.items()}}
 
     def load(self, state: dict[str, Any]) -> None:
         self.cells = {k: Cell(int(c["seed"]), str(c["reset_task"]),
                               [(int(s), [float(x) for x in p]) for s, p in c["actions"]],
-                              int(c["visits"]), int(c.get("progress", 0)))
+                              int(c["visits"]))
                       for k, c in state["cells"].items()}

@@ -131,12 +131,6 @@ class Batch:
     """``(B, H, Q, P)`` float32."""
     probe_labels: np.ndarray | None = None
     """``(B, H, Q)`` float32 (-1: no probe)."""
-    later_pos: np.ndarray | None = None
-    """``(B,)`` int64 a later position h of each window (0-based, 1..H-1), drawn
-    uniformly among the window's steps inside its episode after the first, only if asked
-    for; 0 for a window of one step (``later_obs`` then holds o_1)."""
-    later_obs: np.ndarray | None = None
-    """``(B, *obs_shape)`` the observation at ``later_pos``, in the buffer's ``obs_dtype``."""
 
 
 _ROW_FIELDS = ("skills", "params", "feasible", "episode", "task", "goals", "states",
@@ -471,11 +465,9 @@ class ReplayBuffer:
 
     # ----------------------------------------------------------------- sample
     def sample(self, batch_size: int, horizon: int, rng: np.random.Generator,
-               window_obs: bool = False, later_frame: bool = False) -> Batch:
+               window_obs: bool = False) -> Batch:
         """B windows of H steps with uniformly drawn start rows (and, with ``window_obs``,
-        the observation of every step; the random draws are the same either way). With
-        ``later_frame``, also one later step of each window and its observation
-        (``Batch.later_pos``, ``later_obs``), drawn after the start rows."""
+        the observation of every step; the random draws are the same either way)."""
         n = len(self)
         if n == 0:
             raise ValueError("cannot sample from an empty replay buffer")
@@ -489,15 +481,7 @@ class ReplayBuffer:
         frame = frames[start] - self._frame_base
         every = (self._frames.arrays["frames"][frames[idx] - self._frame_base]
                  if window_obs else None)
-        later_pos = later_obs = None
-        if later_frame:
-            steps = inside.sum(axis=1)  # a prefix: steps 0..steps-1 lie in the episode
-            later_pos = np.where(
-                steps > 1, rng.integers(1, np.maximum(steps, 2)), 0).astype(np.int64)
-            row = idx[np.arange(batch_size), later_pos]
-            later_obs = self._frames.arrays["frames"][frames[row] - self._frame_base]
         return Batch(
-            later_pos=later_pos, later_obs=later_obs,
             window_obs=every,
             obs=self._frames.arrays["frames"][frame],
             skills=self.skills[idx],

@@ -2,9 +2,8 @@
 
 A checkpoint holds the format version, the run config and skill library as JSON, the model
 and optimizer state dicts, the replay buffer arrays, every RNG state (numpy, torch global,
-the planner's torch generator, python's ``random``), the loop counters, for runs with
-archive starts the archive (JSON) and, for runs that average their weights
-(``optim.ema_decay``), the averaged weights, which are the run's policy. It is written to
+the planner's torch generator, python's ``random``), the loop counters and, for runs with
+archive starts, the archive (JSON). It is written to
 a temporary file and moved into place with ``os.replace``, so a crash never leaves a
 half-written checkpoint, and it is read back with ``torch.load(weights_only=True)``, which
 refuses anything but tensors and plain containers.
@@ -47,33 +46,22 @@ class RngState:
     """State of the planner's ``torch.Generator``."""
     python: tuple[Any, ...]
     """``random.getstate()``."""
-    updates: torch.Tensor | None = None
-    """State of the ``torch.Generator`` the model updates draw from (``model.dropout``);
-    None in checkpoints written before it existed."""
 
 
-def capture_rng(
-    rng: np.random.Generator, planner: torch.Generator, updates: torch.Generator
-) -> RngState:
+def capture_rng(rng: np.random.Generator, planner: torch.Generator) -> RngState:
     return RngState(
         numpy=dict(rng.bit_generator.state),
         torch_global=torch.get_rng_state(),
         planner=planner.get_state(),
         python=random.getstate(),
-        updates=updates.get_state(),
     )
 
 
-def restore_rng(
-    state: RngState, rng: np.random.Generator, planner: torch.Generator,
-    updates: torch.Generator,
-) -> None:
+def restore_rng(state: RngState, rng: np.random.Generator, planner: torch.Generator) -> None:
     rng.bit_generator.state = state.numpy
     torch.set_rng_state(state.torch_global)
     planner.set_state(state.planner)
     random.setstate(state.python)
-    if state.updates is not None:
-        updates.set_state(state.updates)
 
 
 @dataclass(frozen=True)
@@ -93,10 +81,6 @@ class Checkpoint:
     state_dim: int = 0
     """The env's state size (``SkillEnv.state_dim``) a decoder of the state predicts; 0 in
     files written before it was kept (none of which decoded the state)."""
-    averaged: dict[str, torch.Tensor] | None = None
-    """The moving average of the weights (``optim.ema_decay`` > 0), the weights that plan;
-    ``model`` holds the raw weights that the updates train. None when the run does not
-    average."""
 
 
 def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
@@ -114,12 +98,10 @@ def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
             "torch_global": ckpt.rng.torch_global,
             "planner": ckpt.rng.planner,
             "python": json.dumps(ckpt.rng.python),
-            "updates": ckpt.rng.updates,
         },
         "counters": dict(ckpt.counters),
         "archive": "" if ckpt.archive is None else json.dumps(ckpt.archive),
         "state_dim": int(ckpt.state_dim),
-        "averaged": {} if ckpt.averaged is None else ckpt.averaged,
     }
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")
@@ -172,12 +154,10 @@ def load_checkpoint(path: Path) -> Checkpoint:
                 torch_global=rng["torch_global"],
                 planner=rng["planner"],
                 python=_python_state(rng["python"]),
-                updates=rng.get("updates"),
             ),
             counters={k: int(v) for k, v in raw["counters"].items()},
             archive=json.loads(raw["archive"]) if raw.get("archive") else None,
             state_dim=int(raw.get("state_dim", 0)),
-            averaged=raw.get("averaged") or None,
         )
     except (KeyError, TypeError, ValueError, json.JSONDecodeError) as err:
         raise CheckpointError(f"corrupt checkpoint {path}: bad or missing field {err}") from None
@@ -232,8 +212,7 @@ def save_policy(path: Path, policy: PolicyFile) -> None:
 
 
 def load_policy(path: Path) -> PolicyFile:
-    """Read a policy file, or the model part of a full checkpoint (its averaged weights
-    when the run averages them, ``optim.ema_decay``: those are what plan)."""
+    """Read a policy file, or the model part of a full checkpoint."""
     raw = _read(path)
     try:
         episodes = int(raw["episodes"]) if "episodes" in raw else int(
@@ -242,7 +221,7 @@ def load_policy(path: Path) -> PolicyFile:
             config=config_from_dict(json.loads(raw["config"])),
             library=SkillLibrary.from_description(json.loads(raw["library"])),
             obs_shape=tuple(int(x) for x in raw["obs_shape"]),
-            model=raw.get("averaged") or raw["model"],
+            model=raw["model"],
             episodes=episodes,
             state_dim=int(raw.get("state_dim", 0)),
         )

@@ -36,23 +36,8 @@ Rejected proposals. A policy may return, under ``"rejected"``, actions it checke
 they are recorded as infeasible attempts at the current observation, before the executed
 step, and cost no env step.
 
-Follow-up probes (``probe_follow_ups``, beyond the paper). MPC executes the first step of
-its plan and replans, so the second step is only ever attempted if the new plan starts with
-it. When the first step did not do what the model imagined (a grasp of the hook that
-closes on nothing, which is feasible and changes nothing) the replanned step is the grasp
-again, and the data never says that the imagined next step (poke) is infeasible in the
-state the miss left: f_trans keeps imagining the tool held after such grasps
-(``scripts/probe_plan_consistency.py``). A policy may return the step its plan continues
-with under ``"then"`` (:func:`~daf.planning.policy.plan_action`); with probes on, the
-collector asks ``env.is_feasible`` of it once the first step is done and, if it is
-infeasible, records it as an infeasible attempt at the new observation (no env step; the
-world is unchanged by it, as by any infeasible step). Feasible follow-ups are not recorded:
-they were not executed, and a recorded feasible step would claim a change that never
-happened. Without probes ``"then"`` is dropped.
-
-Affordance probes (``affordance_probes`` Q > 0, beyond the paper). The follow-up probes
-above record refuted steps as rows, so they change the windows and say only "not
-afforded". Probes instead ride on the rows, as the goal labels of every step do: at every
+Affordance probes (``affordance_probes`` Q > 0, beyond the paper). Probes ride on the
+rows, as the goal labels of every step do: at every
 state the episode records (before each executed step, and at the final observation), Q
 (skill, theta) are drawn uniformly from the library's non-goal skills and their parameter
 boxes, put to ``env.is_feasible`` (no env step; the world unchanged) and kept, both
@@ -79,23 +64,19 @@ import numpy as np
 
 from daf.envs.base import SkillEnv
 from daf.models.world_model import obs_array
-from daf.planning.history import observe_step
 from daf.planning.policy import Policy, begin_episode
 from daf.training.archive import CellArchive
 from daf.training.buffer import Episode
 from daf.training.config import GOAL_LABELS
-from daf.training.curriculum import ScriptedStart
 
 
 class Collector(Protocol):
     """Runs one episode per seed and returns them in seed order.
 
-    A collector pops ``"rejected"`` and ``"then"`` from each action before stepping the env
-    (see the module docstring) and counts the follow-ups of its last :meth:`collect`.
+    A collector pops ``"rejected"`` from each action before stepping the env (see the module
+    docstring) and counts the affordance probes of its last :meth:`collect`.
     """
 
-    follow_ups: int
-    refuted: int
     probes: int
     probes_afforded: int
 
@@ -112,8 +93,7 @@ class SerialCollector:
     """Collects episodes one after another in a single env."""
 
     def __init__(self, env: SkillEnv, record_goal_step: bool = True,
-                 goal_labels: str = "own", probe_follow_ups: bool = False,
-                 start: ScriptedStart | None = None, archive: CellArchive | None = None,
+                 goal_labels: str = "own", archive: CellArchive | None = None,
                  record_states: bool = False, affordance_probes: int = 0) -> None:
         if goal_labels not in GOAL_LABELS:
             raise ValueError(f"goal_labels must be one of {', '.join(GOAL_LABELS)}, "
@@ -121,19 +101,12 @@ class SerialCollector:
         self.env = env
         self.record_goal_step = record_goal_step
         self.goal_labels = goal_labels
-        self.probe_follow_ups = probe_follow_ups
-        self.start = start
-        """Privileged scripted starts of training episodes (None: the env's start states)."""
         self.archive = archive
         """Archive starts of training episodes (None: off); every state the episodes pass
         through is offered to it (:mod:`daf.training.archive`)."""
         self.record_states = record_states
         """Record the env's state vector on every row (the target of a decoder of the
         state, ``model.decoder_target="state"``)."""
-        self.follow_ups = 0
-        """Follow-up steps probed during the last :meth:`collect`."""
-        self.refuted = 0
-        """Of those, the ones found infeasible (and recorded)."""
         self.affordance_probes = affordance_probes
         """Affordance probes per recorded state (0: none)."""
         lib = env.library
@@ -154,9 +127,7 @@ class SerialCollector:
     def collect(
         self, policy: Policy, seeds: Sequence[int], task: str | None = None
     ) -> list[Episode]:
-        self.follow_ups = self.refuted = self.probes = self.probes_afforded = 0
-        if self.start is not None:
-            self.start.reset_counts()
+        self.probes = self.probes_afforded = 0
         if self.archive is not None:
             self.archive.reset_counts()
         return [self._episode(policy, int(seed), task) for seed in seeds]
@@ -172,8 +143,6 @@ class SerialCollector:
         if replay:  # the way back is not taken out of the explore budget
             options["extra_steps"] = len(replay)
         obs, info = env.reset(seed=seed, options=options or None)
-        if self.start is not None:  # the oracle's steps are not recorded
-            obs = self.start(env, seed, obs, info)
         path: list[tuple[int, list[float]]] = []  # the feasible skills since the reset
         self._offer(seed, task, path)
         if not replay:
@@ -188,14 +157,11 @@ class SerialCollector:
             state = self._state_now()
             for probe in action.pop("rejected", ()):
                 rows.add(obs_array(obs), probe, 0.0, goals, state, self._no_probes())
-            follow_up = action.pop("then", None)
             probes = self._probes_now(probe_rng)
             # taken before the step, and copied: an env may reuse its arrays
             before = np.array(obs_array(obs), copy=True)
             obs, _, terminated, truncated, info = env.step(action)
             rows.add(before, action, float(info["feasible"]), goals, state, probes)
-            if not replayed:
-                observe_step(policy, before, action, bool(info["feasible"]), obs_array(obs))
             success = bool(info["success"])
             done = terminated or truncated
             if info["feasible"]:
@@ -209,12 +175,6 @@ class SerialCollector:
                     self.archive.replays_cut += 1
             if replayed and not replay and not done:
                 begin_episode(policy, obs)
-            if follow_up is not None and self.probe_follow_ups and not done:
-                self.follow_ups += 1
-                if not env.is_feasible(follow_up):
-                    self.refuted += 1
-                    rows.add(obs_array(obs), follow_up, 0.0, self._goal_labels_now(),
-                             self._state_now(), self._no_probes())
         env_steps = env.steps
         if self.record_goal_step:
             rng, mask = np.random.default_rng(seed), lib.param_mask()
@@ -248,9 +208,8 @@ class SerialCollector:
         cell = env.exploration_cell()
         if cell is None:
             raise ValueError(f"{type(env).__name__} defines no exploration cells")
-        progress = env.exploration_progress(cell) if self.archive.progress_weight else 0
         self.archive.observe(env.task, cell, seed, task if task is not None else env.task_name,
-                             path, env.horizon, progress or 0)
+                             path, env.horizon)
 
     @property
     def every_step(self) -> bool:

@@ -43,55 +43,28 @@ class OptimConfig:
     """Model fitting (the inner loop of Algorithm 1)."""
 
     batch_size: int = 64
-    """B: windows per update. The Tool-Use presets' 64 is the best of the four sizes
-    measured there (``daf experiment tool-use-batch``, 3 seeds each, blue at 1000 episodes:
-    16 0.63, 32 0.78, 64 0.83, 256 0.67)."""
+    """B: windows per update."""
     overshoot: int = 6
     """H: length of each training window (overshooting length)."""
     updates_per_iter: int = 50
     """K: gradient updates per iteration."""
     lr: float = 1e-3
-    """Adam learning rate. Measured on Tool-Use (``daf experiment tool-use-lr``, 3 seeds): blue
-    0.80 +- 0.18 at 1000 episodes with 3e-3 and 0.58 +- 0.10 with 3e-4, against 0.83 +- 0.02
-    with 1e-3, the Tool-Use presets' rate."""
-    weight_decay: float = 0.0
-    """Decoupled weight decay lambda (AdamW: every update also scales each weight by
-    1 - lr lambda; beyond the paper; 0 = plain Adam, the presets' optimizer). Measured on
-    Tool-Use (``daf experiment tool-use-ema --methods daf-weight-decay``, 0.1, 3 seeds): blue
-    0.80 +- 0.07 at 1000 episodes against 0.83 +- 0.02 without, so the presets leave it at 0."""
+    """Adam learning rate."""
     grad_clip: float = 100.0
     """Gradient norm clip."""
-    proposal_weight: float = 1.0
-    """Weight of the f_pi maximum-likelihood loss next to the affordance BCE."""
     param_goal_weight: float = 0.0
     """Extra weight w of the goal-reaching steps in the f_theta loss (beyond the paper; 0 =
     every afforded executed step alike): a step after which some task's goal skill became
     afforded weighs 1 + w (``daf.training.overshooting.goal_reaching_steps``). Needs
     ``model.param_bins`` and ``loop.goal_labels="every-step"``."""
-    consistency_weight: float = 0.0
-    """Weight of the latent consistency term, rolled-out z_t against f_enc(o_t) (beyond the
-    paper; 0 = off; DAF only; see ``daf.training.overshooting``)."""
     reconstruction_weight: float = 0.0
     """Weight of the observation reconstruction term, g(z_t) against the observed state o_t
     at every step of the rollout (beyond the paper; 0 = off; DAF only, needs
     ``model.obs_decoder``; see ``daf.training.overshooting``)."""
-    distill_weight: float = 0.0
-    """Weight of the encoder-distillation term, f_enc(o_h) of one later frame per window
-    pulled to the rolled-out z_h, which also adds the one-step terms at that frame (beyond
-    the paper; 0 = off; DAF only; see ``daf.training.overshooting``)."""
     augment_shift: int = 0
     """Random-shift augmentation of image observations in training (beyond the paper; 0 =
     off): every frame a minibatch reads is moved by up to this many pixels along each axis,
     the edges repeated (``daf.training.augment``); image envs only."""
-    ema_decay: float = 0.0
-    """Decay beta of an exponential moving average of the weights (Polyak averaging; beyond
-    the paper; 0 = off, the weights as trained plan). When on, the averaged weights are the
-    policy: they plan, explore, are evaluated and are what model files hold, while the
-    updates go on training the raw weights (the update rule and its warm-up:
-    ``daf.training.averaging``). Aimed at what an ensemble buys (plans scored by an average
-    of models, not by one model's errors) at one model's cost; measured on Tool-Use
-    (``daf experiment tool-use-ema``, 0.998, 3 seeds): blue 0.80 +- 0.07 at 1000 episodes
-    against 0.83 +- 0.02 without, so the presets leave it at 0."""
 
 
 @dataclass(frozen=True)
@@ -131,24 +104,14 @@ class LoopConfig:
     chain_prob: float = 0.0
     """Stepping-stone exploration (beyond the paper; 0 = off): the probability that a
     training episode whose own task the model cannot yet plan for first plans to the goals
-    of the other training tasks it can reach (:class:`~daf.planning.explore.SteppingStones`).
-    Needs a task mixture."""
-    chain_below: float = 0.2
-    """Predicted completion probability below which a task counts as not yet plannable (and
-    at or above which another task's goal is a stepping stone)."""
+    of the other training tasks it can reach (:class:`~daf.planning.explore.SteppingStones`;
+    a task counts as plannable where its best plan is predicted to complete with probability
+    at least :data:`~daf.planning.explore.CHAIN_BELOW`). Needs a task mixture."""
     lead_prob: float = 0.0
     """Stepping stones in front of plannable tasks too (beyond the paper; 0 = off): the
     probability that a training episode whose own task the model can plan for first plans
     to the other reachable tasks' goals, so shared skills are also learned from the states
     those tasks leave behind (blue after red, on the way to stack). Needs a task mixture."""
-    probe_follow_ups: bool = False
-    """Follow-up probes (beyond the paper; off = Algorithm 1's data): after each planned step
-    of a training episode the env's feasibility checker is asked about the plan's second
-    step, and an infeasible one is recorded as an infeasible attempt (no env step), so f_A
-    and f_trans learn where the plan the model imagined breaks (see
-    ``daf.training.collector``). Measured on Tool-Use (``daf experiment tool-use-follow-ups``,
-    3 seeds): blue 0.72 +- 0.12 at 1000 episodes against 0.83 +- 0.02 without, so the
-    presets leave it off."""
     affordance_probes: int = 0
     """Affordance probes (beyond the paper; 0 = off, Algorithm 1's data): at every state a
     training episode records, this many (skill, theta) drawn uniformly from the library's
@@ -158,29 +121,13 @@ class LoopConfig:
     overshooting trains f_A on at the row's rolled-out latent. So the latent f_trans
     imagines after a grasp of the hook that closes on nothing is told that poke is not
     afforded there, although the planner never attempts it (see ``daf.training.collector``).
-    DAF only. Measured on Tool-Use with 4 (``daf experiment tool-use-probes``, 3 seeds): blue
-    0.82 +- 0.06 at 1000 episodes (0.80 on 40 episodes per task) against 0.83 +- 0.02 (0.84)
-    without, so the presets leave it off."""
-    scripted_start: str = ""
-    """Scripted starts (beyond the paper, privileged; "" = off): the task whose skeleton the
-    domain's oracle plays at the start of ``scripted_start_prob`` of the training episodes
-    of ``scripted_start_tasks`` before the learner takes over (e.g. "red" in front of stack,
-    :class:`~daf.training.curriculum.ScriptedStart`). Evaluation never uses it."""
-    scripted_start_tasks: tuple[str, ...] = ()
-    """The tasks whose training episodes may start scripted (``scripted_start``)."""
-    scripted_start_prob: float = 0.0
-    """Probability that such an episode starts scripted."""
+    DAF only."""
     archive_prob: float = 0.0
     """Archive starts (beyond the paper, domain cells; 0 = off): the probability that a
     training episode first returns to a rarely visited cell of the env's
     ``exploration_cell`` by replaying the shortest feasible path that reached it, then
     explores from there (Go-Explore's "return, then explore";
     :mod:`daf.training.archive`). Evaluation never uses it."""
-    archive_progress: float = 0.0
-    """rho >= 0 (beyond the paper, domain knowledge; 0 = off): archive draws are weighted
-    by ``exp(rho * progress)`` on top of rarity, progress being the milestones of the
-    task's plan a cell has reached (``SkillEnv.exploration_progress``). Needs
-    ``archive_prob`` > 0."""
     goal_labels: str = "own"
     """Goal skills labelled at the end of each training episode: "own" (the episode's goal
     after a success, the goal step) or "all" (beyond the paper: every goal skill of the
@@ -228,10 +175,9 @@ class RunConfig:
     The optimizer, replay buffer and counters start fresh."""
     init_fresh: tuple[str, ...] = ()
     """Fine-tuning, beyond the paper: parts of the model left at their fresh initialisation
-    instead of taken from ``init_from`` (any of :data:`MODEL_PARTS`; an ensemble's members
-    alike; without ``init_from`` every part is fresh anyway). ``("proposal",)`` drops the
-    source task's f_pi, whose skill choices otherwise lead the new task's exploration back
-    to the source's skeleton."""
+    instead of taken from ``init_from`` (any of :data:`MODEL_PARTS`; without ``init_from``
+    every part is fresh anyway). ``("proposal",)`` drops the source task's f_pi, whose skill
+    choices otherwise lead the new task's exploration back to the source's skeleton."""
     method: Literal["daf", "gc-planet"] = "daf"
     """What is learned and planned with: "daf" (f_A trained on affordance labels, plans
     scored by predicted completion probability) or "gc-planet" (the paper's baseline: a
@@ -250,6 +196,61 @@ MAX_PROBES = 64
 """Most affordance probes per recorded state (``loop.affordance_probes``)."""
 SEED_LIMIT = 2**32
 """Seeds (run, env and evaluation seeds) lie in [0, SEED_LIMIT), what numpy and Gymnasium take."""
+
+
+REMOVED_IN = "46cf119"
+"""The last commit whose configuration has the fields of :data:`REMOVED_FIELDS`."""
+REMOVED_FIELDS: dict[str, object] = {
+    "model.param_octaves": 0,
+    "model.task_proposal": False,
+    "model.ensemble_size": 1,
+    "model.ensemble_combine": "mean",
+    "model.dropout": 0.0,
+    "model.obs_norm": False,
+    "model.keypoint_presence": False,
+    "model.keypoint_temperature": 1.0,
+    "optim.weight_decay": 0.0,
+    "optim.consistency_weight": 0.0,
+    "optim.distill_weight": 0.0,
+    "optim.ema_decay": 0.0,
+    "optim.proposal_weight": 1.0,
+    "planner.goal_skills_inside": True,
+    "planner.first_step_gain": 0.0,
+    "planner.refine_iters": 0,
+    "planner.refine_elites": 20,
+    "planner.refine_std": 0.1,
+    "planner.selection": "best",
+    "planner.selection_min_ratio": 0.5,
+    "planner.precision": "float32",
+    "planner.compile": False,
+    "planner.history_steps": 0,
+    "loop.probe_follow_ups": False,
+    "loop.scripted_start": "",
+    "loop.scripted_start_tasks": (),
+    "loop.scripted_start_prob": 0.0,
+    "loop.archive_progress": 0.0,
+    "loop.chain_below": 0.2,
+}
+"""Fields of older configs (``config.json``, checkpoints) that were removed, each with the
+value at which it did nothing: :func:`config_from_dict` drops a removed field that holds that
+value and refuses any other (the feature is gone; docs/results.md, "Removed knobs")."""
+
+
+def _drop_removed(section: str, values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` of config section ``section`` without its removed fields, each checked to
+    hold its no-op value (:data:`REMOVED_FIELDS`)."""
+    kept = {}
+    for name, value in values.items():
+        key = f"{section}.{name}"
+        if key not in REMOVED_FIELDS:
+            kept[name] = value
+            continue
+        off = REMOVED_FIELDS[key]
+        as_read = tuple(value) if isinstance(value, list) else value  # JSON has no tuples
+        if as_read != off or isinstance(value, bool) != isinstance(off, bool):
+            raise ConfigError(f"{key}={value!r}: this field was removed (the last commit that "
+                              f"has it is {REMOVED_IN}); only its no-op value {off!r} loads")
+    return kept
 
 
 def _positive(section: str, obj: Any, names: tuple[str, ...], allow_zero: bool = False) -> None:
@@ -287,14 +288,6 @@ def validate(cfg: RunConfig) -> None:
     for name in ("lr", "grad_clip"):
         if not getattr(cfg.optim, name) > 0:
             raise ConfigError(f"optim.{name} must be > 0, got {getattr(cfg.optim, name)!r}")
-    wd = cfg.optim.weight_decay
-    if isinstance(wd, bool) or not isinstance(wd, int | float) or not wd >= 0:
-        raise ConfigError(f"optim.weight_decay must be a number >= 0, got {wd!r}")
-    e = cfg.optim.ema_decay
-    if isinstance(e, bool) or not isinstance(e, int | float) or not 0 <= e < 1:
-        raise ConfigError(f"optim.ema_decay must be a number in [0, 1), got {e!r}")
-    if not cfg.optim.proposal_weight >= 0:
-        raise ConfigError(f"optim.proposal_weight must be >= 0, got {cfg.optim.proposal_weight}")
     pg = cfg.optim.param_goal_weight
     if isinstance(pg, bool) or not isinstance(pg, int | float) or not 0 <= pg <= 1000:
         raise ConfigError(f"optim.param_goal_weight must be a number in [0, 1000], got {pg!r}")
@@ -302,7 +295,6 @@ def validate(cfg: RunConfig) -> None:
         raise ConfigError("optim.param_goal_weight > 0 needs model.param_bins > 0 and "
                           f"loop.goal_labels='every-step'; got param_bins="
                           f"{cfg.model.param_bins} and goal_labels={cfg.loop.goal_labels!r}")
-    _daf_weight(cfg, "consistency_weight")
     r = _daf_weight(cfg, "reconstruction_weight")
     if (r > 0) != cfg.model.obs_decoder:
         raise ConfigError(
@@ -313,9 +305,6 @@ def validate(cfg: RunConfig) -> None:
     if isinstance(shift, bool) or not isinstance(shift, int) or not 0 <= shift <= 16:
         raise ConfigError(f"optim.augment_shift must be a whole number of pixels in [0, 16], "
                           f"got {shift!r}")
-    if _daf_weight(cfg, "distill_weight") > 0 and cfg.optim.overshoot < 2:
-        raise ConfigError("optim.distill_weight > 0 needs optim.overshoot >= 2 (a window with "
-                          f"a later step); got overshoot={cfg.optim.overshoot}")
     _positive("loop", cfg.loop, ("rollouts_per_iter", "total_episodes", "checkpoint_every",
                                  "buffer_capacity", "torch_threads"))
     _positive("loop", cfg.loop, ("seed_episodes", "eval_every", "eval_episodes"),
@@ -341,27 +330,10 @@ def validate(cfg: RunConfig) -> None:
     if cfg.loop.goal_labels not in GOAL_LABELS:
         raise ConfigError(f"loop.goal_labels must be one of {', '.join(GOAL_LABELS)}, "
                           f"got {cfg.loop.goal_labels!r}")
-    for name in ("chain_prob", "chain_below", "lead_prob", "unsure_below", "unsure_epsilon",
-                 "scripted_start_prob", "archive_prob"):
+    for name in ("chain_prob", "lead_prob", "unsure_below", "unsure_epsilon", "archive_prob"):
         value = getattr(cfg.loop, name)
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
             raise ConfigError(f"loop.{name} must be in [0, 1], got {value!r}")
-    if cfg.loop.scripted_start_prob > 0 and not (cfg.loop.scripted_start
-                                                  and cfg.loop.scripted_start_tasks):
-        raise ConfigError("loop.scripted_start_prob > 0 needs loop.scripted_start (the task "
-                          "the oracle plays first) and loop.scripted_start_tasks")
-    rho = cfg.loop.archive_progress
-    if isinstance(rho, bool) or not isinstance(rho, (int, float)) or not 0 <= rho <= 10:
-        raise ConfigError(f"loop.archive_progress must be in [0, 10], got {rho!r}")
-    if cfg.loop.archive_progress > 0 and cfg.loop.archive_prob == 0:
-        raise ConfigError("loop.archive_progress > 0 needs loop.archive_prob > 0 (it weights "
-                          "the archive's draws)")
-    if cfg.loop.archive_prob > 0 and cfg.loop.scripted_start_prob > 0:
-        raise ConfigError("loop.archive_prob and loop.scripted_start_prob cannot both be on: "
-                          "an episode starts either from the archive or from the oracle")
-    if not isinstance(cfg.loop.probe_follow_ups, bool):
-        raise ConfigError(f"loop.probe_follow_ups must be true or false, "
-                          f"got {cfg.loop.probe_follow_ups!r}")
     _positive("loop", cfg.loop, ("affordance_probes",), allow_zero=True)
     if cfg.loop.affordance_probes > MAX_PROBES:
         raise ConfigError(f"loop.affordance_probes must be at most {MAX_PROBES}, "
@@ -388,9 +360,6 @@ def validate(cfg: RunConfig) -> None:
             if getattr(cfg.loop, name) == "affordance":
                 raise ConfigError(f"method='gc-planet' does not train f_A, which "
                                   f"loop.{name}='affordance' uses; use 'feasible-walk'")
-        if cfg.model.ensemble_size > 1:
-            raise ConfigError("method='gc-planet' plans with one model's reward head; "
-                              "model.ensemble_size must be 1")
     if cfg.planner.param_proposal > 0 and not cfg.model.param_bins:
         raise ConfigError(f"planner.param_proposal={cfg.planner.param_proposal} draws theta "
                           "from the model's parameter proposal: set model.param_bins > 0")
@@ -424,7 +393,9 @@ def eval_planner_config(cfg: RunConfig) -> PlannerConfig:
 
 
 def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
-    """Inverse of :func:`config_to_dict`; raises :class:`ConfigError` on unknown fields."""
+    """Inverse of :func:`config_to_dict`; raises :class:`ConfigError` on unknown fields.
+    Removed fields (:data:`REMOVED_FIELDS`) are dropped where they hold their no-op value
+    and refused otherwise, so the configs of older runs load."""
     sections = {"env": EnvConfig, "model": ModelConfig, "optim": OptimConfig,
                 "planner": PlannerConfig, "loop": LoopConfig}
     kwargs: dict[str, Any] = {}
@@ -439,12 +410,13 @@ def config_from_dict(d: Mapping[str, Any]) -> RunConfig:
             kwargs[key] = tuple(str(v) for v in value)
         elif key in sections:
             cls = sections[key]
+            value = _drop_removed(key, value)
             allowed = {f.name for f in dataclasses.fields(cls)}
             unknown = set(value) - allowed
             if unknown:
                 raise ConfigError(f"unknown {key} fields {sorted(unknown)}; "
                                   f"allowed: {', '.join(sorted(allowed))}")
-            # JSON has no tuples: tuple fields (loop.scripted_start_tasks) come back as lists
+            # JSON has no tuples: tuple fields come back as lists
             kwargs[key] = cls(**{k: tuple(v) if isinstance(v, list) else v
                                  for k, v in value.items()})
         else:

@@ -13,9 +13,7 @@ import numpy as np
 import torch
 
 from daf.envs.base import SkillEnv
-from daf.models.config import ENSEMBLE_COMBINES
-from daf.models.ensemble import DAFEnsemble, build_model
-from daf.models.world_model import DAFModel, LatentModel
+from daf.models.world_model import DAFModel, LatentModel, build_model
 from daf.planning.config import PlannerConfig
 from daf.planning.policy import Planner, PlannerPolicy
 from daf.planning.shooting import ShootingPlanner
@@ -89,30 +87,25 @@ def evaluate_planner(
                       episode_success=per_episode)
 
 
-SHOOTING_ONLY = ("refine_iters", "selection", "selection_min_ratio", "length_penalty",
-                 "first_step_gain", "param_proposal", "history_steps")
+SHOOTING_ONLY = ("length_penalty", "param_proposal")
 """Planner fields only DAF's shooting planner reads: overriding one for a GC-PlaNet
 checkpoint is refused rather than silently ignored."""
 
 
 def evaluate_checkpoint(path: Path, episodes: int, seed: int,
                         planner_overrides: Mapping[str, Any] | None = None,
-                        tasks: Sequence[str] | None = None,
-                        ensemble_combine: str | None = None) -> EvalResult:
+                        tasks: Sequence[str] | None = None) -> EvalResult:
     """Success per task of the model in checkpoint ``path`` on seeds ``seed..seed+episodes-1``.
 
     ``path`` is a full training checkpoint or a model-only policy file, of either method
     (DAF plans with :class:`ShootingPlanner`, GC-PlaNet with its return planner).
     ``planner_overrides`` replace fields of the run's evaluation planner config
     (:func:`eval_planner_config`; a planner ablation on a fixed model). ``tasks`` picks
-    some of the run's tasks (default: all of them). ``ensemble_combine`` replaces an
-    ensemble checkpoint's rule for combining its members' f_A (``model.ensemble_combine``).
+    some of the run's tasks (default: all of them).
     """
     from daf.planning.methods import make_planner
 
     ckpt = load_policy(path)
-    if ensemble_combine is not None:
-        ckpt = _with_ensemble_combine(ckpt, ensemble_combine)
     planner_cfg = replace(eval_planner_config(ckpt.config), **dict(planner_overrides or {}))
     try:
         planner_cfg.validate()
@@ -137,17 +130,6 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
         return replace(result, model_episodes=ckpt.episodes)
     finally:
         env.close()
-
-
-def _with_ensemble_combine(ckpt: PolicyFile, combine: str) -> PolicyFile:
-    if combine not in ENSEMBLE_COMBINES:
-        raise ConfigError(f"ensemble combine {combine!r} is unknown; allowed: "
-                          f"{', '.join(ENSEMBLE_COMBINES)}")
-    if ckpt.config.model.ensemble_size < 2:
-        raise ConfigError("the ensemble combine rule applies to ensemble checkpoints only "
-                          "(model.ensemble_size > 1); this one holds one model")
-    model = replace(ckpt.config.model, ensemble_combine=combine)  # type: ignore[arg-type]
-    return replace(ckpt, config=replace(ckpt.config, model=model))
 
 
 @dataclass(frozen=True)
@@ -231,8 +213,8 @@ def write_classes(
     return classes
 
 
-def load_model(source: Path | PolicyFile) -> DAFModel | DAFEnsemble:
-    """The DAF model (or ensemble) stored in a checkpoint or policy file, in eval mode;
+def load_model(source: Path | PolicyFile) -> DAFModel:
+    """The DAF model stored in a checkpoint or policy file, in eval mode;
     ``source`` is its path or the file already read with :func:`load_policy`."""
     ckpt = source if isinstance(source, PolicyFile) else load_policy(source)
     model = build_model(ckpt.library, ckpt.obs_shape, ckpt.config.model, ckpt.state_dim)

@@ -13,9 +13,6 @@ it goes to the explorer (``loop.unsure_explorer``, by default ``loop.explorer``)
 probability ``loop.unsure_epsilon`` (:class:`~daf.planning.policy.EpsilonExplore`).
 Every E episodes the greedy planner is evaluated on the validation seeds, per task (with
 ``loop.eval_num_samples`` plans per decision where that is set).
-With ``optim.ema_decay`` > 0 (beyond the paper) a moving average of the weights is the
-policy (:attr:`Trainer.acting`): it plans, explores, is evaluated and saved as the model
-file, while the updates train the raw weights (:attr:`Trainer.model`).
 
 Method switch (``RunConfig.method``): "daf" fits the overshooting affordance objective and
 plans with :class:`~daf.planning.shooting.ShootingPlanner`; "gc-planet" fits the reward
@@ -31,11 +28,8 @@ The learner touches the env only through the :class:`Collector` (reset, step,
 
 from __future__ import annotations
 
-import contextlib
-import copy
 import json
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -43,10 +37,8 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from daf.agents import make_oracle
 from daf.envs.base import SkillEnv
-from daf.models.ensemble import DAFEnsemble, build_model
-from daf.models.world_model import DAFModel
+from daf.models.world_model import DAFModel, build_model
 from daf.planning.explore import AffordanceExplorer, FeasibleWalk, SteppingStones
 from daf.planning.methods import make_planner
 from daf.planning.policy import (
@@ -57,7 +49,6 @@ from daf.planning.policy import (
 )
 from daf.training.archive import CellArchive
 from daf.training.augment import random_shift
-from daf.training.averaging import update_average
 from daf.training.buffer import Batch, Episode, ReplayBuffer
 from daf.training.checkpoint import (
     CHECKPOINT_DIR,
@@ -84,26 +75,10 @@ from daf.training.config import (
     eval_planner_config,
     validate,
 )
-from daf.training.curriculum import ScriptedStart
 from daf.training.envs import make_env, obs_shape, skeleton_lengths
 from daf.training.evaluate import EvalResult, evaluate, evaluate_planner, task_members
 from daf.training.logger import ScalarLogger
 from daf.training.overshooting import TensorBatch, gc_planet_loss, overshooting_loss
-
-UPDATE_SEED_OFFSET = 7919
-"""Added to the run's seed to seed the model updates' generator, so that its stream is not
-the planner generator's (seeded with the run's seed itself)."""
-
-
-@contextlib.contextmanager
-def _drawing_from(gen: torch.Generator) -> Iterator[None]:
-    """Run the block on torch's global generator set to ``gen``'s state (what
-    :class:`torch.nn.Dropout` draws from), advance ``gen`` by what it drew, and leave the
-    global generator as it was before the block."""
-    with torch.random.fork_rng(devices=[]):
-        torch.set_rng_state(gen.get_state())
-        yield
-        gen.set_state(torch.get_rng_state())
 
 
 @dataclass(frozen=True)
@@ -120,14 +95,11 @@ def _counters() -> dict[str, int]:
     return {"episodes": 0, "updates": 0, "iterations": 0, "next_eval": 0, "next_checkpoint": 0}
 
 
-def part_prefixes(model: DAFModel | DAFEnsemble, parts: tuple[str, ...]) -> tuple[str, ...]:
-    """The state-dict prefixes of the named parts (``MODEL_PARTS``) of every member of
-    ``model`` ("proposal.", "nets.1.proposal."): a part is a module of the model itself,
-    not any submodule of that name (the recurrent f_trans has its own "decoder")."""
-    members = model.member_models() if isinstance(model, DAFEnsemble) else [model]
-    ids = {id(getattr(m, name)) for m in members for name in parts
-           if getattr(m, name, None) is not None}
-    return tuple(f"{name}." for name, module in model.named_modules() if id(module) in ids)
+def part_prefixes(model: DAFModel, parts: tuple[str, ...]) -> tuple[str, ...]:
+    """The state-dict prefixes of the named parts (``MODEL_PARTS``) of ``model``
+    ("proposal."): a part is a module of the model itself, not any submodule of that name
+    (the recurrent f_trans has its own "decoder")."""
+    return tuple(f"{name}." for name in parts if getattr(model, name, None) is not None)
 
 
 class Trainer:
@@ -155,15 +127,9 @@ class Trainer:
         with torch.random.fork_rng():
             torch.manual_seed(cfg.seed)
             self.model = build_model(self.library, self.obs_shape, cfg.model, self.state_dim)
-        self.model.eval()  # planning mode (no dropout); update() trains, then sets it back
-        o = cfg.optim
-        self.optimizer: torch.optim.Optimizer = (
-            torch.optim.AdamW(self.model.parameters(), lr=o.lr, weight_decay=o.weight_decay)
-            if o.weight_decay > 0 else torch.optim.Adam(self.model.parameters(), lr=o.lr))
-        self.averaged = self._averaged_model()
-        """The moving average of the weights (``optim.ema_decay`` > 0), or None."""
-        self.acting = self.model if self.averaged is None else self.averaged
-        """The weights that plan, explore, are evaluated and saved as the policy."""
+        self.model.eval()  # planning mode; update() trains, then sets it back
+        self.optimizer: torch.optim.Optimizer = torch.optim.Adam(self.model.parameters(),
+                                                                 lr=cfg.optim.lr)
         self.buffer = ReplayBuffer(
             self.obs_shape, self.library.max_params, cfg.loop.buffer_capacity,
             num_tasks=len(self.library.tasks) if cfg.loop.goal_labels == "every-step" else 0,
@@ -171,17 +137,12 @@ class Trainer:
             num_probes=cfg.loop.affordance_probes)
         self.rng = np.random.default_rng(cfg.seed)
         self.planner_gen = torch.Generator().manual_seed(cfg.seed)
-        self.update_gen = torch.Generator().manual_seed(cfg.seed + UPDATE_SEED_OFFSET)
-        """What the model updates draw from (``model.dropout``'s masks), checkpointed, so a
-        run repeats whatever else in the process drew from torch's global generator."""
-        self.start = self._scripted_start()
         self.archive = self._archive()
         self.collector = collector or SerialCollector(
             self.env, goal_labels=cfg.loop.goal_labels,
-            probe_follow_ups=cfg.loop.probe_follow_ups, start=self.start,
             archive=self.archive, record_states=self.state_targets,
             affordance_probes=cfg.loop.affordance_probes)
-        self.planner = make_planner(cfg.method, self.acting, self.library, cfg.planner)
+        self.planner = make_planner(cfg.method, self.model, self.library, cfg.planner)
         self.counters = _counters()
         self.chained = 0
         """Episodes of the last collection that ran as stepping-stone chains."""
@@ -192,33 +153,6 @@ class Trainer:
         self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
 
-    def _averaged_model(self) -> DAFModel | DAFEnsemble | None:
-        """A copy of the model that :func:`~daf.training.averaging.update_average` keeps at
-        the moving average of its weights (None when ``optim.ema_decay`` is 0)."""
-        if self.cfg.optim.ema_decay == 0:
-            return None
-        averaged = copy.deepcopy(self.model)
-        averaged.requires_grad_(False)
-        averaged.eval()
-        return averaged
-
-    def _scripted_start(self) -> ScriptedStart | None:
-        """The privileged scripted starts of ``loop.scripted_start`` (None when off)."""
-        loop = self.cfg.loop
-        if loop.scripted_start_prob == 0:
-            return None
-        for name in (loop.scripted_start, *loop.scripted_start_tasks):
-            if name not in self.library.tasks:
-                raise ConfigError(f"loop.scripted_start: unknown task {name!r}; the env's "
-                                  f"tasks are {', '.join(self.library.tasks)}")
-        domain = self.cfg.env.domain
-        try:
-            make_oracle(domain, 0)
-        except KeyError as err:
-            raise ConfigError(f"loop.scripted_start needs an oracle: {err.args[0]}") from None
-        return ScriptedStart(lambda seed: make_oracle(domain, seed), loop.scripted_start,
-                             tuple(loop.scripted_start_tasks), loop.scripted_start_prob)
-
     def _archive(self) -> CellArchive | None:
         """The archive of ``loop.archive_prob`` (None when off)."""
         if self.cfg.loop.archive_prob == 0:
@@ -226,12 +160,7 @@ class Trainer:
         if type(self.env).exploration_cell is SkillEnv.exploration_cell:
             raise ConfigError(f"loop.archive_prob > 0 needs exploration cells, which "
                               f"{type(self.env).__name__} does not define")
-        if (self.cfg.loop.archive_progress > 0 and type(self.env).exploration_progress
-                is SkillEnv.exploration_progress):
-            raise ConfigError(f"loop.archive_progress > 0 needs the progress of exploration "
-                              f"cells, which {type(self.env).__name__} does not define")
-        return CellArchive(self.cfg.loop.archive_prob,
-                           progress_weight=self.cfg.loop.archive_progress)
+        return CellArchive(self.cfg.loop.archive_prob)
 
     @property
     def state_targets(self) -> bool:
@@ -256,8 +185,6 @@ class Trainer:
         fresh = part_prefixes(self.model, self.cfg.init_fresh)
         kept = {k: v for k, v in policy.model.items() if not k.startswith(fresh)}
         self.model.load_state_dict({**self.model.state_dict(), **kept})
-        if self.averaged is not None:  # the average starts from the weights fine-tuned
-            self.averaged.load_state_dict(self.model.state_dict())
 
     # ------------------------------------------------------------ checkpoints
     @property
@@ -272,11 +199,10 @@ class Trainer:
             model=self.model.state_dict(),
             optimizer=self.optimizer.state_dict(),
             buffer=self.buffer.state_arrays(),
-            rng=capture_rng(self.rng, self.planner_gen, self.update_gen),
+            rng=capture_rng(self.rng, self.planner_gen),
             counters=self.counters,
             archive=None if self.archive is None else self.archive.state(),
             state_dim=self.state_dim,
-            averaged=None if self.averaged is None else self.averaged.state_dict(),
         ))
         self.save_model_snapshot()
         return self.checkpoint_path
@@ -286,26 +212,21 @@ class Trainer:
         learning-progress figures and for shipping a policy)."""
         path = self.run_dir / CHECKPOINT_DIR / f"model_{self.counters['episodes']:06d}.pt"
         save_policy(path, PolicyFile(self.cfg, self.library, self.obs_shape,
-                                     self.acting.state_dict(), self.counters["episodes"],
+                                     self.model.state_dict(), self.counters["episodes"],
                                      self.state_dim))
         return path
 
     def restore(self, ckpt: Checkpoint, path: Path) -> None:
         if ckpt.library.describe() != self.library.describe() or ckpt.obs_shape != self.obs_shape:
             raise CheckpointError(f"checkpoint {path} was written for a different env")
-        if self.averaged is not None and ckpt.averaged is None:
-            raise CheckpointError(f"checkpoint {path} holds no averaged weights, which this "
-                                  "run's optim.ema_decay needs")
         try:
             self.model.load_state_dict(ckpt.model)
             self.optimizer.load_state_dict(ckpt.optimizer)
             self.buffer.load_arrays(ckpt.buffer)
-            if self.averaged is not None and ckpt.averaged is not None:  # checked above
-                self.averaged.load_state_dict(ckpt.averaged)
         except (RuntimeError, ValueError, KeyError) as err:
             first = str(err).strip().splitlines()[0]
             raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
-        restore_rng(ckpt.rng, self.rng, self.planner_gen, self.update_gen)
+        restore_rng(ckpt.rng, self.rng, self.planner_gen)
         self.counters = dict(ckpt.counters)
         if self.archive is not None:
             if ckpt.archive is None:
@@ -327,7 +248,7 @@ class Trainer:
         """The exploratory policy ``name`` ("feasible-walk" or "affordance")."""
         if name == "feasible-walk":
             return self._walk()
-        return AffordanceExplorer(self.acting, self.library, self.planner_gen,
+        return AffordanceExplorer(self.model, self.library, self.planner_gen,
                                   selection=self.cfg.loop.explore_params)
 
     def _collect(self, n: int, random_only: bool) -> list[Episode]:
@@ -343,13 +264,11 @@ class Trainer:
             explore = self._explorer(loop.explorer)
             unsure_explore = (explore if loop.unsure_explorer in ("", loop.explorer)
                               else self._explorer(loop.unsure_explorer))
-            act: Policy = PlannerPolicy(self.planner, self.library, self.planner_gen,
-                                        follow_up=loop.probe_follow_ups)
+            act: Policy = PlannerPolicy(self.planner, self.library, self.planner_gen)
             if (loop.chain_prob > 0 or loop.lead_prob > 0) and len(self.tasks) > 1:
                 act = stones = SteppingStones(
                     self.planner, self.library, self.tasks, self.collector.is_feasible,
-                    self.planner_gen, self.rng, loop.chain_prob, loop.chain_below,
-                    loop.lead_prob, follow_up=loop.probe_follow_ups)
+                    self.planner_gen, self.rng, loop.chain_prob, loop.lead_prob)
             policy = unsure = EpsilonExplore(act, explore, loop.explore_epsilon, self.rng,
                                              loop.unsure_below, loop.unsure_epsilon,
                                              unsure_explore)
@@ -364,50 +283,33 @@ class Trainer:
 
     def update(self) -> dict[str, float]:
         """K (``optim.updates_per_iter``) model updates on minibatches from the replay buffer,
-        drawn with the trainer's generator; returns the mean of each logged loss term. An
-        ensemble's members each get their own minibatch per update and their losses are
-        summed (the logged scalars are the members' means). Public so that a script can
-        refit a restored run without collecting (``scripts/refit_checkpoint.py``)."""
+        drawn with the trainer's generator; returns the mean of each logged loss term.
+        Public so that a script can refit a restored run without collecting."""
         o = self.cfg.optim
         sums: dict[str, float] = {}
-        members = (self.model.member_models() if isinstance(self.model, DAFEnsemble)
-                   else [self.model])
-        for member in members:  # model.obs_norm: mu, sigma from the data before update 1
-            if not member.obs_norm_fitted:
-                member.fit_obs_norm(torch.from_numpy(self.buffer.obs))
         self.model.train()
-        with _drawing_from(self.update_gen):
-            for i in range(o.updates_per_iter):
-                self._update_step(members, sums, self.counters["updates"] + i + 1)
+        for _ in range(o.updates_per_iter):
+            self._update_step(sums)
         self.counters["updates"] += o.updates_per_iter
         self.model.eval()
         return {key: value / o.updates_per_iter for key, value in sums.items()}
 
-    def _update_step(self, members: list[DAFModel], sums: dict[str, float], count: int) -> None:
-        """One gradient step on every member's own minibatch (the ``count``-th update of the
-        run); adds the members' mean of each loss term to ``sums``."""
+    def _update_step(self, sums: dict[str, float]) -> None:
+        """One gradient step on a minibatch; adds each loss term to ``sums``."""
         o = self.cfg.optim
-        total = torch.zeros(())
-        for member in members:
-            member_total, parts = self._loss(member, self._sample_batch())
-            total = total + member_total
-            for key, value in parts.items():
-                sums[key] = sums.get(key, 0.0) + float(value.detach()) / len(members)
+        total, parts = self._loss(self.model, self._sample_batch())
+        for key, value in parts.items():
+            sums[key] = sums.get(key, 0.0) + float(value.detach())
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()  # type: ignore[no-untyped-call]
-        for member in members:  # clipped per member: as if each were trained alone
-            torch.nn.utils.clip_grad_norm_(member.parameters(), o.grad_clip)
+        torch.nn.utils.clip_grad_norm_(self.model.parameters(), o.grad_clip)
         self.optimizer.step()
-        if self.averaged is not None:
-            update_average(self.averaged, self.model, o.ema_decay, count)
 
     def _sample_batch(self) -> TensorBatch:
         o = self.cfg.optim
         decode = o.reconstruction_weight > 0
         b = self.buffer.sample(o.batch_size, o.overshoot, self.rng,
-                               window_obs=o.consistency_weight > 0
-                               or (decode and not self.state_targets),
-                               later_frame=o.distill_weight > 0)
+                               window_obs=decode and not self.state_targets)
         if o.augment_shift:
             b = self._augmented(b, o.augment_shift)
         return TensorBatch.from_batch(b, states=decode and self.state_targets)
@@ -420,30 +322,24 @@ class Trainer:
             return random_shift(flat, pad, self.rng).reshape(frames.shape)
 
         return replace(b, obs=shift(b.obs),
-                       later_obs=None if b.later_obs is None else shift(b.later_obs),
                        window_obs=None if b.window_obs is None else shift(b.window_obs))
 
     def _loss(
         self, model: DAFModel, batch: TensorBatch
     ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
-        """The method's objective for ``model`` (the run's model or one ensemble member)
-        and the scalars logged for it."""
-        w = self.cfg.optim.proposal_weight
+        """The method's objective for ``model`` and the scalars logged for it."""
         if self.cfg.method == "gc-planet":
-            r = gc_planet_loss(model, batch, w)
+            r = gc_planet_loss(model, batch)
             return r.total, {"loss": r.total, "loss_reward": r.reward,
                              "loss_proposal": r.proposal, "reward_at_goal": r.reward_at_goal,
                              "reward_elsewhere": r.reward_elsewhere}
         o = self.cfg.optim
-        t = overshooting_loss(model, batch, w, o.consistency_weight,
-                              o.reconstruction_weight, goal_skills=model.goal_skills,
-                              param_goal_weight=o.param_goal_weight,
-                              distill_weight=o.distill_weight)
+        t = overshooting_loss(model, batch, o.reconstruction_weight,
+                              goal_skills=model.goal_skills,
+                              param_goal_weight=o.param_goal_weight)
         logged = {"loss": t.total, "loss_affordance": t.affordance,
                   "loss_proposal": t.proposal, "affordance_accuracy": t.accuracy}
-        if t.consistency is not None:  # a column only for runs that use it
-            logged["loss_consistency"] = t.consistency
-        if t.reconstruction is not None:
+        if t.reconstruction is not None:  # a column only for runs that use it
             logged["loss_reconstruction"] = t.reconstruction
         if t.goal_labels is not None:
             logged["loss_goal_labels"] = t.goal_labels
@@ -451,21 +347,16 @@ class Trainer:
             logged["loss_param_proposal"] = t.param_proposal
         if t.probe_labels is not None:
             logged["loss_probe_labels"] = t.probe_labels
-        if t.distill is not None and t.later is not None:
-            logged["loss_distill"] = t.distill
-            logged["loss_later_affordance"] = t.later.affordance
-            if t.later.reconstruction is not None:  # the encoder's own reading of the state
-                logged["loss_later_reconstruction"] = t.later.reconstruction
         return t.total, logged
 
     def evaluate(self) -> EvalResult:
         loop, planner_cfg = self.cfg.loop, eval_planner_config(self.cfg)
         if self.cfg.method != "daf":
             planner = (self.planner if planner_cfg == self.cfg.planner else
-                       make_planner(self.cfg.method, self.acting, self.library, planner_cfg))
+                       make_planner(self.cfg.method, self.model, self.library, planner_cfg))
             return evaluate_planner(planner, self.env, self.tasks, loop.eval_episodes,
                                     loop.eval_seed)
-        return evaluate(self.acting, self.env, planner_cfg, self.tasks,
+        return evaluate(self.model, self.env, planner_cfg, self.tasks,
                         loop.eval_episodes, loop.eval_seed)
 
     # ------------------------------------------------------------------- loop
@@ -511,12 +402,6 @@ class Trainer:
                     stats["archive_starts"] = self.archive.started
                     stats["archive_cells"] = len(self.archive.cells)
                     stats["archive_replays_cut"] = self.archive.replays_cut
-                if self.start is not None:
-                    stats["scripted_starts"] = self.start.started
-                    stats["scripted_reached"] = self.start.reached
-                if self.cfg.loop.probe_follow_ups:
-                    stats["follow_ups"] = self.collector.follow_ups
-                    stats["follow_ups_refuted"] = self.collector.refuted
                 if self.cfg.loop.affordance_probes:
                     stats["probes"] = self.collector.probes
                     stats["probes_afforded"] = self.collector.probes_afforded

@@ -10,41 +10,19 @@ f_trans is thus only ever trained on executed skills, which is also what the pla
 a plan's score is the probability that *every* step is feasible, and conditioned on that
 each latent step is an executed transition.
 
-Latent consistency (beyond the paper; ``optim.consistency_weight``, 0 = the paper). DAF
-trains f_trans only through the affordance labels of later steps, and nothing ties the
-imagined z_{t+1} = f_trans(z_t, u_t) to the encoding of what was then observed; a trained
-tool-use model scored the rest of its plan 0.84 in imagination after grasping the hook and
-0.57 from the state it then saw (``scripts/probe_plan_consistency.py``). With a positive
-weight the loss adds the mean squared distance between z_2..z_H of the rollout and
-f_enc(o_2..o_H), the encodings held fixed as targets.
-
 Observation reconstruction (beyond the paper; ``optim.reconstruction_weight``, 0 = the
 paper). The paper removed PlaNet's observation model from both DAF and GC-PlaNet and left
 adding it to future work. With a positive weight (and ``ModelConfig.obs_decoder``) a decoder
 g predicts the observed state vector from every latent of the rollout, z_1 = f_enc(o_1) and
 the imagined z_2..z_H, and the loss adds the squared error of g(z_h) against o_h, summed over
 the state's entries (a Gaussian log-likelihood up to constants, as PlaNet's) and averaged
-over valid steps. Unlike the consistency term, whose target f_enc(o) is itself only shaped by
-affordance labels, the target here is the state: after a grasp of the hook the one-hot of
+over valid steps. The target is the state: after a grasp of the hook the one-hot of
 what is held, and the tool's height, differ between a grasp that holds and one that misses,
 so f_trans is told at once which it was. The error is taken on the raw state entries, so
-entries on large scales (bead counts of the Kitchen features) weigh more than positions;
-with ``ModelConfig.obs_norm`` it is taken in the standardised units f_enc reads.
+entries on large scales (bead counts of the Kitchen features) weigh more than positions.
 With ``ModelConfig.decoder_target="state"`` the target is the env's state vector recorded
 on every row instead of the observation: in an image run an asymmetric, privileged target
 (the planner still reads pixels only), and the frames of every step are never gathered.
-
-Encoder distillation (beyond the paper; ``optim.distill_weight``, 0 = the paper). MPC plans
-from z_1 = f_enc(o_t), but on Kitchen frames the rolled-out latent decodes the state several
-times better than f_enc's reading of the same frame (eight steps into a window, 1.27
-against 7.47 squared error at 400 episodes; ``scripts/probe_rollout_decoder.py``): the
-encoder is trained only at the first step of each window, where every term reads it once.
-With a positive weight w each window also encodes one later frame o_h (h drawn uniformly
-among its steps after the first, :attr:`TensorBatch.later_pos`), e_h = f_enc(o_h) read as a
-first latent, and the loss adds (a) the one-step terms at e_h, as at z_1 (f_A of the skill
-recorded there, f_pi, goal labels, decoder, probes) and (b) w times the mean squared distance
-between e_h and the rolled-out z_h, held fixed as the target (the direction opposite to the
-consistency term's). The cost is one more encoded frame per window.
 
 Goal labels of every step (beyond the paper; ``loop.goal_labels="every-step"``). Where the
 windows carry, per step, whether each task's goal skill was afforded at that step's
@@ -61,7 +39,7 @@ afforded skill choices given z, as the paper's "feasible discrete skill choices"
 Parameter proposal (beyond the paper; ``ModelConfig.param_bins`` > 0). f_theta is fitted
 on the same targets as f_pi, the afforded executed steps: the NLL of the bin of each of the
 skill's parameter dimensions (:func:`param_proposal_loss`), averaged over those steps and
-added with the proposal weight. f_pi and f_theta together then give the distribution of
+added to the loss. f_pi and f_theta together then give the distribution of
 afforded skills (pi, theta) at z. Where every value of a parameter is afforded but only a
 narrow window of it leads to the goal (stack: any place offset is feasible, and blue rests
 on red only within about 1.5 cm of its centre), that distribution is uniform and the
@@ -119,7 +97,8 @@ class TensorBatch:
     mask: torch.Tensor  # (B, H)
     task: torch.Tensor | None = None  # (B,) long; needed by the GC-PlaNet reward loss only
     window_obs: torch.Tensor | None = None
-    """``(B, H, *obs)``; needed by the consistency and reconstruction terms only."""
+    """``(B, H, *obs)``; needed by the reconstruction term of a decoder of the observation
+    only."""
     goals: torch.Tensor | None = None
     """``(B, H, G)`` goal labels of every task at every step (-1: unknown); the goal-label
     term only."""
@@ -133,32 +112,6 @@ class TensorBatch:
     """``(B, H, Q, P)``."""
     probe_labels: torch.Tensor | None = None
     """``(B, H, Q)`` (-1: no probe)."""
-    later_pos: torch.Tensor | None = None
-    """``(B,)`` long, a later step h of each window (0 for a window of one step); the
-    encoder-distillation term only, as is the field below."""
-    later_obs: torch.Tensor | None = None
-    """``(B, *obs)`` o_h at ``later_pos``."""
-
-    def later_step(self) -> TensorBatch:
-        """The one-step windows that start at ``later_pos`` with o_h = ``later_obs``: every
-        per-step field taken at that step, ``mask`` 0 for windows of one step (whose later
-        step is their first)."""
-        if self.later_pos is None or self.later_obs is None:
-            raise ValueError("the later step needs a later frame of every window "
-                             "(later_pos, later_obs)")
-        pos = self.later_pos
-        rows = torch.arange(pos.shape[0])
-
-        def at(t: torch.Tensor | None) -> torch.Tensor | None:
-            return None if t is None else t[rows, pos][:, None]
-
-        mask = self.mask[rows, pos][:, None] * (pos > 0).to(self.mask.dtype)[:, None]
-        return TensorBatch(
-            obs=self.later_obs, skills=self.skills[rows, pos][:, None],
-            params=self.params[rows, pos][:, None], feasible=self.feasible[rows, pos][:, None],
-            mask=mask, task=self.task, window_obs=self.later_obs[:, None],
-            goals=at(self.goals), states=at(self.states), probe_skills=at(self.probe_skills),
-            probe_params=at(self.probe_params), probe_labels=at(self.probe_labels))
 
     @classmethod
     def from_batch(cls, batch: Batch, states: bool = True) -> TensorBatch:
@@ -175,8 +128,7 @@ class TensorBatch:
             window_obs=tensor(batch.window_obs), goals=tensor(batch.goals),
             states=tensor(batch.states) if states else None,
             probe_skills=tensor(batch.probe_skills), probe_params=tensor(batch.probe_params),
-            probe_labels=tensor(batch.probe_labels), later_pos=tensor(batch.later_pos),
-            later_obs=tensor(batch.later_obs))
+            probe_labels=tensor(batch.probe_labels))
 
 
 @dataclass(frozen=True)
@@ -188,8 +140,6 @@ class LossTerms:
     proposal: torch.Tensor
     accuracy: torch.Tensor
     """Fraction of valid steps whose affordance is predicted on the right side of 0.5."""
-    consistency: torch.Tensor | None = None
-    """The latent consistency term (None where its weight is 0)."""
     reconstruction: torch.Tensor | None = None
     """The observation reconstruction term (None where its weight is 0)."""
     goal_labels: torch.Tensor | None = None
@@ -198,10 +148,6 @@ class LossTerms:
     """The f_theta NLL (None for a model without a parameter proposal)."""
     probe_labels: torch.Tensor | None = None
     """The affordance-probe term (None where the batch carries no probes)."""
-    distill: torch.Tensor | None = None
-    """The encoder-distillation term (None where its weight is 0)."""
-    later: LossTerms | None = None
-    """The one-step terms at each window's encoded later frame (with ``distill``)."""
 
 
 def rollout_latents(model: LatentModel, batch: TensorBatch) -> torch.Tensor:
@@ -219,31 +165,6 @@ def rollout_latents(model: LatentModel, batch: TensorBatch) -> torch.Tensor:
     return torch.stack(latents, dim=1)  # (B, H, D)
 
 
-def consistency_loss(model: LatentModel, z: torch.Tensor, batch: TensorBatch) -> torch.Tensor:
-    """Mean squared distance between the rolled-out z_2..z_H and f_enc(o_2..o_H) (held
-    fixed: the encoding is the target, the rollout moves to it), over valid steps."""
-    if batch.window_obs is None:
-        raise ValueError("the consistency term needs every window observation (window_obs)")
-    b, h, d = z.shape
-    with torch.no_grad():
-        target = model.encode(batch.window_obs[:, 1:].reshape(b * (h - 1),
-                                                              *batch.window_obs.shape[2:]))
-    sq = ((z[:, 1:] - target.reshape(b, h - 1, d)) ** 2).mean(dim=-1)  # (B, H - 1)
-    mask = batch.mask[:, 1:]
-    return (sq * mask).sum() / mask.sum().clamp(min=1.0)
-
-
-def distill_loss(z: torch.Tensor, encoded: torch.Tensor, pos: torch.Tensor,
-                 mask: torch.Tensor) -> torch.Tensor:
-    """Mean squared distance between f_enc(o_h) ``encoded`` ``(B, D)`` of each window's
-    later frame, at step ``pos`` ``(B,)``, and the rolled-out z_h of ``z`` ``(B, H, D)``
-    (held fixed: the rollout is the target, the encoder moves to it), over the windows
-    where ``mask`` ``(B,)`` is 1."""
-    target = z[torch.arange(z.shape[0]), pos].detach()
-    sq = ((encoded - target) ** 2).mean(dim=-1)  # (B,)
-    return (sq * mask).sum() / mask.sum().clamp(min=1.0)
-
-
 def reconstruction_loss(
     model: ObservationModel, z: torch.Tensor, batch: TensorBatch
 ) -> torch.Tensor:
@@ -258,9 +179,7 @@ def reconstruction_loss(
     b, h, d = z.shape
     target = window.reshape(b * h, -1).to(z.dtype)
     err = model.decode_obs(z.reshape(b * h, d)).reshape(b * h, -1) - target
-    scale = model.reconstruction_scale()
-    sq = (err if scale is None else err / scale.to(err.dtype)) ** 2
-    per_step = sq.sum(dim=-1).reshape(b, h)
+    per_step = (err ** 2).sum(dim=-1).reshape(b, h)
     return (per_step * batch.mask).sum() / batch.mask.sum().clamp(min=1.0)
 
 
@@ -306,19 +225,6 @@ def probe_label_loss(model: LatentModel, z: torch.Tensor, batch: TensorBatch) ->
     return (bce * valid).sum() / valid.sum().clamp(min=1.0)
 
 
-def proposal_logits(model: LatentModel, flat_z: torch.Tensor, batch: TensorBatch,
-                    h: int) -> torch.Tensor:
-    """f_pi logits ``(B * H, S)`` of the rolled-out latents; a task-conditioned f_pi
-    (``model.task_proposal``) reads the task of each window's episode (windows of an
-    unknown task, -1 in old buffers, read as task 0)."""
-    if not getattr(model, "task_proposal", False):
-        return model.proposal_logits(flat_z)
-    if batch.task is None:
-        raise ValueError("a task-conditioned f_pi needs the task of every window")
-    task = batch.task.clamp(min=0)[:, None].expand(-1, h).reshape(-1)  # (B * H,)
-    return model.proposal_logits(flat_z, task)  # type: ignore[call-arg]
-
-
 def goal_reaching_steps(batch: TensorBatch) -> torch.Tensor:
     """``(B, H)`` 1 where step h of a window made some task's goal skill afforded: its goal
     label was 0 at o_h and 1 at o_{h+1}, and o_{h+1} lies inside the window's episode (so
@@ -355,21 +261,16 @@ def param_proposal_loss(model: LatentModel, flat_z: torch.Tensor, batch: TensorB
 
 
 def overshooting_loss(
-    model: LatentModel, batch: TensorBatch, proposal_weight: float = 1.0,
-    consistency_weight: float = 0.0, reconstruction_weight: float = 0.0,
+    model: LatentModel, batch: TensorBatch, reconstruction_weight: float = 0.0,
     goal_skills: torch.Tensor | None = None, param_goal_weight: float = 0.0,
-    distill_weight: float = 0.0, latents: torch.Tensor | None = None,
 ) -> LossTerms:
-    """BCE on affordances at every step plus ``proposal_weight`` times the f_pi NLL (and
-    the f_theta NLL of a model with a parameter proposal, its goal-reaching steps weighted
-    by ``param_goal_weight``; plus
-    ``consistency_weight`` times :func:`consistency_loss`, ``reconstruction_weight`` times
-    :func:`reconstruction_loss` and, where the batch has goal labels and ``goal_skills``
-    names each task's goal skill, :func:`goal_label_loss`, and where it has affordance
-    probes, :func:`probe_label_loss`, and ``distill_weight`` times
-    :func:`distill_loss` plus the one-step terms at the later frames, all beyond the paper).
-    ``latents``: z_1..z_H already rolled out (else :func:`rollout_latents`)."""
-    z = rollout_latents(model, batch) if latents is None else latents  # (B, H, D)
+    """BCE on affordances at every step plus the f_pi NLL (and the f_theta NLL of a model
+    with a parameter proposal, its goal-reaching steps weighted by ``param_goal_weight``;
+    plus ``reconstruction_weight`` times :func:`reconstruction_loss` and, where the batch
+    has goal labels and ``goal_skills`` names each task's goal skill,
+    :func:`goal_label_loss`, and where it has affordance probes, :func:`probe_label_loss`,
+    all beyond the paper)."""
+    z = rollout_latents(model, batch)  # (B, H, D)
     b, h, d = z.shape
     flat_z = z.reshape(b * h, d)
     logits = model.affordance_logits(
@@ -382,18 +283,14 @@ def overshooting_loss(
     accuracy = (((logits > 0).float() == batch.feasible).float() * mask).sum() / n_valid
     target = mask * batch.feasible  # (B, H): executed skills only
     nll = F.cross_entropy(
-        proposal_logits(model, flat_z, batch, h), batch.skills.reshape(-1), reduction="none"
+        model.proposal_logits(flat_z), batch.skills.reshape(-1), reduction="none"
     ).reshape(b, h)
     proposal = (nll * target).sum() / target.sum().clamp(min=1.0)
-    total = affordance + proposal_weight * proposal
+    total = affordance + proposal
     param_term = None
     if getattr(model, "param_bins", 0):
         param_term = param_proposal_loss(model, flat_z, batch, target, param_goal_weight)
-        total = total + proposal_weight * param_term
-    consistency = None
-    if consistency_weight > 0 and h > 1:
-        consistency = consistency_loss(model, z, batch)
-        total = total + consistency_weight * consistency
+        total = total + param_term
     reconstruction = None
     if reconstruction_weight > 0:
         reconstruction = reconstruction_loss(cast(ObservationModel, model), z, batch)
@@ -406,23 +303,11 @@ def overshooting_loss(
     if batch.probe_labels is not None:
         probe_term = probe_label_loss(model, z, batch)
         total = total + probe_term
-    distill = later = None
-    if distill_weight > 0:
-        step = batch.later_step()
-        encoded = rollout_latents(model, step)  # (B, 1, D): f_enc(o_h) as a first latent
-        later = overshooting_loss(model, step, proposal_weight, 0.0, reconstruction_weight,
-                                  goal_skills, param_goal_weight, latents=encoded)
-        distill = distill_loss(z, encoded[:, 0], cast(torch.Tensor, batch.later_pos),
-                               step.mask[:, 0])
-        total = total + later.total + distill_weight * distill
     return LossTerms(
-        distill=distill,
-        later=later,
         total=total,
         affordance=affordance,
         proposal=proposal,
         accuracy=accuracy,
-        consistency=consistency,
         reconstruction=reconstruction,
         goal_labels=goal_term,
         param_proposal=param_term,
@@ -459,10 +344,8 @@ def reward_targets(
     return hit.to(batch.mask.dtype) * batch.mask, batch.mask * known[:, None]
 
 
-def gc_planet_loss(
-    model: RewardModel, batch: TensorBatch, proposal_weight: float = 1.0
-) -> RewardLossTerms:
-    """Reward BCE at every rolled-out latent plus ``proposal_weight`` times the f_pi NLL."""
+def gc_planet_loss(model: RewardModel, batch: TensorBatch) -> RewardLossTerms:
+    """Reward BCE at every rolled-out latent plus the f_pi NLL."""
     z = rollout_latents(model, batch)  # (B, H, D)
     b, h, d = z.shape
     flat_z = z.reshape(b * h, d)
@@ -476,11 +359,11 @@ def gc_planet_loss(
     pos, neg = valid * target, valid * (1.0 - target)
     executed = batch.mask * batch.feasible  # (B, H)
     nll = F.cross_entropy(
-        proposal_logits(model, flat_z, batch, h), batch.skills.reshape(-1), reduction="none"
+        model.proposal_logits(flat_z), batch.skills.reshape(-1), reduction="none"
     ).reshape(b, h)
     proposal = (nll * executed).sum() / executed.sum().clamp(min=1.0)
     return RewardLossTerms(
-        total=reward + proposal_weight * proposal,
+        total=reward + proposal,
         reward=reward,
         proposal=proposal,
         reward_at_goal=(prob * pos).sum() / pos.sum().clamp(min=1.0),

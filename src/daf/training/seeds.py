@@ -4,7 +4,7 @@ Every episode an env plays is reset with one integer seed, and the ranges below 
 overlap, for any configuration ``daf.training.config.validate`` accepts:
 
 * training: the loop draws its episodes' seeds uniformly from ``[0, loop.eval_seed)``
-  (``Trainer._train_seeds``); archive returns and scripted starts reuse those seeds;
+  (``Trainer._train_seeds``); archive returns reuse those seeds;
 * validation: ``[1_000_000, 2_000_000)``. The in-loop evaluation (``loop.eval_seed``, by
   default its first seed, ``loop.eval_episodes`` of them), ``daf eval`` by default, and
   so every choice between variants made on those numbers;
