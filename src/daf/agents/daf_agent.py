@@ -25,6 +25,7 @@ class DAFAgent:
         policy_file = load_policy(checkpoint)
         self.config = policy_file.config
         self.library = policy_file.library
+        self.obs_shape = policy_file.obs_shape
         self.model = load_model(policy_file)
         self.planner_cfg = planner or self.config.planner
         self.planner = make_planner(self.config.method, self.model, self.library,

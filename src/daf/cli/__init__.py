@@ -1,4 +1,4 @@
-"""The ``daf`` command: ``daf train``, ``daf eval``, ``daf demo``, ``daf configs``, ...
+"""The ``daf`` command: ``daf train``, ``daf eval``, ``daf demo``, ``daf check-env``, ...
 
 Each subcommand is a frozen dataclass read by tyro; its field docstrings are its ``--help``.
 This package is the one place that wires envs, agents, models and the training loop together.
@@ -12,6 +12,7 @@ from typing import Any
 
 import tyro
 
+from daf.cli.check_env import CheckEnv, run_check_env
 from daf.cli.experiment import Experiment, Plot, run_experiment_cmd, run_plot
 from daf.cli.inspect import Inspect, run_inspect
 from daf.cli.results import EvalTestSplit, Table, run_table, run_test_eval
@@ -40,6 +41,7 @@ COMMANDS: dict[str, tuple[type, Callable[[Any], int]]] = {
     "inspect": (Inspect, run_inspect),
     "test-eval": (EvalTestSplit, run_test_eval),
     "table": (Table, run_table),
+    "check-env": (CheckEnv, run_check_env),
 }
 
 
@@ -116,8 +118,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 __all__ = [
-    "COMMANDS", "DEMO_CHECKPOINT", "Configs", "Demo", "Eval", "EvalTestSplit", "Experiment",
-    "Inspect", "Plot", "RandomAgent", "Rollout", "Table", "Train", "main", "make_agent",
-    "packaged_checkpoint", "run_configs", "run_demo", "run_eval", "run_experiment_cmd",
-    "run_inspect", "run_plot", "run_rollout", "run_table", "run_test_eval", "run_train",
+    "COMMANDS", "DEMO_CHECKPOINT", "CheckEnv", "Configs", "Demo", "Eval", "EvalTestSplit",
+    "Experiment", "Inspect", "Plot", "RandomAgent", "Rollout", "Table", "Train", "main",
+    "make_agent", "packaged_checkpoint", "run_check_env", "run_configs", "run_demo",
+    "run_eval", "run_experiment_cmd", "run_inspect", "run_plot", "run_rollout", "run_table",
+    "run_test_eval", "run_train",
 ]

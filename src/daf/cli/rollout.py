@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -18,7 +18,7 @@ class Rollout:
     """Run a scripted agent (oracle, plan skeleton, random skills) for seeded episodes."""
 
     env: str = "tool-use"
-    """Env domain (tool-use, kitchen, synthetic)."""
+    """Env: a domain (tool-use, kitchen, synthetic), a Gymnasium id or package.module:Class."""
     task: str | None = None
     """Task or task mixture; default: the env's default (tool-use: red or blue per episode)."""
     agent: AgentName = "oracle"
@@ -113,12 +113,12 @@ DEMO_CHECKPOINT = "tool_use_demo.pt"
 
 @dataclass(frozen=True)
 class Demo:
-    """A trained DAF agent plans in Tool-Use: prints each skill it tries and writes a video."""
+    """A trained DAF agent plans in its run's env: prints each skill it tries, writes a video."""
 
     checkpoint: Path | None = None
     """Model to plan with; default: the small Tool-Use model that ships with daf."""
-    task: str = "tool-use"
-    """red, blue, or tool-use (red or blue drawn per episode)."""
+    task: str | None = None
+    """A task of the checkpoint's env (default: the run's; the shipped model's: tool-use)."""
     episodes: int = 2
     seed: int = 0
     """Episode j uses env seed seed + j. The shipped model (the tool-use experiment's DAF,
@@ -137,12 +137,15 @@ class _Narrated:
     def __init__(self, agent: Any, names: tuple[str, ...]) -> None:
         self.agent, self.names = agent, names
         self.log: list[str] = []
+        self.frames: list[Any] | None = None  # a frame before each skill, if set
 
     def reset(self, env: Any, obs: Any, info: Any) -> None:
-        self.log = []
+        self.log, self.env = [], env
         self.agent.reset(env, obs, info)
 
     def act(self, obs: Any, info: Any) -> Any:
+        if self.frames is not None:
+            self.frames.append(self.env.render())
         action = self.agent.act(obs, info)
         self.log.append(self.names[action["skill"]])
         return action
@@ -155,9 +158,9 @@ def packaged_checkpoint() -> Path:
 
 
 def run_demo(cmd: Demo) -> int:
-    import daf
     from daf.agents.daf_agent import DAFAgent
     from daf.rollout import check_video_path, run_episode, write_video
+    from daf.training.envs import check_same_env, make_env
 
     ckpt = cmd.checkpoint or packaged_checkpoint()
     if cmd.video is not None:
@@ -166,17 +169,23 @@ def run_demo(cmd: Demo) -> int:
         raise DafError(f"--episodes must be at least 1, got {cmd.episodes}")
     check_seeds(cmd.seed, cmd.episodes)
     agent = DAFAgent(ckpt, seed=cmd.seed)
-    env = daf.make(agent.config.env.domain, task=cmd.task, **agent.config.env.kwargs)
+    env_cfg = agent.config.env
+    env = make_env(replace(env_cfg, task=cmd.task or env_cfg.task))
     narrated = _Narrated(agent, env.library.names)
     frames: list[Any] = []
     successes = 0
     env_any: Any = env
     try:
+        check_same_env(f"checkpoint {ckpt}", agent.library, agent.obs_shape, env,
+                       env_cfg.domain)
         for ep in range(cmd.episodes):
             if cmd.video is not None and ep == 0:
+                narrated.frames = None if hasattr(env, "frame_sink") else frames  # 1 per skill
                 env_any.frame_sink, env_any.frame_every = frames.append, 16
             res = run_episode(env, narrated, cmd.seed + ep)
-            env_any.frame_sink = None
+            if narrated.frames is not None:
+                frames.append(env.render())  # the episode's last state
+            narrated.frames = env_any.frame_sink = None
             successes += res.success
             print(f"episode {ep} (seed {cmd.seed + ep}, task {res.task}): "
                   f"{'success' if res.success else 'no success'} in {res.steps} steps: "

@@ -32,8 +32,40 @@ class Train:
     threads: int | None = None
     """torch threads for this invocation, started or resumed (default: the run's
     loop.torch_threads); the run's config keeps its own."""
+    env_kwargs: str | None = None
+    """The env constructor's keyword arguments as a JSON object, replacing the
+    configuration's env.kwargs (e.g. '{"num_blocks": 3}'). With --config.env.domain naming
+    another env than the configuration's, its env.kwargs and env.step-budget (which belong
+    to its own env) are dropped unless given."""
     config: RunConfig = field(default_factory=RunConfig)
     """The run configuration (defaults: the named configuration's)."""
+
+
+def own_env(cmd: Train) -> RunConfig:
+    """``cmd.config`` with the env section a run of another env needs: the named
+    configuration's env kwargs and step budget dropped where --config.env.domain changed
+    the env, ``--env-kwargs`` applied."""
+    from dataclasses import replace
+
+    from daf.configs import CONFIGS
+
+    cfg = cmd.config
+    env = cfg.env
+    named = CONFIGS[cmd.name].config.env if cmd.name in CONFIGS else None
+    if named is not None and env.domain != named.domain:
+        env = replace(env, kwargs={} if env.kwargs == named.kwargs else env.kwargs,
+                      step_budget=None if env.step_budget == named.step_budget
+                      else env.step_budget)
+    if cmd.env_kwargs is not None:
+        try:
+            kwargs = json.loads(cmd.env_kwargs)
+        except json.JSONDecodeError as err:
+            raise DafError(f"--env-kwargs must be a JSON object, got {cmd.env_kwargs!r} "
+                           f"({err.msg})") from None
+        if not isinstance(kwargs, dict):
+            raise DafError(f"--env-kwargs must be a JSON object, got {cmd.env_kwargs!r}")
+        env = replace(env, kwargs=kwargs)
+    return replace(cfg, env=env)
 
 
 def run_train(cmd: Train) -> int:
@@ -44,7 +76,7 @@ def run_train(cmd: Train) -> int:
         summary = resume(cmd.resume, threads=cmd.threads)
     else:
         out = cmd.out or Path("runs") / f"{cmd.name}-seed{cmd.config.seed}"
-        summary = train(cmd.config, out, threads=cmd.threads)
+        summary = train(own_env(cmd), out, threads=cmd.threads)
     result = {"run_dir": str(summary.run_dir), "episodes": summary.episodes,
               "updates": summary.updates}
     if summary.last_eval is not None:

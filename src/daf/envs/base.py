@@ -1,4 +1,5 @@
-"""The Gymnasium base class every skill env (Tool-Use, Kitchen, a user's own) derives from.
+"""The Gymnasium base class every skill env (Tool-Use, Kitchen, a user's own) derives from,
+and the contract such an env keeps (the one place it is written down).
 
 The contract, in the paper's terms:
 
@@ -11,8 +12,68 @@ The contract, in the paper's terms:
 * the observation is a dict with the task index under ``"task"`` and either ``"state"``
   (low-dimensional) or ``"image"`` (RGB, uint8).
 
-Subclasses fill in a few hooks (``_reset_world``, ``_feasible``, ``_execute``, ...); the
-public methods validate, the private hooks implement.
+Subclasses fill in a few hooks; the public methods (``reset``, ``step``, ``is_feasible``,
+``goal_reached``, ``render``) validate the input and call them. Every hook's guarantee is
+checked by ``daf check-env`` (:func:`daf.envs.checker.check_env`).
+
+Hooks a subclass fills in (all required):
+
+``_build_library() -> SkillLibrary``
+    The skills, their native parameter boxes, the tasks and one goal skill per task
+    (``SkillSpec(..., goal_for=(task,))``, a skill with no parameters). Called at the start
+    of ``__init__``: it may read only the attributes the subclass set before calling
+    ``super().__init__``. Parameter boxes are continuous: the planner draws every parameter
+    uniformly from its box and the networks read it as a real number; a parameter that takes
+    one of k values is best one skill per value (see docs/own-domain.md).
+``_state_dim() -> int`` and ``_state() -> ndarray``
+    The low-dimensional state of the world (the ``"state"`` observation; float32-castable,
+    shape ``(state_dim,)``).
+``_reset_world(rng, task)``
+    Build the episode's world from ``rng`` (the env's ``np_random``, seeded by
+    ``reset(seed=)``) and nothing else: no global ``np.random``, ``random`` or torch state,
+    no wall clock, nothing left from earlier episodes. If the env drives its own RNGs or a
+    simulator, seed them from ``rng`` here (``rng.integers(2**31)``). Guarantee: the same
+    seed and the same actions give bitwise the same observations, whatever the process ran
+    before.
+``_feasible(skill, native) -> bool``
+    The affordance of ``skill`` with native parameters at the current state. Guarantees: it
+    never changes the world (not even by rounding: the observation is bitwise the same after
+    any number of queries; simulate in a copy or a separate client); it answers for goal
+    skills too: ``goal_reached(task)`` calls it with the goal skill and a zero-length
+    parameter vector, and that answer *is* the task's success test.
+``_execute(skill, native)``
+    Carry out a skill that ``_feasible`` afforded. ``step`` never calls it for an
+    infeasible one, so an infeasible step changes nothing but the step counter.
+``_render_rgb(width, height) -> ndarray``
+    An RGB frame ``(height, width, 3)`` uint8 (for ``obs="image"``, videos and
+    ``render()``); a plain drawing is fine.
+
+Optional:
+
+* ``skeletons``: a ``Mapping[task, tuple[skill name, ...]]`` attribute or property, the
+  ground-truth skill sequence per task; the learner uses it only to refuse a planning
+  horizon shorter than a task's plan, ``daf rollout --agent plan-skeleton`` to play it;
+* ``task_mixtures`` and ``default_budgets`` (class attributes): task names that draw one of
+  several tasks per episode, and the step budget T per task (default 10);
+* ``exploration_cell`` / ``exploration_progress``: coarse state cells for archive starts
+  (``loop.archive_prob``), ``info_extra`` for entries of ``info``;
+* a scripted oracle (:func:`daf.agents.make_oracle`, for ``loop.scripted_start``): the
+  shipped domains only;
+* ``render``: inherited; override ``_render_rgb`` with anything that draws.
+
+What a learner assumes beyond the hooks: training, its periodic evaluation and its
+feasibility checks share one env instance (``reset`` must fully rebuild the episode);
+observations and ``info`` are read right after each call, never kept by the env; the
+constructor takes ``task=`` and ``step_budget=`` (None: the env's default) plus any keyword
+arguments of your own, so that ``EnvConfig(domain="pkg.module:Class", task=...,
+kwargs={...})`` can build it again (``daf eval``, ``daf train --resume``). The keyword
+arguments an env was constructed with are recorded (:meth:`SkillEnv.constructor_args`), so
+a run started from Python with an env object writes the env's own spec to its config.
+
+Seeding: ``reset(seed=s)`` reseeds ``self.np_random`` (Gymnasium's rule) and passes it to
+``_reset_world``; ``reset()`` without a seed continues the stream. Episodes of training and
+evaluation each get their own seed, so determinism under ``reset(seed=)`` is what makes a
+run, an evaluation and a resumed run repeat.
 """
 
 from __future__ import annotations
@@ -34,6 +95,30 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
     """A goal-conditioned env whose actions are parameterised skills."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    _constructor_args: tuple[tuple[Any, ...], dict[str, Any]]
+
+    def __new__(cls, *args: Any, **kwargs: Any) -> SkillEnv:
+        # Remember what the env was built with, so that a run given an env object can
+        # record a spec that builds it again (daf.training.envs.env_config_of).
+        self = super().__new__(cls)
+        self._constructor_args = (args, dict(kwargs))
+        return self
+
+    def constructor_args(self) -> dict[str, Any]:
+        """The arguments this env was constructed with, by parameter name (defaults left
+        out): what :class:`~daf.training.config.EnvConfig` needs to build it again."""
+        import inspect
+
+        args, kwargs = getattr(self, "_constructor_args", ((), {}))
+        bound = inspect.signature(type(self).__init__).bind(self, *args, **kwargs)
+        out: dict[str, Any] = {}
+        for name, value in list(bound.arguments.items())[1:]:
+            kind = inspect.signature(type(self).__init__).parameters[name].kind
+            if kind is inspect.Parameter.VAR_KEYWORD:
+                out.update(value)
+            elif kind is not inspect.Parameter.VAR_POSITIONAL:
+                out[name] = value
+        return out
 
     #: tasks that draw one of several library tasks at each reset (e.g. "tool-use").
     task_mixtures: ClassVar[Mapping[str, tuple[str, ...]]] = {}

@@ -20,7 +20,7 @@ from daf.planning.shooting import ShootingPlanner
 from daf.training.checkpoint import PolicyFile, load_policy
 from daf.training.collector import Collector, SerialCollector
 from daf.training.config import ConfigError, eval_planner_config
-from daf.training.envs import make_env
+from daf.training.envs import check_same_env, make_env
 from daf.training.seeds import VALIDATION
 
 
@@ -118,6 +118,8 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
                                   f"this checkpoint is {ckpt.config.method!r}")
     env = make_env(ckpt.config.env)
     try:
+        check_same_env(f"checkpoint {path}", ckpt.library, ckpt.obs_shape, env,
+                       ckpt.config.env.domain)
         run_tasks = task_members(env, ckpt.config.env.task)
         if tasks:
             unknown = [t for t in tasks if t not in run_tasks]
@@ -162,6 +164,8 @@ def trace_episodes(path: Path, episodes: int, seed: int = VALIDATION.first,
     ckpt = load_policy(path)
     env = make_env(ckpt.config.env)
     try:
+        check_same_env(f"checkpoint {path}", ckpt.library, ckpt.obs_shape, env,
+                       ckpt.config.env.domain)
         lib = env.library
         planner = make_planner(ckpt.config.method, load_model(ckpt), lib, ckpt.config.planner)
         policy = PlannerPolicy(planner, lib, torch.Generator().manual_seed(seed))

@@ -75,7 +75,13 @@ from daf.training.config import (
     eval_planner_config,
     validate,
 )
-from daf.training.envs import make_env, obs_shape, skeleton_lengths
+from daf.training.envs import (
+    check_same_env,
+    env_config_of,
+    make_env,
+    obs_shape,
+    skeleton_lengths,
+)
 from daf.training.evaluate import EvalResult, evaluate, evaluate_planner, task_members
 from daf.training.logger import ScalarLogger
 from daf.training.overshooting import TensorBatch, gc_planet_loss, overshooting_loss
@@ -113,6 +119,8 @@ class Trainer:
         collector: Collector | None = None,
     ) -> None:
         validate(cfg)
+        if env is not None:  # the env object wins; the config records what builds it again
+            cfg = replace(cfg, env=env_config_of(env, cfg.env))
         self.cfg = cfg
         self.run_dir = run_dir
         self.env = env if env is not None else make_env(cfg.env)
@@ -217,8 +225,11 @@ class Trainer:
         return path
 
     def restore(self, ckpt: Checkpoint, path: Path) -> None:
-        if ckpt.library.describe() != self.library.describe() or ckpt.obs_shape != self.obs_shape:
-            raise CheckpointError(f"checkpoint {path} was written for a different env")
+        try:
+            check_same_env(f"checkpoint {path}", ckpt.library, ckpt.obs_shape, self.env,
+                           self.cfg.env.domain)
+        except ConfigError as err:
+            raise CheckpointError(str(err)) from None
         try:
             self.model.load_state_dict(ckpt.model)
             self.optimizer.load_state_dict(ckpt.optimizer)
@@ -368,6 +379,10 @@ class Trainer:
         loop, c = self.cfg.loop, self.counters
         torch.set_num_threads(loop.torch_threads if threads is None else threads)
         fresh = c["episodes"] == 0
+        if fresh and not (self.run_dir / CONFIG_FILE).exists():  # a run started from Python
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            (self.run_dir / CONFIG_FILE).write_text(
+                json.dumps(config_to_dict(self.cfg), indent=2) + "\n")
         logger = ScalarLogger(self.run_dir, resume_step=None if fresh else c["episodes"])
         bar = tqdm(total=loop.total_episodes, initial=c["episodes"], unit="ep", disable=None,
                    desc="daf train")
@@ -435,27 +450,28 @@ class Trainer:
 
 
 def train(cfg: RunConfig, run_dir: Path, stop_after: int | None = None,
-          threads: int | None = None) -> TrainSummary:
+          threads: int | None = None, env: SkillEnv | None = None) -> TrainSummary:
     """Start a new run in ``run_dir`` (created; must not hold a run already); ``threads``
-    as in :meth:`Trainer.run`."""
+    as in :meth:`Trainer.run`; ``env``: an env object to train in instead of building
+    ``cfg.env`` (the run's config then records the env's spec, :func:`env_config_of`)."""
     validate(cfg)
     if (run_dir / CONFIG_FILE).exists():
         raise ConfigError(f"run folder {run_dir} already holds a run; resume it or pick a new one")
-    trainer = Trainer(cfg, run_dir)
+    trainer = Trainer(cfg, run_dir, env=env)
     if cfg.init_from is not None:  # a resumed run has these weights in its checkpoint
         trainer.init_weights(Path(cfg.init_from))
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / CONFIG_FILE).write_text(json.dumps(config_to_dict(cfg), indent=2) + "\n")
+    (run_dir / CONFIG_FILE).write_text(json.dumps(config_to_dict(trainer.cfg), indent=2) + "\n")
     return trainer.run(stop_after=stop_after, threads=threads)
 
 
 def resume(run_dir: Path, stop_after: int | None = None,
-           threads: int | None = None) -> TrainSummary:
+           threads: int | None = None, env: SkillEnv | None = None) -> TrainSummary:
     """Continue the run in ``run_dir`` from its latest checkpoint; ``threads`` as in
     :meth:`Trainer.run` (a run resumed on another thread count need not be
     bit-identical to one that never stopped: sums may be reduced in another order)."""
     path = latest_checkpoint(run_dir)
     ckpt = load_checkpoint(path)
-    trainer = Trainer(ckpt.config, run_dir)
+    trainer = Trainer(ckpt.config, run_dir, env=env)
     trainer.restore(ckpt, path)
     return trainer.run(stop_after=stop_after, threads=threads)
