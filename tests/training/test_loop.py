@@ -111,8 +111,8 @@ def test_resumed_run_matches_an_uninterrupted_one(tmp_path: Path) -> None:
 def test_resume_rejects_folders_that_are_not_runs(tmp_path: Path) -> None:
     with pytest.raises(CheckpointError, match="is not a daf run folder"):
         resume(tmp_path)
-    (tmp_path / "config.json").write_text("{}")
-    with pytest.raises(CheckpointError, match="has no checkpoint"):
+    (tmp_path / "config.json").write_text("[]")
+    with pytest.raises(CheckpointError, match="config.json is not a daf run config"):
         resume(tmp_path)
 
 

@@ -27,8 +27,8 @@ class Train:
     out: Path | None = None
     """Run folder (logs, checkpoints); default: runs/<name>-seed<seed>."""
     resume: Path | None = None
-    """Continue the run in this folder from its latest checkpoint (other flags but
-    --threads ignored)."""
+    """Continue the run in this folder from its latest checkpoint; of the other flags only
+    --threads and a larger --config.loop.total-episodes (extending the run) apply."""
     threads: int | None = None
     """torch threads for this invocation, started or resumed (default: the run's
     loop.torch_threads); the run's config keeps its own."""
@@ -73,7 +73,11 @@ def run_train(cmd: Train) -> int:
 
     check_threads(cmd.threads)
     if cmd.resume is not None:
-        summary = resume(cmd.resume, threads=cmd.threads)
+        from daf.configs import get_config
+        from daf.training.loop import resume_budget
+
+        budget = resume_budget(cmd.config, get_config(cmd.name), cmd.out)
+        summary = resume(cmd.resume, threads=cmd.threads, total_episodes=budget)
     else:
         out = cmd.out or Path("runs") / f"{cmd.name}-seed{cmd.config.seed}"
         summary = train(own_env(cmd), out, threads=cmd.threads)

@@ -3,8 +3,8 @@
 A checkpoint holds the format version, the run config and skill library as JSON, the model
 and optimizer state dicts, the replay buffer arrays, every RNG state (numpy, torch global,
 the planner's torch generator, python's ``random``), the loop counters and, for runs with
-archive starts, the archive (JSON). It is written to
-a temporary file and moved into place with ``os.replace``, so a crash never leaves a
+archive starts, the archive (JSON). It is written to a temporary file and moved into place
+with ``os.replace`` (:func:`~daf.training.runfolder.atomic_write`), so a crash never leaves a
 half-written checkpoint, and it is read back with ``torch.load(weights_only=True)``, which
 refuses anything but tensors and plain containers.
 """
@@ -12,7 +12,6 @@ refuses anything but tensors and plain containers.
 from __future__ import annotations
 
 import json
-import os
 import pickle
 import random
 from dataclasses import dataclass
@@ -24,6 +23,7 @@ import torch
 
 from daf.skills.library import SkillLibrary
 from daf.training.config import RunConfig, config_from_dict, config_to_dict
+from daf.training.runfolder import atomic_write
 
 FORMAT_VERSION = 1
 CHECKPOINT_DIR = "checkpoints"
@@ -103,15 +103,24 @@ def save_checkpoint(path: Path, ckpt: Checkpoint) -> None:
         "archive": "" if ckpt.archive is None else json.dumps(ckpt.archive),
         "state_dim": int(ckpt.state_dim),
     }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
+    atomic_write(path, lambda f: torch.save(payload, f))
 
 
 def _python_state(raw: str) -> tuple[Any, ...]:
     version, internal, gauss = json.loads(raw)
     return (version, tuple(internal), gauss)
+
+
+def _unpickling_reason(err: Exception) -> str:
+    """What torch's refusal of a file under ``weights_only=True`` names as the cause
+    ("Unsupported global: ..."), without its advice to load the file unsafely."""
+    text = str(err)
+    marker = "WeightsUnpickler error:"
+    if marker in text:
+        lines = [ln.strip() for ln in text.split(marker, 1)[1].splitlines() if ln.strip()]
+        if lines:
+            return lines[0].split(". ", 1)[0].rstrip(".")[:200]
+    return "it holds more than tensors and plain containers"
 
 
 def _read(path: Path) -> dict[str, Any]:
@@ -120,7 +129,12 @@ def _read(path: Path) -> dict[str, Any]:
         raise CheckpointError(f"no checkpoint at {path}; expected a file written by daf train")
     try:
         raw = torch.load(path, map_location="cpu", weights_only=True)
-    except (RuntimeError, pickle.UnpicklingError, EOFError, OSError, ValueError) as err:
+    except pickle.UnpicklingError as err:
+        # torch's message advises weights_only=False, which would run the file's code:
+        # only the reason it gives is repeated
+        raise CheckpointError(f"corrupt checkpoint {path}: not a file daf writes "
+                              f"({_unpickling_reason(err)})") from None
+    except (RuntimeError, EOFError, OSError, ValueError) as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
         raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
     if not isinstance(raw, dict) or "format_version" not in raw:
@@ -205,10 +219,7 @@ def save_policy(path: Path, policy: PolicyFile) -> None:
         "episodes": int(policy.episodes),
         "state_dim": int(policy.state_dim),
     }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    torch.save(payload, tmp)
-    os.replace(tmp, path)
+    atomic_write(path, lambda f: torch.save(payload, f))
 
 
 def load_policy(path: Path) -> PolicyFile:
@@ -241,3 +252,28 @@ def model_source(path: Path) -> Path:
         raise CheckpointError(f"{path} holds no model snapshot {CHECKPOINT_DIR}/model_*.pt; "
                               "pass a run folder written by daf train or a model file")
     raise CheckpointError(f"init_from {path} does not exist; pass a model file or a run folder")
+
+
+def load_weights(module: torch.nn.Module, state: dict[str, torch.Tensor], path: Path) -> None:
+    """``module.load_state_dict(state)``, a missing, extra or wrongly shaped weight
+    raising :class:`CheckpointError` that names the first such weight."""
+    own = module.state_dict()
+    missing = [k for k in own if k not in state]
+    extra = [k for k in state if k not in own]
+    if missing or extra:
+        what = (f"lacks weight {missing[0]!r}" if missing else f"has unknown weight {extra[0]!r}")
+        raise CheckpointError(f"checkpoint {path} does not fit the model its config builds: "
+                              f"it {what} ({len(missing)} missing, {len(extra)} unknown)")
+    for name, tensor in state.items():
+        if not isinstance(tensor, torch.Tensor):
+            raise CheckpointError(f"corrupt checkpoint {path}: weight {name!r} is not a tensor")
+        if tuple(tensor.shape) != tuple(own[name].shape):
+            raise CheckpointError(
+                f"checkpoint {path} does not fit the model its config builds: weight "
+                f"{name!r} has shape {list(tensor.shape)} in the file, "
+                f"{list(own[name].shape)} in the model")
+    try:
+        module.load_state_dict(state)
+    except (RuntimeError, ValueError, KeyError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None

@@ -8,7 +8,8 @@ reads the JSON written beside every run.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+import math
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
@@ -274,8 +275,46 @@ def _daf_weight(cfg: RunConfig, name: str) -> float:
     return float(w)
 
 
+def _numbers(obj: Any, name: str) -> Iterator[tuple[str, float]]:
+    """Every float of a config tree (dataclasses, mappings, sequences), with its dotted
+    name (``optim.lr``, ``env.kwargs.noise``)."""
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        for f in dataclasses.fields(obj):
+            yield from _numbers(getattr(obj, f.name), f"{name}.{f.name}" if name else f.name)
+    elif isinstance(obj, Mapping):
+        for key, value in obj.items():
+            yield from _numbers(value, f"{name}.{key}")
+    elif isinstance(obj, list | tuple):
+        for i, value in enumerate(obj):
+            yield from _numbers(value, f"{name}[{i}]")
+    elif isinstance(obj, float):
+        yield name, obj
+
+
+def config_differences(a: RunConfig, b: RunConfig) -> list[str]:
+    """The dotted names of the fields whose values differ between ``a`` and ``b``
+    (``loop.total_episodes``), in field order."""
+    def flat(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in d.items():
+            if isinstance(value, Mapping) and key in SECTIONS and not prefix:
+                out.update(flat(value, f"{key}."))
+            else:
+                out[prefix + key] = value
+        return out
+
+    fa, fb = flat(config_to_dict(a)), flat(config_to_dict(b))
+    return [k for k in dict.fromkeys([*fa, *fb]) if fa.get(k) != fb.get(k)]
+
+
+SECTIONS = ("env", "model", "optim", "planner", "loop")
+
+
 def validate(cfg: RunConfig) -> None:
     """Raise :class:`ConfigError` naming the first field that cannot run."""
+    for name, value in _numbers(cfg, ""):
+        if not math.isfinite(value):
+            raise ConfigError(f"{name} must be a finite number, got {value!r}")
     try:
         cfg.model.validate()
         cfg.planner.validate()
@@ -288,6 +327,8 @@ def validate(cfg: RunConfig) -> None:
     for name in ("lr", "grad_clip"):
         if not getattr(cfg.optim, name) > 0:
             raise ConfigError(f"optim.{name} must be > 0, got {getattr(cfg.optim, name)!r}")
+    if not cfg.optim.lr <= 1:
+        raise ConfigError(f"optim.lr must be in (0, 1], got {cfg.optim.lr!r}")
     pg = cfg.optim.param_goal_weight
     if isinstance(pg, bool) or not isinstance(pg, int | float) or not 0 <= pg <= 1000:
         raise ConfigError(f"optim.param_goal_weight must be a number in [0, 1000], got {pg!r}")
@@ -314,6 +355,10 @@ def validate(cfg: RunConfig) -> None:
         raise ConfigError(overlap)
     if cfg.loop.seed_episodes == 0:
         raise ConfigError("loop.seed_episodes must be >= 1: the first updates need data")
+    if cfg.loop.seed_episodes >= cfg.loop.total_episodes:
+        raise ConfigError(f"loop.seed_episodes ({cfg.loop.seed_episodes}) must be below "
+                          f"loop.total_episodes ({cfg.loop.total_episodes}): the budget "
+                          "must leave episodes for training")
     for name, allowed in (("explorer", ("affordance", "feasible-walk")),
                           ("unsure_explorer", ("", "affordance", "feasible-walk")),
                           ("seed_policy", ("random", "feasible-walk")),

@@ -17,7 +17,7 @@ from daf.models.world_model import DAFModel, LatentModel, build_model
 from daf.planning.config import PlannerConfig
 from daf.planning.policy import Planner, PlannerPolicy
 from daf.planning.shooting import ShootingPlanner
-from daf.training.checkpoint import PolicyFile, load_policy
+from daf.training.checkpoint import PolicyFile, load_policy, load_weights
 from daf.training.collector import Collector, SerialCollector
 from daf.training.config import ConfigError, eval_planner_config
 from daf.training.envs import check_same_env, make_env
@@ -127,7 +127,8 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
                 raise ConfigError(f"task {unknown[0]!r} is not one of this run's tasks; "
                                   f"allowed: {', '.join(run_tasks)}")
             run_tasks = tuple(dict.fromkeys(tasks))
-        planner = make_planner(ckpt.config.method, load_model(ckpt), env.library, planner_cfg)
+        planner = make_planner(ckpt.config.method, load_model(ckpt, path), env.library,
+                               planner_cfg)
         result = evaluate_planner(planner, env, run_tasks, episodes, seed)
         return replace(result, model_episodes=ckpt.episodes)
     finally:
@@ -167,7 +168,8 @@ def trace_episodes(path: Path, episodes: int, seed: int = VALIDATION.first,
         check_same_env(f"checkpoint {path}", ckpt.library, ckpt.obs_shape, env,
                        ckpt.config.env.domain)
         lib = env.library
-        planner = make_planner(ckpt.config.method, load_model(ckpt), lib, ckpt.config.planner)
+        planner = make_planner(ckpt.config.method, load_model(ckpt, path), lib,
+                               ckpt.config.planner)
         policy = PlannerPolicy(planner, lib, torch.Generator().manual_seed(seed))
         out = []
         for j in range(episodes):
@@ -217,11 +219,13 @@ def write_classes(
     return classes
 
 
-def load_model(source: Path | PolicyFile) -> DAFModel:
-    """The DAF model stored in a checkpoint or policy file, in eval mode;
-    ``source`` is its path or the file already read with :func:`load_policy`."""
+def load_model(source: Path | PolicyFile, path: Path | None = None) -> DAFModel:
+    """The DAF model stored in a checkpoint or policy file, in eval mode; ``source`` is its
+    path or the file already read with :func:`load_policy` (``path`` naming that file in
+    errors)."""
     ckpt = source if isinstance(source, PolicyFile) else load_policy(source)
     model = build_model(ckpt.library, ckpt.obs_shape, ckpt.config.model, ckpt.state_dim)
-    model.load_state_dict(ckpt.model)
+    load_weights(model, ckpt.model,
+                 source if isinstance(source, Path) else path or Path("<model file>"))
     model.eval()
     return model

@@ -20,7 +20,9 @@ objective of :mod:`daf.baselines.gc_planet` on the same windows and plans with
 :class:`~daf.baselines.returns.ReturnPlanner`. Collection, exploration, budgets and
 evaluation are shared.
 Checkpoints are taken at iteration boundaries, so resuming from one replays exactly what an
-uninterrupted run does.
+uninterrupted run does. A run folder is locked by the process training in it
+(:func:`~daf.training.runfolder.run_lock`); a loss or weight that becomes non-finite stops
+the run (:class:`TrainingDiverged`) with the last checkpoint as it was.
 
 The learner touches the env only through the :class:`Collector` (reset, step,
 ``is_feasible``) and ``env.library``; it works on any :class:`SkillEnv`.
@@ -28,8 +30,11 @@ The learner touches the env only through the :class:`Collector` (reset, step,
 
 from __future__ import annotations
 
+import errno
 import json
+import math
 import time
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -38,6 +43,7 @@ import torch
 from tqdm import tqdm
 
 from daf.envs.base import SkillEnv
+from daf.errors import DafError
 from daf.models.world_model import DAFModel, build_model
 from daf.planning.explore import AffordanceExplorer, FeasibleWalk, SteppingStones
 from daf.planning.methods import make_planner
@@ -58,9 +64,9 @@ from daf.training.checkpoint import (
     CheckpointError,
     PolicyFile,
     capture_rng,
-    latest_checkpoint,
     load_checkpoint,
     load_policy,
+    load_weights,
     model_source,
     restore_rng,
     save_checkpoint,
@@ -71,6 +77,8 @@ from daf.training.config import (
     ConfigError,
     RunConfig,
     check_horizon,
+    config_differences,
+    config_from_dict,
     config_to_dict,
     eval_planner_config,
     validate,
@@ -83,8 +91,21 @@ from daf.training.envs import (
     skeleton_lengths,
 )
 from daf.training.evaluate import EvalResult, evaluate, evaluate_planner, task_members
-from daf.training.logger import ScalarLogger
+from daf.training.logger import TB_DIR, ScalarLogger, clear_logs
 from daf.training.overshooting import TensorBatch, gc_planet_loss, overshooting_loss
+from daf.training.runfolder import (
+    atomic_write_text,
+    remove_temporaries,
+    run_lock,
+    write_error,
+)
+
+WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EIO)
+"""The errors of writing a run's files that end a run in one line."""
+
+
+class TrainingDiverged(DafError):
+    """A loss or a weight became non-finite; the run stopped before its next checkpoint."""
 
 
 @dataclass(frozen=True)
@@ -160,6 +181,8 @@ class Trainer:
         """Steps of the last collection explored because the plan was unsure."""
         self.counters["next_eval"] = cfg.loop.eval_every or cfg.loop.total_episodes
         self.counters["next_checkpoint"] = cfg.loop.checkpoint_every
+        self.saved_at: int | None = None
+        """Episodes of the run's last checkpoint written or restored (None: none yet)."""
 
     def _archive(self) -> CellArchive | None:
         """The archive of ``loop.archive_prob`` (None when off)."""
@@ -200,6 +223,9 @@ class Trainer:
         return self.run_dir / CHECKPOINT_DIR / LATEST
 
     def save(self) -> Path:
+        """Write the model snapshot of this episode count, then the checkpoint: a kill
+        between the two leaves the previous checkpoint, which replays to both."""
+        self.save_model_snapshot()
         save_checkpoint(self.checkpoint_path, Checkpoint(
             config=self.cfg,
             library=self.library,
@@ -212,13 +238,18 @@ class Trainer:
             archive=None if self.archive is None else self.archive.state(),
             state_dim=self.state_dim,
         ))
-        self.save_model_snapshot()
+        self.saved_at = self.counters["episodes"]
         return self.checkpoint_path
+
+    @property
+    def snapshot_path(self) -> Path:
+        """``checkpoints/model_<episodes>.pt`` of the current episode count."""
+        return self.run_dir / CHECKPOINT_DIR / f"model_{self.counters['episodes']:06d}.pt"
 
     def save_model_snapshot(self) -> Path:
         """A model-only file per checkpoint, ``checkpoints/model_<episodes>.pt`` (for the
         learning-progress figures and for shipping a policy)."""
-        path = self.run_dir / CHECKPOINT_DIR / f"model_{self.counters['episodes']:06d}.pt"
+        path = self.snapshot_path
         save_policy(path, PolicyFile(self.cfg, self.library, self.obs_shape,
                                      self.model.state_dict(), self.counters["episodes"],
                                      self.state_dim))
@@ -230,8 +261,8 @@ class Trainer:
                            self.cfg.env.domain)
         except ConfigError as err:
             raise CheckpointError(str(err)) from None
+        load_weights(self.model, ckpt.model, path)
         try:
-            self.model.load_state_dict(ckpt.model)
             self.optimizer.load_state_dict(ckpt.optimizer)
             self.buffer.load_arrays(ckpt.buffer)
         except (RuntimeError, ValueError, KeyError) as err:
@@ -239,6 +270,7 @@ class Trainer:
             raise CheckpointError(f"corrupt checkpoint {path}: {first}") from None
         restore_rng(ckpt.rng, self.rng, self.planner_gen)
         self.counters = dict(ckpt.counters)
+        self.saved_at = self.counters["episodes"]
         if self.archive is not None:
             if ckpt.archive is None:
                 raise CheckpointError(f"checkpoint {path} holds no archive, which this run's "
@@ -303,6 +335,10 @@ class Trainer:
             self._update_step(sums)
         self.counters["updates"] += o.updates_per_iter
         self.model.eval()
+        for name, weight in self._named_weights():
+            if not bool(torch.isfinite(weight).all()):
+                self._diverged(f"weight {name} became non-finite",
+                               self.counters["updates"])
         return {key: value / o.updates_per_iter for key, value in sums.items()}
 
     def _update_step(self, sums: dict[str, float]) -> None:
@@ -311,10 +347,24 @@ class Trainer:
         total, parts = self._loss(self.model, self._sample_batch())
         for key, value in parts.items():
             sums[key] = sums.get(key, 0.0) + float(value.detach())
+        loss = float(total.detach())
+        if not math.isfinite(loss):
+            self._diverged(f"the loss became {loss}", self.counters["updates"] + 1)
         self.optimizer.zero_grad(set_to_none=True)
         total.backward()  # type: ignore[no-untyped-call]
         torch.nn.utils.clip_grad_norm_(self.model.parameters(), o.grad_clip)
         self.optimizer.step()
+
+    def _named_weights(self) -> Iterator[tuple[str, torch.Tensor]]:
+        yield from self.model.named_parameters()
+
+    def _diverged(self, what: str, update: int) -> None:
+        """Raise :class:`TrainingDiverged`: ``what`` happened at the ``update``-th update."""
+        kept = (f"the last checkpoint, {self.checkpoint_path} at episode {self.saved_at}, "
+                "is kept" if self.saved_at is not None else "no checkpoint was written")
+        raise TrainingDiverged(
+            f"training stopped: {what} at update {update} (episode "
+            f"{self.counters['episodes']}); {kept}; lower optim.lr or optim.grad_clip")
 
     def _sample_batch(self) -> TensorBatch:
         o = self.cfg.optim
@@ -433,6 +483,7 @@ class Trainer:
                 if c["episodes"] >= c["next_checkpoint"] or done or stop:
                     while c["next_checkpoint"] <= c["episodes"]:
                         c["next_checkpoint"] += loop.checkpoint_every
+                    logger.flush()
                     self.save()
                 if stop:
                     break
@@ -449,29 +500,184 @@ class Trainer:
         return result
 
 
-def train(cfg: RunConfig, run_dir: Path, stop_after: int | None = None,
-          threads: int | None = None, env: SkillEnv | None = None) -> TrainSummary:
-    """Start a new run in ``run_dir`` (created; must not hold a run already); ``threads``
-    as in :meth:`Trainer.run`; ``env``: an env object to train in instead of building
-    ``cfg.env`` (the run's config then records the env's spec, :func:`env_config_of`)."""
-    validate(cfg)
-    if (run_dir / CONFIG_FILE).exists():
-        raise ConfigError(f"run folder {run_dir} already holds a run; resume it or pick a new one")
+RUN_FILES = (CONFIG_FILE, CHECKPOINT_DIR, TB_DIR, "seed.csv", "train.csv", "eval.csv")
+"""What a run writes in its folder; a folder holding any of them holds a run."""
+
+
+def _leftovers(run_dir: Path) -> list[str]:
+    return [name for name in RUN_FILES if (run_dir / name).exists()]
+
+
+def read_run_config(run_dir: Path) -> RunConfig:
+    """The config a run folder's ``config.json`` holds; raises :class:`CheckpointError`
+    in one line if it is not a daf run config."""
+    path = run_dir / CONFIG_FILE
+    try:
+        data = json.loads(path.read_text())
+        if not isinstance(data, dict):
+            raise ValueError(f"a JSON {type(data).__name__}, not an object")
+        return config_from_dict(data)
+    except (OSError, UnicodeDecodeError, ValueError, TypeError) as err:
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise CheckpointError(f"{path} is not a daf run config ({first}); it is written by "
+                              "daf train and must not be edited") from None
+
+
+def _write_config(cfg: RunConfig, run_dir: Path) -> None:
+    atomic_write_text(run_dir / CONFIG_FILE, json.dumps(config_to_dict(cfg), indent=2) + "\n")
+
+
+def _new_trainer(cfg: RunConfig, run_dir: Path, env: SkillEnv | None = None) -> Trainer:
+    """The trainer of a run started afresh (``cfg.init_from``'s weights loaded); ``env``:
+    an env object to train in instead of building ``cfg.env`` (the trainer's config then
+    records the env's spec, :func:`env_config_of`)."""
     trainer = Trainer(cfg, run_dir, env=env)
     if cfg.init_from is not None:  # a resumed run has these weights in its checkpoint
         trainer.init_weights(Path(cfg.init_from))
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / CONFIG_FILE).write_text(json.dumps(config_to_dict(trainer.cfg), indent=2) + "\n")
-    return trainer.run(stop_after=stop_after, threads=threads)
+    return trainer
 
 
-def resume(run_dir: Path, stop_after: int | None = None,
-           threads: int | None = None, env: SkillEnv | None = None) -> TrainSummary:
+def _start(trainer: Trainer, stop_after: int | None, threads: int | None) -> TrainSummary:
+    """Run ``trainer`` from its start in its folder (locked, without checkpoint or logs)."""
+    _write_config(trainer.cfg, trainer.run_dir)
+    return _running(lambda: trainer.run(stop_after=stop_after, threads=threads),
+                    trainer.run_dir)
+
+
+def _running(run: Callable[[], TrainSummary], run_dir: Path) -> TrainSummary:
+    """``run()``, an OSError of writing into ``run_dir`` (a full disk, a folder made
+    read-only) ending in one line."""
+    try:
+        return run()
+    except OSError as err:
+        if err.errno not in WRITE_ERRNOS:
+            raise
+        raise write_error(Path(err.filename) if err.filename else run_dir, err) from None
+
+
+def train(cfg: RunConfig, run_dir: Path, stop_after: int | None = None,
+          threads: int | None = None, env: SkillEnv | None = None) -> TrainSummary:
+    """Start a new run in ``run_dir`` (created; must hold no run, nor what one leaves);
+    ``threads`` as in :meth:`Trainer.run`; ``env`` as in :func:`_new_trainer`."""
+    validate(cfg)
+    trainer = _new_trainer(cfg, run_dir, env)
+    with run_lock(run_dir):
+        _refuse_occupied(trainer.cfg, run_dir)
+        return _start(trainer, stop_after, threads)
+
+
+def _refuse_occupied(cfg: RunConfig, run_dir: Path) -> None:
+    """Raise :class:`ConfigError` if ``run_dir`` holds a run or files one leaves."""
+    if (run_dir / CONFIG_FILE).exists():
+        try:
+            same = read_run_config(run_dir) == cfg
+        except CheckpointError:
+            same = False
+        which = "" if same else " of another config"
+        raise ConfigError(f"run folder {run_dir} already holds a run{which}; resume it with "
+                          "daf train --resume or pick a new folder")
+    found = _leftovers(run_dir)
+    if found:
+        raise ConfigError(f"run folder {run_dir} holds files of another run "
+                          f"({', '.join(found)}) but no {CONFIG_FILE}; pick an empty "
+                          "or new folder")
+
+
+def resume(run_dir: Path, stop_after: int | None = None, threads: int | None = None,
+           total_episodes: int | None = None, env: SkillEnv | None = None) -> TrainSummary:
     """Continue the run in ``run_dir`` from its latest checkpoint; ``threads`` as in
     :meth:`Trainer.run` (a run resumed on another thread count need not be
-    bit-identical to one that never stopped: sums may be reduced in another order)."""
-    path = latest_checkpoint(run_dir)
-    ckpt = load_checkpoint(path)
-    trainer = Trainer(ckpt.config, run_dir, env=env)
-    trainer.restore(ckpt, path)
-    return trainer.run(stop_after=stop_after, threads=threads)
+    bit-identical to one that never stopped: sums may be reduced in another order).
+
+    ``config.json`` must hold the checkpoint's config (its ``loop.total_episodes`` may be
+    larger: an extension not checkpointed yet). ``total_episodes`` extends the run's
+    budget ``loop.total_episodes``; the extended run trains as one started with that
+    budget. A run killed before its first checkpoint starts over from ``config.json``.
+    ``env``: the env object the run was started with from Python, if any.
+    """
+    if not (run_dir / CONFIG_FILE).is_file():
+        raise CheckpointError(f"{run_dir} is not a daf run folder (no {CONFIG_FILE}); "
+                              "pass a folder created by daf train")
+    with run_lock(run_dir):
+        remove_temporaries(run_dir)
+        cfg = read_run_config(run_dir)
+        path = run_dir / CHECKPOINT_DIR / LATEST
+        if not path.is_file():  # killed before its first checkpoint: start over
+            if total_episodes is not None:
+                cfg = _with_budget(cfg, total_episodes)
+            validate(cfg)
+            trainer = _new_trainer(cfg, run_dir, env)
+            clear_logs(run_dir)
+            for snapshot in (run_dir / CHECKPOINT_DIR).glob("model_*.pt"):
+                snapshot.unlink()
+            return _start(trainer, stop_after, threads)
+        ckpt = load_checkpoint(path)
+        budget = _checked_budget(cfg, ckpt.config, run_dir)
+        if total_episodes is not None:
+            budget = _extended_budget(ckpt, total_episodes, run_dir)
+        run_cfg = _with_budget(ckpt.config, budget)
+        trainer = Trainer(run_cfg, run_dir, env=env)
+        trainer.restore(ckpt, path)
+        if run_cfg.loop.eval_every == 0:  # evaluated at the end, the end moved
+            trainer.counters["next_eval"] = budget
+        if run_cfg != cfg:
+            _write_config(run_cfg, run_dir)
+        if not trainer.snapshot_path.is_file():  # killed as it wrote them, or deleted
+            trainer.save_model_snapshot()
+        return _running(lambda: trainer.run(stop_after=stop_after, threads=threads), run_dir)
+
+
+def _checked_budget(cfg: RunConfig, ckpt_cfg: RunConfig, run_dir: Path) -> int:
+    """``config.json``'s budget, once its config is checked to be the checkpoint's with
+    at most a larger ``loop.total_episodes``."""
+    differ = config_differences(cfg, ckpt_cfg)
+    if differ and (differ != ["loop.total_episodes"]
+                   or cfg.loop.total_episodes < ckpt_cfg.loop.total_episodes):
+        raise CheckpointError(f"{run_dir / CONFIG_FILE} does not hold the config of the "
+                              f"run's checkpoint {CHECKPOINT_DIR}/{LATEST} (they differ in "
+                              f"{', '.join(differ[:3])}); restore the run's own config.json")
+    return cfg.loop.total_episodes
+
+
+def _extended_budget(ckpt: Checkpoint, total: int, run_dir: Path) -> int:
+    """``total`` as the new budget of the checkpointed run, checked: at least the run's
+    own, and reachable as an uninterrupted run with that budget would reach it."""
+    loop, done = ckpt.config.loop, ckpt.counters["episodes"]
+    if isinstance(total, bool) or not isinstance(total, int) or total < loop.total_episodes:
+        raise ConfigError(f"--config.loop.total-episodes can only extend a resumed run: give "
+                          f"at least its budget {loop.total_episodes}, got {total!r}")
+    if total > loop.total_episodes and (done - loop.seed_episodes) % loop.rollouts_per_iter:
+        raise ConfigError(
+            f"run {run_dir} cannot be extended: its last iteration was cut short at "
+            f"{done} episodes (loop.total_episodes {loop.total_episodes} is not "
+            f"loop.seed_episodes {loop.seed_episodes} plus a multiple of "
+            f"loop.rollouts_per_iter {loop.rollouts_per_iter})")
+    return total
+
+
+def _with_budget(cfg: RunConfig, total: int) -> RunConfig:
+    """``cfg`` with the budget ``total``, checked to be at least its own."""
+    if total == cfg.loop.total_episodes:
+        return cfg
+    if isinstance(total, bool) or not isinstance(total, int) or total < cfg.loop.total_episodes:
+        raise ConfigError(f"--config.loop.total-episodes can only extend a resumed run: give "
+                          f"at least its budget {cfg.loop.total_episodes}, got {total!r}")
+    return replace(cfg, loop=replace(cfg.loop, total_episodes=total))
+
+
+def resume_budget(config: RunConfig, named: RunConfig, out: Path | None) -> int | None:
+    """The budget ``daf train --resume`` extends the run to: ``config`` (the command's, the
+    named configuration ``named`` with the command's overrides) may differ from ``named``
+    in ``loop.total_episodes`` alone (None when it does not); any other override, or an
+    ``--out`` beside ``--resume``, raises :class:`ConfigError` naming it."""
+    if out is not None:
+        raise ConfigError("--out does not apply to --resume, which continues the run in "
+                          "its own folder")
+    differ = config_differences(config, named)
+    other = [name for name in differ if name != "loop.total_episodes"]
+    if other:
+        flag = "--config." + other[0].replace("_", "-")
+        raise ConfigError(f"{flag} cannot change a resumed run, which keeps its own config; "
+                          "only --config.loop.total-episodes (a larger budget) and --threads "
+                          "apply to --resume")
+    return config.loop.total_episodes if differ else None
