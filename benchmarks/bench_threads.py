@@ -70,7 +70,7 @@ def main() -> None:
                 trainer.update()
                 update_ms[t].append(1000 * (time.perf_counter() - start) / args.updates)
                 start = time.perf_counter()
-                episodes = trainer._collect(args.episodes, random_only=False)
+                episodes = trainer._collect(args.episodes, seeding=False)[0]
                 episode_s[t].append((time.perf_counter() - start) / args.episodes)
                 rows[t].append(sum(len(e.skills) for e in episodes))
                 print(f"round {r} threads {t}: {update_ms[t][-1]:.0f} ms/update, "

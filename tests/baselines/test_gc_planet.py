@@ -19,9 +19,10 @@ from daf.planning.explore import FeasibleWalk
 from daf.training import ConfigError, train
 from daf.training.buffer import ReplayBuffer
 from daf.training.collector import SerialCollector
-from daf.training.config import LoopConfig, RunConfig, validate
+from daf.training.config import LoopConfig, RunConfig
 from daf.training.logger import read_csv
 from daf.training.overshooting import TensorBatch, gc_planet_loss, reward_targets
+from daf.training.validation import validate
 
 BIG = 30.0
 

@@ -8,7 +8,8 @@ import pytest
 
 from daf.configs import CONFIGS, KINDS, config_names, get_config, named_config, with_overrides
 from daf.training import ConfigError, config_from_dict
-from daf.training.config import config_to_dict, validate
+from daf.training.config import config_to_dict
+from daf.training.validation import validate
 
 REQUIRED = {
     "tool-use", "stack", "kitchen-pixels", "kitchen-tea", "kitchen-coffee-finetune",

@@ -7,7 +7,7 @@ import pytest
 
 from daf.cli import main
 from daf.experiments import sweeps
-from daf.training.config import validate
+from daf.training.validation import validate
 
 
 def test_sweep_runs_resumes_and_summarises(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,

@@ -8,7 +8,8 @@ import torch
 
 import daf
 from daf.planning.explore import AffordanceExplorer
-from daf.training.config import ConfigError, LoopConfig, RunConfig, validate
+from daf.training.config import ConfigError, LoopConfig, RunConfig
+from daf.training.validation import validate
 
 
 class RampModel:

@@ -15,9 +15,10 @@ from daf.envs.base import SkillEnv
 from daf.models import DAFModel, ModelConfig
 from daf.models.errors import ModelConfigError
 from daf.planning import PlannerConfig, PlannerConfigError, ShootingPlanner
-from daf.training.config import ConfigError, validate
+from daf.training.config import ConfigError
 from daf.training.envs import obs_shape
 from daf.training.overshooting import TensorBatch, goal_reaching_steps, overshooting_loss
+from daf.training.validation import validate
 
 BINS = 10
 

@@ -15,7 +15,8 @@ from daf.planning.policy import EpsilonExplore
 from daf.planning.shooting import Plan
 from daf.skills.library import SkillLibrary, SkillSpec
 from daf.training.collector import SerialCollector
-from daf.training.config import ConfigError, LoopConfig, RunConfig, validate
+from daf.training.config import ConfigError, LoopConfig, RunConfig
+from daf.training.validation import validate
 
 TASKS = ("red", "blue", "stack")
 LIB = SkillLibrary(

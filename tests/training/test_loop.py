@@ -381,6 +381,7 @@ def test_the_evaluation_n_plans_the_evaluations_and_daf_eval_but_not_collection(
 def test_random_shifts_reach_the_minibatches_of_an_image_run_only(tmp_path: Path) -> None:
     from daf.models import ModelConfig
     from daf.training.loop import Trainer
+    from daf.training.parts import minibatch
 
     cfg = tiny()
     cfg = replace(
@@ -391,9 +392,9 @@ def test_random_shifts_reach_the_minibatches_of_an_image_run_only(tmp_path: Path
     _full_and_resumed(cfg, tmp_path)  # trains, and resumes as if uninterrupted
     plain = Trainer(replace(cfg, optim=replace(cfg.optim, augment_shift=0)), tmp_path / "p")
     shifted = Trainer(cfg, tmp_path / "s")
-    shifted.buffer.add(plain._collect(4, random_only=True))  # which plain's buffer holds
-    plain.rng, shifted.rng = np.random.default_rng(7), np.random.default_rng(7)
-    a, b = plain._sample_batch(), shifted._sample_batch()
+    shifted.buffer.add(plain._collect(4, seeding=True)[0])  # which plain's buffer holds
+    plain.parts.rng, shifted.parts.rng = np.random.default_rng(7), np.random.default_rng(7)
+    a, b = minibatch(plain.parts), minibatch(shifted.parts)
     assert torch.equal(a.skills, b.skills)  # the same windows, drawn before the shifts
     assert not torch.equal(a.obs, b.obs)
     with pytest.raises(ConfigError, match="augment_shift applies to image observations"):

@@ -15,22 +15,17 @@ from typing import Any
 import pytest
 import torch
 
-from daf.planning import PlannerConfig
 from daf.configs import get_config as preset
+from daf.planning import PlannerConfig
 from daf.training import RunConfig, load_checkpoint, resume, train
 from daf.training import loop as loop_module
 from daf.training.checkpoint import CheckpointError, load_policy
-from daf.training.config import (
-    ConfigError,
-    LoopConfig,
-    config_from_dict,
-    config_to_dict,
-    validate,
-)
+from daf.training.config import ConfigError, LoopConfig, config_from_dict, config_to_dict
 from daf.training.evaluate import evaluate_checkpoint
 from daf.training.logger import read_csv
 from daf.training.loop import TrainingDiverged
 from daf.training.runfolder import RunFolderError, run_lock
+from daf.training.validation import validate
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 
@@ -72,7 +67,7 @@ def _same_weights(a: Path, b: Path) -> None:
 KILLER = """
 import json, os, signal, sys
 from pathlib import Path
-from daf.training import loop
+from daf.training import loop, runs
 from daf.training.config import config_from_dict
 
 cfg_path, run, kill_at = sys.argv[1], Path(sys.argv[2]), int(sys.argv[3])
@@ -84,7 +79,7 @@ def killing_save(self):
     return save(self)
 
 loop.Trainer.save = killing_save
-loop.train(config_from_dict(json.loads(Path(cfg_path).read_text())), run)
+runs.train(config_from_dict(json.loads(Path(cfg_path).read_text())), run)
 """
 
 

@@ -12,9 +12,10 @@ from daf.configs import CONFIGS, get_config
 from daf.experiments.calibration import CalibrationConfig
 from daf.experiments.sweeps import EXPERIMENTS
 from daf.training import ConfigError
-from daf.training.config import SEED_LIMIT, LoopConfig, validate
+from daf.training.config import SEED_LIMIT, LoopConfig
 from daf.training.loop import Trainer
 from daf.training.seeds import CALIBRATION, SPLITS, TEST, VALIDATION, eval_seed_error
+from daf.training.validation import validate
 
 
 def test_the_ranges_are_disjoint_and_in_order() -> None:

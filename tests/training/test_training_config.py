@@ -8,7 +8,8 @@ import pytest
 from daf.configs import get_config as preset
 from daf.planning import PlannerConfig
 from daf.training import ConfigError, RunConfig, config_from_dict, train
-from daf.training.config import OptimConfig, config_to_dict, validate
+from daf.training.config import OptimConfig, config_to_dict
+from daf.training.validation import validate
 
 
 @pytest.mark.parametrize(

@@ -74,7 +74,7 @@ def run_train(cmd: Train) -> int:
     check_threads(cmd.threads)
     if cmd.resume is not None:
         from daf.configs import get_config
-        from daf.training.loop import resume_budget
+        from daf.training.runs import resume_budget
 
         budget = resume_budget(cmd.config, get_config(cmd.name), cmd.out)
         summary = resume(cmd.resume, threads=cmd.threads, total_episodes=budget)

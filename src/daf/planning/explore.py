@@ -191,6 +191,15 @@ class SteppingStones:
         self.last_confidence = 1.0
         """Predicted completion of the last plan chosen (for unsure exploration)."""
 
+    def stats(self) -> dict[str, float]:
+        """Episodes of the last collection chained behind other tasks' goals, for the log."""
+        out: dict[str, float] = {}
+        if self.prob > 0:
+            out["chained_episodes"] = self.chained_episodes
+        if self.lead_prob > 0:
+            out["led_episodes"] = self.led_episodes
+        return out
+
     def _goal_holds(self, task: str) -> bool:
         goal = self.library.goal_skill(task)
         return bool(self.is_feasible({"skill": goal,

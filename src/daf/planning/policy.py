@@ -105,6 +105,11 @@ class EpsilonExplore:
         self.unsure_steps = 0
         """Steps handed to ``explore`` because the policy was unsure."""
 
+    def stats(self) -> dict[str, float]:
+        """Steps of the last collection explored because the plan was unsure, for the log
+        (none when unsure exploration is off)."""
+        return {"unsure_steps": self.unsure_steps} if self.unsure_below > 0 else {}
+
     def begin_episode(self, obs: Mapping[str, Any]) -> None:
         begin_episode(self.policy, obs)
         begin_episode(self.explore, obs)

@@ -10,7 +10,8 @@ from daf.training.config import (
     config_from_dict,
 )
 from daf.training.evaluate import EvalResult, evaluate, evaluate_checkpoint
-from daf.training.loop import Trainer, TrainSummary, resume, train
+from daf.training.loop import Trainer, TrainSummary
+from daf.training.runs import resume, train
 
 __all__ = [
     "CheckpointError",

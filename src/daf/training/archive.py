@@ -72,6 +72,11 @@ class CellArchive:
     def reset_counts(self) -> None:
         self.started = self.replays_cut = 0
 
+    def stats(self) -> dict[str, float]:
+        """What the archive did in the last collection, for the training log."""
+        return {"archive_starts": self.started, "archive_cells": len(self.cells),
+                "archive_replays_cut": self.replays_cut}
+
     @staticmethod
     def key(task: str, cell: tuple[int, ...]) -> str:
         return f"{task}:{','.join(str(int(c)) for c in cell)}"

@@ -20,30 +20,8 @@ Affordance probes (``probe_skills``, ``probe_params``, ``probe_labels``, beyond 
 labels (1, 0, or -1 where no probe was made: a rejected proposal's row, whose state is the
 next row's, or an episode collected without them).
 
-Layout. Observations are stored once per distinct frame: ``frames`` holds the unique
-observations in the order they arrived and each row holds ``frame_index``, the index of
-its observation in ``frames``. Infeasible attempts and the rejected probes a feasible walk
-records leave the world unchanged, so consecutive rows of an episode often see the same
-observation; a row whose observation is byte-for-byte equal to the previous row's of the
-same episode reuses that frame (rows of different episodes never share one). A Kitchen
-feasible walk records ~36 rows (13 env steps) but only ~10 distinct 128x128 frames, so
-this stores ~3.6x fewer bytes (``benchmarks/bench_pixels.py``).
-``obs`` still gives the flat ``(rows, *obs_shape)`` view (a copy, ``frames[frame_index]``);
-sampling reads the same rows and the same observation values as a flat layout would.
-Frame indices are non-decreasing along the rows, so the frames of evicted rows are a
-prefix of ``frames``.
-
-Storage. Every array is preallocated with spare room and a used region; an add writes
-into the room and grows an array (to twice its size, so n rows cost O(n) copies in all)
-only when the room runs out. FIFO eviction of whole episodes beyond ``capacity`` rows
-advances the start of the used region of the rows and drops the frames no row refers to
-any more; the used region is moved back to the front of its array (in place) when the
-room at the end runs out and at least a quarter of the array would be free after the
-move, else the array grows. ``len(buffer)`` is the number of rows. Checkpoints
-(:meth:`ReplayBuffer.state_arrays`) hold only the used regions: ``frames`` and
-``frame_index`` (from 0) plus the per-row arrays; :meth:`ReplayBuffer.load_arrays` also
-reads the flat layout of older checkpoints (``obs`` with one row per attempt), merging
-repeated frames as :meth:`ReplayBuffer.add` does.
+The layout of the arrays (each distinct frame stored once) and their growth and
+eviction: :mod:`daf.training.storage`.
 
 Observation dtype. Image frames are stored as they arrive, uint8 (one byte per channel,
 4x less than float32: ~49 kB per 128x128 RGB frame instead of ~197 kB); every other
@@ -55,189 +33,24 @@ storage dtype; the image encoder converts uint8 to float itself.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import DTypeLike
 
+from daf.training.episodes import Batch, Episode
+from daf.training.storage import (
+    _ROW_FIELDS,
+    OBS_DTYPES,
+    Store,
+    new_frames,
+    row_states,
+    step_goal_labels,
+    storage_dtype,
+)
 
-@dataclass(frozen=True)
-class Episode:
-    """One episode: T attempted skills, the observation before each, and the outcomes."""
-
-    obs: np.ndarray
-    """``(T, *obs_shape)`` o_t observed before attempting skill t (uint8 frames or float32)."""
-    skills: np.ndarray
-    """``(T,)`` int64 pi_t."""
-    params: np.ndarray
-    """``(T, P)`` float32 theta_t in [-1, 1]."""
-    feasible: np.ndarray
-    """``(T,)`` float32 affordance labels a_t (1 = executed, 0 = infeasible, nothing changed)."""
-    task: int
-    """Index of the episode's task in the skill library."""
-    success: bool
-    """Whether the episode reached its goal."""
-    env_steps: int
-    """Steps actually taken in the env (T minus the recorded goal steps, if any)."""
-    goals: np.ndarray | None = None
-    """``(T, G)`` float32: whether the goal skill of each library task was afforded at o_t
-    (the goal labels of every step, beyond the paper); None where not recorded."""
-    states: np.ndarray | None = None
-    """``(T, S)`` float32: the env's state vector at o_t (``SkillEnv.state_vector``, the
-    target of a decoder of the state; privileged in an image run); None where not
-    recorded."""
-    probe_skills: np.ndarray | None = None
-    """``(T, Q)`` int64: the skills of the affordance probes at o_t (beyond the paper);
-    None where not recorded."""
-    probe_params: np.ndarray | None = None
-    """``(T, Q, P)`` float32: their theta in [-1, 1]."""
-    probe_labels: np.ndarray | None = None
-    """``(T, Q)`` float32: whether each was afforded at o_t (-1: no probe at this row)."""
-
-    def __len__(self) -> int:
-        return int(self.skills.shape[0])
-
-
-@dataclass(frozen=True)
-class Batch:
-    """B windows of length H for overshooting."""
-
-    obs: np.ndarray
-    """``(B, *obs_shape)`` o_1 of each window, in the buffer's ``obs_dtype``."""
-    skills: np.ndarray
-    """``(B, H)`` int64."""
-    params: np.ndarray
-    """``(B, H, P)`` float32."""
-    feasible: np.ndarray
-    """``(B, H)`` float32 labels a_1..a_H."""
-    mask: np.ndarray
-    """``(B, H)`` float32: 1 where the step lies inside the window's episode."""
-    task: np.ndarray
-    """``(B,)`` int64 task index of each window's episode (-1: unknown, an old buffer)."""
-    goals: np.ndarray | None = None
-    """``(B, H, G)`` float32 goal labels of every task at every step (-1: unknown); None
-    for a buffer without them (``num_tasks = 0``)."""
-    window_obs: np.ndarray | None = None
-    """``(B, H, *obs_shape)`` o_1..o_H of each window, only if asked for (steps outside the
-    window's episode hold whatever row lies there; ``mask`` is 0 for them)."""
-    states: np.ndarray | None = None
-    """``(B, H, S)`` float32 state vectors of every step, as ``window_obs``; None for a
-    buffer without them (``state_dim = 0``)."""
-    probe_skills: np.ndarray | None = None
-    """``(B, H, Q)`` int64 skills of the affordance probes of every step; None for a buffer
-    without them (``num_probes = 0``), as are the two fields below."""
-    probe_params: np.ndarray | None = None
-    """``(B, H, Q, P)`` float32."""
-    probe_labels: np.ndarray | None = None
-    """``(B, H, Q)`` float32 (-1: no probe)."""
-
-
-_ROW_FIELDS = ("skills", "params", "feasible", "episode", "task", "goals", "states",
-               "probe_skills", "probe_params", "probe_labels")
-OBS_DTYPES = (np.dtype(np.uint8), np.dtype(np.float32))
-_MIN_ROOM = 16
-"""Smallest allocation (rows or frames) of a non-empty store."""
-
-
-def storage_dtype(obs: np.ndarray) -> np.dtype:
-    """How observations like ``obs`` are stored: uint8 stays uint8, the rest is float32."""
-    return np.dtype(np.uint8) if obs.dtype == np.uint8 else np.dtype(np.float32)
-
-
-def step_goal_labels(arrays: dict[str, np.ndarray]) -> np.ndarray | None:
-    """The goal labels of every step ``(rows, G)`` of a buffer's saved arrays
-    (:meth:`ReplayBuffer.state_arrays`, a checkpoint's ``buffer``), or None for a buffer
-    recorded without them (``loop.goal_labels`` other than "every-step")."""
-    goals = arrays.get("goals")
-    if goals is None or goals.ndim != 2 or goals.shape[1] == 0:
-        return None
-    return goals
-
-
-def row_states(arrays: dict[str, np.ndarray], state_dim: int) -> np.ndarray | None:
-    """The env's state vector of every row ``(rows, state_dim)`` of a buffer's saved arrays:
-    the states recorded beside the frames (``model.decoder_target="state"``), else the
-    observations themselves when they are state vectors of that width (``obs="state"``;
-    flat, or stored once per distinct frame with a per-row index); None otherwise."""
-    states = arrays.get("states")
-    if states is not None and states.ndim == 2 and states.shape[1] > 0:
-        return states
-    obs = arrays["obs"] if "obs" in arrays else arrays["frames"][arrays["frame_index"]]
-    if obs.ndim == 2 and obs.shape[1] == state_dim:
-        return obs
-    return None
-
-
-def new_frames(obs: np.ndarray, episode: np.ndarray | None = None) -> np.ndarray:
-    """``(T,)`` bool: which rows of ``obs`` need a frame of their own.
-
-    Row t reuses the frame of row t-1 if their observations are equal byte for byte and
-    (if ``episode`` ids are given) the two rows belong to the same episode; the first row
-    always gets a frame. Bytes, not values, are compared, so a reused frame is exactly the
-    array that would have been stored (0.0 and -0.0 stay apart).
-    """
-    n = int(obs.shape[0])
-    new = np.ones(n, dtype=bool)
-    if n > 1:
-        flat = np.ascontiguousarray(obs).reshape(n, -1).view(np.uint8)
-        new[1:] = (flat[1:] != flat[:-1]).any(axis=1)
-        if episode is not None:
-            new[1:] |= episode[1:] != episode[:-1]
-    return new
-
-
-class _Store:
-    """Aligned growable arrays (same first axis) with a used region ``[start, end)``."""
-
-    def __init__(self, columns: dict[str, tuple[tuple[int, ...], np.dtype]]) -> None:
-        self.arrays = {name: np.zeros((0, *shape), dtype)
-                       for name, (shape, dtype) in columns.items()}
-        self.start = 0
-        self.end = 0
-        self.grown = 0
-        """How many times the arrays were reallocated (for tests)."""
-
-    @property
-    def allocated(self) -> int:
-        return int(next(iter(self.arrays.values())).shape[0])
-
-    def __len__(self) -> int:
-        return self.end - self.start
-
-    def view(self, name: str) -> np.ndarray:
-        """The used region of one array (a view: valid until the next reserve)."""
-        return self.arrays[name][self.start:self.end]
-
-    def reserve(self, k: int) -> int:
-        """Make room for ``k`` more rows at ``end``; returns how many positions the used
-        region moved towards the front (0 if it stayed)."""
-        room = self.allocated
-        if self.end + k <= room:
-            return 0
-        shift, used = self.start, len(self)
-        if used + k <= room - room // 4:
-            # Move the used region to the front in place, in chunks that do not overlap
-            # their source (shift > room / 4 > used / 3 here, so at most three chunks).
-            for array in self.arrays.values():
-                for i in range(0, used, shift):
-                    j = min(i + shift, used)
-                    array[i:j] = array[shift + i:shift + j]
-        else:
-            size = max(2 * room, used + k, _MIN_ROOM)
-            for name, array in self.arrays.items():
-                grown = np.empty((size, *array.shape[1:]), array.dtype)
-                grown[:used] = array[self.start:self.end]
-                self.arrays[name] = grown
-            self.grown += 1
-        self.start, self.end = 0, used
-        return shift
-
-    def assign(self, arrays: dict[str, np.ndarray]) -> None:
-        """Replace the contents by ``arrays`` (copied; no spare room)."""
-        for name in self.arrays:
-            self.arrays[name] = np.array(arrays[name], dtype=self.arrays[name].dtype)
-        self.start, self.end = 0, len(arrays[next(iter(self.arrays))])
+__all__ = ["OBS_DTYPES", "Batch", "Episode", "ReplayBuffer", "new_frames", "row_states",
+           "step_goal_labels", "storage_dtype"]
 
 
 class ReplayBuffer:
@@ -265,7 +78,7 @@ class ReplayBuffer:
         if dtype not in OBS_DTYPES:
             raise ValueError(f"obs_dtype must be uint8 or float32, got {dtype}")
         self._frames = self._frame_store(dtype)
-        self._rows = _Store({
+        self._rows = Store({
             "frame": ((), np.dtype(np.int64)),
             "skills": ((), np.dtype(np.int64)),
             "params": ((max_params,), np.dtype(np.float32)),
@@ -284,8 +97,8 @@ class ReplayBuffer:
         self.num_episodes = 0
         """Episodes ever added (ids are 0, 1, ...), including evicted ones."""
 
-    def _frame_store(self, dtype: np.dtype) -> _Store:
-        return _Store({"frames": (self.obs_shape, dtype)})
+    def _frame_store(self, dtype: np.dtype) -> Store:
+        return Store({"frames": (self.obs_shape, dtype)})
 
     def __len__(self) -> int:
         return len(self._rows)

@@ -56,7 +56,7 @@ takes over, with the task horizon T still ahead of it (reset option ``extra_step
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -81,8 +81,13 @@ class Collector(Protocol):
     probes_afforded: int
 
     def collect(
-        self, policy: Policy, seeds: Sequence[int], task: str | None = None
+        self, policy: Policy, seeds: Sequence[int], task: str | None = None,
+        progress: Callable[[Episode], object] | None = None,
     ) -> list[Episode]: ...
+
+    def stats(self) -> dict[str, float]:
+        """What the last collection did beyond its episodes, for the training log."""
+        ...
 
     def is_feasible(self, action: dict[str, object]) -> bool:
         """The feasibility checker of the env the current episode runs in."""
@@ -120,17 +125,31 @@ class SerialCollector:
         self.probes_afforded = 0
         """Of those, the ones found afforded."""
 
+    def stats(self) -> dict[str, float]:
+        """The affordance probes of the last collection, for the training log (none when
+        the run puts no probes)."""
+        if not self.affordance_probes:
+            return {}
+        return {"probes": self.probes, "probes_afforded": self.probes_afforded}
+
     def is_feasible(self, action: dict[str, object]) -> bool:
         """The feasibility checker of the env the current episode runs in."""
         return self.env.is_feasible(action)
 
     def collect(
-        self, policy: Policy, seeds: Sequence[int], task: str | None = None
+        self, policy: Policy, seeds: Sequence[int], task: str | None = None,
+        progress: Callable[[Episode], object] | None = None,
     ) -> list[Episode]:
+        """One episode per seed, in seed order; ``progress`` is told of each as it ends."""
         self.probes = self.probes_afforded = 0
         if self.archive is not None:
             self.archive.reset_counts()
-        return [self._episode(policy, int(seed), task) for seed in seeds]
+        out = []
+        for seed in seeds:
+            out.append(self._episode(policy, int(seed), task))
+            if progress is not None:
+                progress(out[-1])
+        return out
 
     def _episode(self, policy: Policy, seed: int, task: str | None) -> Episode:
         env, lib = self.env, self.env.library
