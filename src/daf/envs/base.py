@@ -89,6 +89,8 @@ from gymnasium import spaces
 from daf.skills.library import InvalidActionError, SkillLibrary
 
 OBS_MODES = ("state", "image")
+MAX_IMAGE_SIZE = 1024
+"""The largest square frame an env renders (``image_size``)."""
 
 
 class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
@@ -134,14 +136,23 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         render_mode: str | None = "rgb_array",
     ) -> None:
         super().__init__()
+        self._closed = False
+        self._reset_done = False
         self.library: SkillLibrary = self._build_library()
+        if not isinstance(task, str):
+            raise InvalidActionError(f"task must be a str, got {task!r}")
         self._check_task(task)
-        if obs not in OBS_MODES:
+        if not isinstance(obs, str) or obs not in OBS_MODES:
             raise InvalidActionError(f"unknown obs mode {obs!r}; allowed: {', '.join(OBS_MODES)}")
-        if step_budget is not None and step_budget < 1:
-            raise InvalidActionError(f"step_budget must be a positive int, got {step_budget}")
-        if image_size < 16:
-            raise InvalidActionError(f"image_size must be at least 16, got {image_size}")
+        if step_budget is not None and (isinstance(step_budget, bool)
+                                        or not isinstance(step_budget, int | np.integer)
+                                        or step_budget < 1):
+            raise InvalidActionError(f"step_budget must be a positive int or None, got "
+                                     f"{step_budget!r}")
+        if (isinstance(image_size, bool) or not isinstance(image_size, int | np.integer)
+                or not 16 <= image_size <= MAX_IMAGE_SIZE):
+            raise InvalidActionError(f"image_size must be an int in [16, {MAX_IMAGE_SIZE}], "
+                                     f"got {image_size!r}")
         if render_mode not in (None, "rgb_array"):
             raise InvalidActionError(f"render_mode must be 'rgb_array' or None, got {render_mode}")
         self.render_mode = render_mode
@@ -200,9 +211,30 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         return self.default_budgets.get(self.task, 10)
 
     # ------------------------------------------------------------ gym contract
+    def _check_open(self) -> None:
+        if getattr(self, "_closed", False):
+            raise InvalidActionError(f"this {type(self).__name__} is closed; make a new env "
+                                     "(daf.make) to go on")
+
+    def _check_ready(self, call: str) -> None:
+        """Refuse ``call`` on a closed env or before the first reset."""
+        self._check_open()
+        if not getattr(self, "_reset_done", True):
+            raise InvalidActionError(f"{call}() before reset(): call env.reset(seed=...) "
+                                     "first")
+
+    def close(self) -> None:
+        """Release the env's resources; any later call but ``close`` is refused in one line."""
+        self._closed = True
+        super().close()
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, Any], dict[str, Any]]:
+        self._check_open()
+        if options is not None and not isinstance(options, Mapping):
+            raise InvalidActionError(f"reset options must be a dict (keys 'task', "
+                                     f"'extra_steps') or None, got {options!r}")
         super().reset(seed=seed)
         options = dict(options or {})
         unknown = set(options) - {"task", "extra_steps"}
@@ -218,11 +250,13 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
         self.task = self._draw_task(name)
         self.steps = 0
         self._reset_world(self.np_random, self.task)
+        self._reset_done = True
         return self._observe(), self._info(feasible=True)
 
     def step(
         self, action: dict[str, Any]
     ) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        self._check_ready("step")
         skill, params = self.library.validate(action)
         native = self.library.to_native(skill, params)
         feasible = self._feasible(skill, native)
@@ -244,6 +278,7 @@ class SkillEnv(gym.Env[dict[str, Any], dict[str, Any]]):
 
         Never changes the world's state.
         """
+        self._check_ready("is_feasible")
         skill, params = self.library.validate(action)
         return self._feasible(skill, self.library.to_native(skill, params))
 

@@ -86,6 +86,9 @@ class ToolUseEnv(PhysicalSkillEnv):
         for name in ("table", "pipe", "target"):
             self.world.sync({name: self._pose(name)})
         self.sensor = self.world.add_sensor(S.GRASP_REGION)
+        if motion is not None and not isinstance(motion, MotionConfig):
+            raise InvalidActionError(f"motion must be a daf.sim.motion.MotionConfig or None, "
+                                     f"got {motion!r}")
         self.planner = MotionPlanner(motion or MotionConfig())
         self._masses = {s.name: s.mass for s in (S.TOOL, S.CUBE1, S.CUBE2)}
 

@@ -126,17 +126,31 @@ class SkillLibrary:
     # ------------------------------------------------------------ conversion
     def to_native(self, skill: int, params: np.ndarray) -> np.ndarray:
         """Map normalised ``[-1, 1]`` parameters of ``skill`` to its native box."""
-        s = self.skills[skill]
+        s = self.skills[self._skill_index(skill)]
         lo, hi = np.asarray(s.low, dtype=np.float64), np.asarray(s.high, dtype=np.float64)
         u = np.asarray(params, dtype=np.float64)[: s.dim]
         return lo + (u + 1.0) * 0.5 * (hi - lo)
 
+    def _skill_index(self, skill: Any) -> int:
+        if isinstance(skill, bool) or not isinstance(skill, int | np.integer) or not (
+                0 <= int(skill) < self.num_skills):
+            raise InvalidActionError(f"skill index {skill!r} out of range; allowed "
+                                     f"0..{self.num_skills - 1} ({', '.join(self.names)})")
+        return int(skill)
+
     def from_native(self, skill: int, native: Sequence[float] | np.ndarray) -> np.ndarray:
         """Map native parameters of ``skill`` to a full normalised ``params`` vector."""
-        s = self.skills[skill]
+        s = self.skills[self._skill_index(skill)]
+        kind = np.asarray(native).dtype.kind if not isinstance(native, str) else "U"
+        if kind not in "iuf":
+            raise InvalidActionError(f"{s.name}'s native parameters must be real numbers, "
+                                     f"got {native!r}")
         x = np.asarray(native, dtype=np.float64)
         if x.shape != (s.dim,):
             raise InvalidActionError(f"{s.name} takes {s.dim} native parameters, got {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise InvalidActionError(f"{s.name}'s native parameters contain NaN or infinite "
+                                     f"values: {x.tolist()}")
         lo, hi = np.asarray(s.low), np.asarray(s.high)
         span = np.where(hi > lo, hi - lo, 1.0)
         u = np.where(hi > lo, 2.0 * (x - lo) / span - 1.0, 0.0)
@@ -182,12 +196,12 @@ class SkillLibrary:
                 f"skill index {int(skill)} out of range; allowed 0..{self.num_skills - 1} "
                 f"({', '.join(self.names)})"
             )
-        try:
-            params = np.asarray(action["params"], dtype=np.float64)
-        except (TypeError, ValueError):
+        raw = action["params"]
+        kind = np.asarray(raw).dtype.kind if not isinstance(raw, str) else "U"
+        if kind not in "iuf":
             raise InvalidActionError(
-                f"action['params'] must be numeric, got {action['params']!r}"
-            ) from None
+                f"action['params'] must be real numbers (ints or floats), got {raw!r}")
+        params = np.asarray(raw, dtype=np.float64)
         if params.shape != (self.max_params,):
             raise InvalidActionError(
                 f"action['params'] must have shape ({self.max_params},), got {params.shape}"
