@@ -81,11 +81,16 @@ def test_pull_past_the_drawer_travel_is_infeasible(env: KitchenEnv) -> None:
     assert env.is_feasible(act(env, "open(drawer)", [0.0, 0.0, 0.03, 0.25]))
 
 
-def test_open_that_closes_on_nothing_is_feasible_and_moves_nothing(env: KitchenEnv) -> None:
+def test_open_whose_grasp_closes_on_nothing_is_infeasible(env: KitchenEnv) -> None:
+    """A grip that would close on nothing pulls nothing: not "feasible" (it was, and left
+    the drawer unmoved in a fifth of the opens judged feasible)."""
     env.reset(seed=0)
-    # palm 5.5 cm above the bar: the fingers end above it
+    # palm 6 cm above the bar: the fingers end above it
     _, _, _, _, info = env.step(act(env, "open(drawer)", [0.0, 0.0, 0.06, 0.2]))
-    assert info["feasible"] and env.drawer_opening() == pytest.approx(0.0, abs=1e-3)
+    assert not info["feasible"] and env.drawer_opening() == pytest.approx(0.0, abs=1e-3)
+    # 4.5 cm above it the fingers reach it: feasible, and the drawer opens
+    _, _, _, _, info = env.step(act(env, "open(drawer)", [0.0, 0.0, 0.045, 0.2]))
+    assert info["feasible"] and env.drawer_opening() == pytest.approx(0.2, abs=0.01)
 
 
 @pytest.mark.parametrize("skill", ["place(platform)", "place(tea_tap)", "place(bean_tap)",
@@ -364,3 +369,68 @@ def test_exploration_cells_follow_the_coffee_chain(env: KitchenEnv) -> None:
         (2, 2, 0, 0, 0, 2, 0),  # poured: 5+ beans in the hopper
         (2, 0, 5, 0, 0, 2, 2),  # on the machine's platform: coffee in the mug
     ]
+
+
+def test_mug_put_down_over_an_edge_is_at_rest_before_the_next_skill(env: KitchenEnv) -> None:
+    """Half over the platform's edge the mug tips over. The step ends with it at rest, lying
+    on the table: no grasp of it is judged feasible. (Before the world settled after a
+    skill it ended the place still upright by the 0.2 rad rule but turning at 2.3 rad/s,
+    and a grasp judged feasible closed on nothing once the mug had fallen.)"""
+    env.reset(seed=0)
+    run(env, FETCH[:2] + [("place(platform)", [-0.05, 0.0])])
+    v, w = p.getBaseVelocity(env.ids["mug"], physicsClientId=env.client)
+    assert np.linalg.norm(v) < 0.005 and np.linalg.norm(w) < 0.05
+    _, orn = env.poses()["mug"]
+    assert p.getMatrixFromQuaternion(orn)[8] < 0.5  # lying on its side
+    for o in (0.5, 1.5, 2.5, 3.5, 4.5):
+        assert not env.is_feasible(act(env, "grasp(mug)", [0.015, o]))
+
+
+def release_beads_at(env: KitchenEnv, kind: str, spots: list[tuple[float, float, float]]
+                     ) -> list[int]:
+    """Release the first beads of ``kind`` at ``spots`` (as a tap would, elsewhere)."""
+    ids = env.beads[kind][: len(spots)]
+    for b, spot in zip(ids, spots, strict=True):
+        p.resetBasePositionAndOrientation(b, spot, (0, 0, 0, 1), physicsClientId=env.client)
+    env.released[kind] = len(spots)
+    return ids
+
+
+def test_beads_off_the_table_land_on_the_floor_and_are_counted_as_spilled(
+    env: KitchenEnv,
+) -> None:
+    _, info = env.reset(seed=0)
+    assert info["spilled"] == {"coffee": 0, "bean": 0, "tea": 0}
+    off = release_beads_at(env, "tea", [(0.7, 0.0, 0.2), (0.0, 0.75, 0.1), (-0.8, -0.3, 0.0)])
+    on = release_beads_at(env, "bean", [(0.35, 0.35, 0.02)])[0]
+    env._step_physics(480)  # 2 s: they come to rest on the floor, not falling on
+    for b in off:
+        pos = p.getBasePositionAndOrientation(b, physicsClientId=env.client)[0]
+        assert pos[2] == pytest.approx(S.FLOOR_Z + S.BEAD_RADIUS, abs=2e-3)
+    snap = env.save_state()
+    _, _, _, _, info = env.step(act(env, "open(drawer)", OPEN))  # a skill: spills collected
+    assert info["feasible"] and info["spilled"] == {"coffee": 0, "bean": 0, "tea": 3}
+    for b in off:  # out of the scene, at rest on the hidden tray
+        pos = p.getBasePositionAndOrientation(b, physicsClientId=env.client)[0]
+        assert pos[2] < S.PARK[2] + 0.05 and max(abs(pos[0] - S.PARK[0]),
+                                                  abs(pos[1] - S.PARK[1])) < 1.0
+    assert p.getBasePositionAndOrientation(on, physicsClientId=env.client)[0][2] > 0.0
+    counts = env.bead_counts()  # released beads never return to a dispenser
+    assert counts["tea_dispenser"]["tea"] == 7 and counts["bean_dispenser"]["bean"] == 9
+    _, _, _, _, info = env.step(act(env, "open(drawer)", [0.0, 0.0, 0.03, 0.01]))
+    assert info["spilled"]["tea"] == 3  # counted once, over the episode
+    env.restore_state(snap)
+    assert env.info_extra()["spilled"]["tea"] == 0
+    env.discard_state(snap)
+    _, info = env.reset(seed=1)
+    assert info["spilled"] == {"coffee": 0, "bean": 0, "tea": 0}
+
+
+def test_a_mug_off_the_table_comes_to_rest_on_the_floor(env: KitchenEnv) -> None:
+    env.reset(seed=0)
+    p.resetBasePositionAndOrientation(env.ids["mug"], (0.75, 0.0, 0.1), (0, 0, 0, 1),
+                                      physicsClientId=env.client)
+    env._step_physics(480)
+    z = env.poses()["mug"][0][2]
+    assert S.FLOOR_Z < z < S.FLOOR_Z + S.MUG_HEIGHT
+    assert not env.is_feasible(act(env, "grasp(mug)", TOP))  # below the workspace

@@ -13,7 +13,12 @@ whose tap has an upright mug standing under it (its pad under the mug, the nozzl
 mug's opening, at least 0.01 inside the inner walls, the mug not held) releases its
 remaining beads one by one from just below the nozzle; they fall into the mug (or not)
 under the physics. The coffee machine releases coffee only while 5 or more beans lie in its
-hopper. Released beads never return to a reservoir.
+hopper. Released beads never return to a reservoir. The table stands on a floor 0.75 below
+its top (collision only, unseen): a mug or bead falling off the table comes to rest there.
+After each executed skill the released beads that have fallen off the table are spilled:
+moved to a hidden spill tray, never released again, and counted in ``info["spilled"]`` (per
+kind, over the episode). Before that, the physics runs on until the mug and the drawer are
+at rest (at most 2 s), so every skill is decided on a world at rest.
 
 State observation (28 floats): the mug's position (3) and quaternion xyzw with w >= 0 (4);
 the drawer's opening (1); the gripper's position (3), (sin, cos) of its yaw (2) and wrist
@@ -24,25 +29,46 @@ coffee). Image observation: RGB from a fixed camera, one of :data:`CAMERAS` (the
 ``camera`` argument). ``bead_view_scale`` s (beyond the paper, default 1) draws every bead
 as a sphere of s times its radius in the frames; the physics, the counts and the features
 are those of the real beads (radius 0.0075, the reference's 0.015 diameter), so only what
-a camera sees changes. At s = 1 the facts the get-coffee chain turns on take a handful of
-the 16384 pixels of a 128 x 128 frame from the high camera: beans in the mug 7 in the
-median, in the hopper 7, coffee in the mug 3.5 (``scripts/kitchen_bead_pixels.py``).
+a camera sees changes. The beads' bookkeeping is :class:`~daf.envs.kitchen_beads.KitchenBeads`.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 import pybullet as p
 
+from daf.envs.kitchen_beads import KitchenBeads
+from daf.envs.kitchen_layout import (  # noqa: F401 (the env's constants, re-exported)
+    CAMERA,
+    CAMERAS,
+    COUNTED,
+    DT,
+    HOLDS_MUG,
+    HOME,
+    MAX_BEAD_VIEW_SCALE,
+    MAX_SETTLE_STEPS,
+    MIN_BEANS,
+    MOTION,
+    MUG_POSITION,
+    MUG_QUATERNION,
+    PLACED,
+    POSE_FEATURES,
+    REST_SPEED,
+    REST_SPIN,
+    SIDE_MODE,
+    STATE_DIM,
+    TAPS,
+    count_column,
+    mug_under_tap,
+)
 from daf.envs.physical import PhysicalSkillEnv
 from daf.sim.articulated import build_prismatic_body, build_sphere
-from daf.sim.bodies import BodySpec, build_body
-from daf.sim.camera import Camera, render
+from daf.sim.bodies import build_body
+from daf.sim.camera import render
 from daf.sim.gripper import DrivenGripper
 from daf.sim.motion import MotionConfig, MotionPlanner
 from daf.sim.transforms import Transform, compose, invert, quat_yaw
@@ -50,72 +76,6 @@ from daf.skills import kitchen as K
 from daf.skills import kitchen_scene as S
 from daf.skills.library import InvalidActionError, SkillLibrary, SkillSpec
 from daf.skills.motions import Move, Release, Settle
-
-DT = 1.0 / 240.0
-HOME = np.array([0.3, 0.0, S.SAFE_Z, 0.0])
-PLACED: dict[str, tuple[BodySpec, tuple[float, float, float]]] = {
-    "table": (S.TABLE, (0.0, 0.0, 0.0)),
-    "platform": (S.PLATFORM, (*S.PLATFORM_CENTER, 0.0)),
-    "tea_dispenser": (S.TEA, (*S.TEA_CENTER, 0.0)),
-    "bean_dispenser": (S.BEAN, (*S.BEAN_CENTER, 0.0)),
-    "coffee_machine": (S.MACHINE, (*S.MACHINE_CENTER, 0.0)),
-}
-"""The static bodies: spec and base position."""
-CAMERAS: dict[str, Camera] = {
-    "front": Camera(eye=(0.9, 0.0, 0.95), target=(-0.1, 0.0, 0.1), fov=60.0),
-    "high": Camera(eye=(0.8, 0.0, 1.45), target=(-0.1, 0.0, 0.15), fov=45.0),
-}
-"""The fixed cameras an image observation may come from. "front" (the default, and the
-camera of every pixel run committed before cameras had names) looks from low over the
-table's front edge; "high" looks down more steeply (about 55 degrees) and from nearer, so
-the objects fill more of the frame and the beads in the mug are seen from above, with the
-drawer, the taps and the mug held above the machine for a pour all inside it. In 128 x 128
-frames of the scripted get-coffee chain of the tests (seed 0) the beads cover 4, 8, 2 and 2
-pixels with "front" and 5, 20, 9 and 14 with "high" (beans in the mug under the tap, the
-mug re-grasped, beans poured into the machine, coffee in the mug on its platform;
-``tests/envs/test_kitchen.py::test_high_camera_shows_more_of_the_beads``)."""
-CAMERA = CAMERAS["front"]
-MAX_BEAD_VIEW_SCALE = 3.0
-"""The largest ``bead_view_scale``: beads drawn at most 3 times their radius (0.0225, a
-little under the mug's inner half-width of 0.03)."""
-MOTION = MotionConfig(low=(-0.55, -0.55, 0.0), high=(0.5, 0.55, 0.65), transit_z=S.SAFE_Z)
-COUNTED = ("mug", "coffee_machine", "tea_dispenser", "bean_dispenser")
-POSE_FEATURES = 16
-"""Pose and gripper numbers at the start of the features, before the bead counts."""
-STATE_DIM = POSE_FEATURES + len(COUNTED) * len(S.BEAD_KINDS)
-
-
-def count_column(obj: str, kind: str) -> int:
-    """Index in the features (``obs="state"``, ``state_vector()``) of the number of ``kind``
-    beads (``kitchen_scene.BEAD_KINDS``) that ``obj`` (one of :data:`COUNTED`) contains."""
-    return POSE_FEATURES + len(S.BEAD_KINDS) * COUNTED.index(obj) + S.BEAD_KINDS.index(kind)
-
-
-MUG_POSITION, MUG_QUATERNION = slice(0, 3), slice(3, 7)
-"""Columns of the features holding the mug's position and quaternion (xyzw, w >= 0)."""
-SIDE_MODE, HOLDS_MUG = 13, 15
-"""Columns of the features: the wrist mode (1: side) and "the mug is held" (1)."""
-
-TAPS = {"tea": (S.TEA_CENTER, 0.02), "bean": (S.BEAN_CENTER, 0.04),
-        "coffee": (S.MACHINE_CENTER, 0.02)}
-"""Each source's tap: pad centre (x, y) and pad top."""
-
-
-def mug_under_tap(
-    pos: Sequence[float] | np.ndarray, orn: Sequence[float] | np.ndarray, kind: str
-) -> bool:
-    """Whether a mug standing free at ``pos``, ``orn`` is where ``kind``'s tap releases into
-    it: upright on the tap's pad, the nozzle at least 0.01 inside its inner walls."""
-    (tx, ty), top = TAPS[kind]
-    pos3 = (float(pos[0]), float(pos[1]), float(pos[2]))
-    quat = (float(orn[0]), float(orn[1]), float(orn[2]), float(orn[3]))
-    if not K.upright(quat) or abs(pos3[2] - S.MUG_HEIGHT / 2 - top) > 0.01:
-        return False
-    local = compose(invert((pos3, quat)), ((tx, ty, pos3[2]), (0.0, 0.0, 0.0, 1.0)))[0]
-    return max(abs(local[0]), abs(local[1])) < S.MUG_INNER - 0.01
-
-
-MIN_BEANS = 5
 
 
 @dataclass
@@ -128,9 +88,10 @@ class Snapshot:
     mode: str
     released: dict[str, int] = field(default_factory=dict)
     steps: int = 0
+    spilled: dict[str, list[int]] = field(default_factory=dict)
 
 
-class KitchenEnv(PhysicalSkillEnv):
+class KitchenEnv(KitchenBeads, PhysicalSkillEnv):
     """Gymnasium env of the Kitchen domain (see the module docstring)."""
 
     task_mixtures: ClassVar[dict[str, tuple[str, ...]]] = {"kitchen": ("get-tea", "get-coffee")}
@@ -184,7 +145,16 @@ class KitchenEnv(PhysicalSkillEnv):
                              visual_radius=S.BEAD_RADIUS * self.bead_view_scale)
                 for i in range(S.BEADS_PER_SOURCE)]
         self.released = {kind: 0 for kind in self.beads}
+        self.spilled: dict[str, list[int]] = {kind: [] for kind in self.beads}
         self.gripper = build_body(c, S.GRIPPER, tuple(HOME[:3]))  # type: ignore[arg-type]
+        # built last, so the other bodies keep their ids (and the physics on the table its
+        # order of bodies): collision only, frames show no floor
+        floor = p.createCollisionShape(p.GEOM_BOX, halfExtents=S.FLOOR_HALF,
+                                       physicsClientId=c)
+        self.floor = p.createMultiBody(0.0, floor, -1, (0.0, 0.0, S.FLOOR_Z - S.FLOOR_HALF[2]),
+                                       physicsClientId=c)
+        p.changeDynamics(self.floor, -1, lateralFriction=0.8, rollingFriction=0.01,
+                         spinningFriction=0.01, physicsClientId=c)
         home = ((float(HOME[0]), float(HOME[1]), float(HOME[2])), (0.0, 0.0, 0.0, 1.0))
         return DrivenGripper(c, self.gripper, S.GRIPPER.mass, home, DT)
 
@@ -216,37 +186,6 @@ class KitchenEnv(PhysicalSkillEnv):
         if self.mode == "side":
             orn = K.qmul(orn, invert(((0, 0, 0), K.PITCH))[1])
         return np.array([pos[0], pos[1], pos[2], quat_yaw(orn)])  # type: ignore[arg-type]
-
-    def bead_counts(self) -> dict[str, dict[str, int]]:
-        """How many beads of each kind every counted object contains."""
-        out = {name: {kind: 0 for kind in S.BEAD_KINDS} for name in COUNTED}
-        out["tea_dispenser"]["tea"] = S.BEADS_PER_SOURCE - self.released["tea"]
-        out["bean_dispenser"]["bean"] = S.BEADS_PER_SOURCE - self.released["bean"]
-        out["coffee_machine"]["coffee"] = S.BEADS_PER_SOURCE - self.released["coffee"]
-        for name, kinds in self.beads_inside().items():
-            for kind, ids in kinds.items():
-                out[name][kind] += len(ids)
-        return out
-
-    def beads_inside(self) -> dict[str, dict[str, list[int]]]:
-        """The body ids of the released beads of each kind that the mug and the coffee
-        machine's hopper hold (keys ``"mug"`` and ``"coffee_machine"``)."""
-        out: dict[str, dict[str, list[int]]] = {
-            name: {kind: [] for kind in S.BEAD_KINDS} for name in ("mug", "coffee_machine")}
-        mug_inv = invert(self._pose("mug"))
-        hx, hy = K.hopper_center()
-        c = self.client
-        for kind, ids in self.beads.items():
-            for b in ids[: self.released[kind]]:
-                pos = p.getBasePositionAndOrientation(b, physicsClientId=c)[0]
-                local = compose(mug_inv, (pos, (0.0, 0.0, 0.0, 1.0)))[0]
-                if (max(abs(local[0]), abs(local[1])) < S.MUG_INNER
-                        and -S.MUG_HEIGHT / 2 < local[2] < S.MUG_HEIGHT / 2 + 0.005):
-                    out["mug"][kind].append(b)
-                elif (max(abs(pos[0] - hx), abs(pos[1] - hy)) < S.HOPPER_INNER
-                      and S.HOPPER[2] < pos[2] < S.HOPPER_RIM + 0.01):
-                    out["coffee_machine"][kind].append(b)
-        return out
 
     def _state_dim(self) -> int:
         return STATE_DIM
@@ -296,6 +235,25 @@ class KitchenEnv(PhysicalSkillEnv):
 
     def _after_execute(self) -> None:
         self._dispense()
+        self._settle()
+        self._collect_spilled()
+
+    def _at_rest(self) -> bool:
+        c = self.client
+        v, w = p.getBaseVelocity(self.ids["mug"], physicsClientId=c)
+        drawer_v = p.getJointState(self.cabinet, 0, physicsClientId=c)[1]
+        return (float(np.linalg.norm(v)) < REST_SPEED and float(np.linalg.norm(w)) < REST_SPIN
+                and abs(drawer_v) < REST_SPEED)
+
+    def _settle(self) -> None:
+        """Step the physics until the mug and the drawer are at rest (at most
+        :data:`MAX_SETTLE_STEPS`), so that the next skill is decided on the world it will
+        act in: a mug put down over an edge decided upright while still tipping would be
+        "graspable" and gone by the time the fingers close on it."""
+        for _ in range(MAX_SETTLE_STEPS // 10):
+            if self._at_rest():
+                return
+            self._step_physics(10)
 
     # ------------------------------------------------------------- execution
     def _run(self, motion: K.KitchenMotion) -> None:
@@ -362,29 +320,6 @@ class KitchenEnv(PhysicalSkillEnv):
         yaw_tf: Transform = ((float(q[0]), float(q[1]), float(q[2])), K.yaw_quat(float(q[3])))
         self.held_tf = compose(invert(yaw_tf), self._pose(name))
 
-    # --------------------------------------------------------------- beads
-    def _under_tap(self, kind: str) -> bool:
-        return self.held != "mug" and mug_under_tap(*self._pose("mug"), kind)
-
-    def _dispense(self) -> None:
-        for kind in ("tea", "bean", "coffee"):
-            if self.released[kind] >= S.BEADS_PER_SOURCE or not self._under_tap(kind):
-                continue
-            if kind == "coffee" and self.bead_counts()["coffee_machine"]["bean"] < MIN_BEANS:
-                continue
-            (tx, ty), top = TAPS[kind]
-            z = top + S.MUG_HEIGHT + S.NOZZLE_GAP - S.BEAD_RADIUS - 0.002
-            for i in range(self.released[kind], S.BEADS_PER_SOURCE):
-                r, a = 0.004 * ((i % 3) / 2), 2.4 * i
-                b = self.beads[kind][i]
-                p.resetBasePositionAndOrientation(
-                    b, (tx + r * math.cos(a), ty + r * math.sin(a), z), (0, 0, 0, 1),
-                    physicsClientId=self.client)
-                p.resetBaseVelocity(b, (0, 0, -0.3), (0, 0, 0), physicsClientId=self.client)
-                self.released[kind] = i + 1
-                self._step_physics(12)
-            self._step_physics(90)
-
     # ------------------------------------------------------------- rendering
     def _render_rgb(self, width: int, height: int) -> np.ndarray:
         return render(self.client, self.camera, width, height)
@@ -394,13 +329,14 @@ class KitchenEnv(PhysicalSkillEnv):
         """Snapshot the world (for oracles and tests); restore with :meth:`restore_state`."""
         sid = p.saveState(physicsClientId=self.client)
         return Snapshot(sid, self.held, self.held_tf, self.mode, dict(self.released),
-                        self.steps)
+                        self.steps, {k: list(v) for k, v in self.spilled.items()})
 
     def restore_state(self, snap: Snapshot) -> None:
         self._release()
         p.restoreState(stateId=snap.state_id, physicsClientId=self.client)
         self.mode, self.tilt = snap.mode, 0.0
         self.released = dict(snap.released)
+        self.spilled = {kind: list(snap.spilled.get(kind, [])) for kind in self.beads}
         if snap.held is not None:
             # the grasp constraint is not part of PyBullet's saved state: rebuild it
             self._attach(snap.held)
@@ -411,7 +347,7 @@ class KitchenEnv(PhysicalSkillEnv):
         self._version += 1
 
     def info_extra(self) -> dict[str, Any]:
-        return {"held": self.held, "mode": self.mode}
+        return {"held": self.held, "mode": self.mode, "spilled": self.spilled_counts()}
 
     def exploration_cell(self) -> tuple[int, ...]:
         """(drawer opening in 0.08 steps, hand: empty / top grasp / side grasp, where the

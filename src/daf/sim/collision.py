@@ -68,14 +68,18 @@ class CollisionWorld:
         """A body that is never an obstacle, used to ask what overlaps a region."""
         return build_body(self.client, spec, *_FAR)
 
-    def overlapping(self, sensor: int, q: np.ndarray, names: Iterable[str]) -> str | None:
-        """The named body that overlaps ``sensor`` placed at gripper pose q most deeply."""
+    def overlapping(self, sensor: int, q: np.ndarray, names: Iterable[str],
+                    depth: float = 0.0) -> str | None:
+        """The named body that overlaps ``sensor`` placed at gripper pose q most deeply (by
+        at least ``depth``; 0: touching counts)."""
         tf = pose_to_transform(q)
         p.resetBasePositionAndOrientation(sensor, tf[0], tf[1], physicsClientId=self.client)
         best, best_d = None, 0.0
         for name in names:
             pts = p.getClosestPoints(sensor, self.ids[name], 0.0, physicsClientId=self.client)
             for pt in pts:
+                if pt[8] > -depth:
+                    continue
                 if pt[8] < best_d or best is None:
                     best, best_d = name, pt[8]
         p.resetBasePositionAndOrientation(sensor, *_FAR, physicsClientId=self.client)

@@ -14,8 +14,9 @@ Parameters theta, in native units (metres, radians), relative to the skill's obj
 * ``open(drawer)``: grasp the handle top-down (fingers across the bar) at (dx, dy, dz) from
   the handle's centre, dx, dy in [-0.05, 0.05], dz in [0, 0.06] (palm above the bar's
   centre); then pull by a distance in [0, 0.4] along the drawer's opening direction and let
-  go. Pulls past the drawer's remaining travel are infeasible. A grasp that closes on
-  nothing is feasible and moves only the gripper.
+  go. Pulls past the drawer's remaining travel are infeasible, and so is a grasp whose
+  finger gap misses the drawer, or only touches it (the palm too high above the bar, or
+  beside it): it would close on nothing and pull nothing.
 * ``grasp(mug)``: gap between palm and mug in [0.005, 0.025] and an orientation
   o in [0, 5): floor(o) picks front, left, right, back (side grasps: the gripper on the
   +x, +y, -y, -x side of the mug, 0.015 above its centre) or top (from above). A grasp is
@@ -77,6 +78,11 @@ POUR_BOX = ((-0.1, -0.1, math.pi / 4), (0.1, 0.1, math.pi))
 POUR_HEIGHT = 0.1
 FILLED = 3
 UPRIGHT_COS = math.cos(0.2)
+GRIP_DEPTH = 0.001
+"""How deep in the finger gap a planned grip must find what it is to hold. The gripper
+reaches its commanded pose to within a millimetre (an empty one rests 0.84 mm above it, the
+gravity compensation against the drive), so a grip planned on a mere touch (the fingers'
+tips on the handle bar's top) closed on nothing."""
 
 TASKS = ("get-tea", "get-coffee")
 SKELETONS: dict[str, tuple[str, ...]] = {
@@ -219,8 +225,11 @@ class SkillContext:
                                  lambda a, b: w.segment_free(a, b, h, tf))
 
     def grasped_at(self, q: np.ndarray, mode: str, names: tuple[str, ...]) -> str | None:
+        """What a grip at q would hold: of ``names``, what overlaps the finger gap by at
+        least :data:`GRIP_DEPTH` (the executed grip, at the pose the gripper reached,
+        takes whatever overlaps it at all)."""
         self.world.set_mode(mode)
-        return self.world.overlapping(self.world.sensors[mode], q, names)
+        return self.world.overlapping(self.world.sensors[mode], q, names, GRIP_DEPTH)
 
     def reorient(self, mode: str) -> tuple[list[KitchenMotion], np.ndarray] | None:
         """Motions that bring an empty gripper into ``mode`` and the pose they end at."""
@@ -269,8 +278,8 @@ def plan_open(ctx: SkillContext, obj: str, theta: np.ndarray) -> list[KitchenMot
         return None
     hx, hy, hz = handle_position(ctx.poses["drawer"])
     g = np.array([hx + dx, hy + dy, hz + dz, math.pi / 2])
-    if not ctx.free(g, "top"):
-        return None
+    if not ctx.free(g, "top") or ctx.grasped_at(g, "top", ("drawer",)) is None:
+        return None  # (the Grip below attaches what overlaps the finger gap, as here)
     turn = ctx.reorient("top")
     if turn is None:
         return None
@@ -319,9 +328,9 @@ def plan_grasp(ctx: SkillContext, obj: str, theta: np.ndarray) -> list[KitchenMo
     if approach is None or not ctx.line(pre, g, mode):
         return None
     target = ctx.grasped_at(g, mode, (obj,))
-    held_tf = None
-    if target is not None:
-        held_tf = compose(invert(pose_to_transform(g)), ctx.poses[target])
+    if target is None:
+        return None  # the fingers would close on nothing
+    held_tf = compose(invert(pose_to_transform(g)), ctx.poses[target])
     for a, b in zip(lift_path[:-1], lift_path[1:], strict=True):
         if not ctx.line(a, b, mode, target, held_tf):
             return None

@@ -167,6 +167,13 @@ BEAD_RGBA = {"coffee": (0.25, 0.12, 0.05, 1.0), "bean": (0.55, 0.35, 0.1, 1.0),
 PARK = (5.0, 5.0, -2.0)
 """Where unreleased beads wait, resting apart on a hidden floor (the reservoirs)."""
 PARK_FLOOR = BodySpec("park", (BoxPart((1.0, 1.0, 0.01), (0.0, 0.0, -0.01)),), mass=0.0)
+FLOOR_Z = -0.75
+"""The room's floor, 0.75 under the table top: what falls off the table comes to rest on it
+(it has no visual shape, so frames are those of a scene without it)."""
+FLOOR_HALF = (3.0, 3.0, 0.05)
+SPILL_Z = -0.06
+"""A released bead below this height (under the table's slab) has fallen off the table: it
+is spilled, counted, and moved to a spill tray beside the reservoirs, out of the scene."""
 
 # ------------------------------------------------------------------------ gripper
 SAFE_Z = 0.5
