@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 import daf
-from daf.skills import kitchen_scene as S
 from daf.envs.base import SkillEnv
+from daf.skills import kitchen_scene as S
 
 CALLS = 1000
 DOMAINS: dict[str, dict[str, Any]] = {
