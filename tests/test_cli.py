@@ -255,3 +255,24 @@ def test_help_lists_every_command_with_a_line(capsys: pytest.CaptureFixture[str]
     for name in COMMANDS:
         assert any(line.split()[:1] == [name] and len(line.split()) > 2
                    for line in out.splitlines()), name
+
+
+def test_eval_moves_a_progress_bar_per_episode(monkeypatch: pytest.MonkeyPatch,
+                                               capsys: pytest.CaptureFixture[str]) -> None:
+    from daf.cli import packaged_checkpoint
+    from daf.cli import train as train_cmd
+
+    updates: list[int] = []
+
+    class Bar:
+        def update(self, n: int) -> None:
+            updates.append(n)
+
+        def close(self) -> None:
+            updates.append(-1)
+
+    monkeypatch.setattr(train_cmd, "progress_bar", lambda total, desc: Bar())
+    assert main(["eval", "--checkpoint", str(packaged_checkpoint()),
+                 "--episodes", "2", "--json"]) == 0
+    tasks = json.loads(capsys.readouterr().out)["success"]
+    assert updates == [1] * (2 * len(tasks)) + [-1]  # one tick per episode, then closed

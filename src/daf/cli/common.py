@@ -41,7 +41,9 @@ def check_split_seeds(split: str, seed: int | None, episodes: int) -> int:
     return first
 
 
-def progress_bar(total: int, desc: str) -> Any:
+def progress_bar(total: int | None, desc: str) -> Any:
+    """A tqdm bar on stderr that turns itself off without a terminal (``total`` None:
+    a count without an end)."""
     from tqdm import tqdm
 
     return tqdm(total=total, desc=desc, disable=None, file=sys.stderr, leave=False)

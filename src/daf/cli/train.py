@@ -8,7 +8,7 @@ from pathlib import Path
 
 import tyro
 
-from daf.cli.common import check_split_seeds, check_threads
+from daf.cli.common import check_split_seeds, check_threads, progress_bar
 from daf.errors import DafError
 from daf.training.config import RunConfig
 
@@ -168,8 +168,13 @@ def run_eval(cmd: Eval) -> int:
                                    ("length_penalty", cmd.length_penalty),
                                    ("param_proposal", cmd.param_proposal))
                  if v is not None}
-    result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=first,
-                                 planner_overrides=overrides, tasks=cmd.tasks or None)
+    bar = progress_bar(None, f"daf eval ({cmd.split} seeds)")
+    try:
+        result = evaluate_checkpoint(cmd.checkpoint, episodes=cmd.episodes, seed=first,
+                                     planner_overrides=overrides, tasks=cmd.tasks or None,
+                                     progress=lambda episode: bar.update(1))
+    finally:
+        bar.close()
     out = {"checkpoint": str(cmd.checkpoint), "split": cmd.split,
            "seeds": [first, first + cmd.episodes - 1], **result.to_dict(),
            "model_episodes": result.model_episodes,

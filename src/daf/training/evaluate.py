@@ -17,6 +17,7 @@ from daf.models.world_model import DAFModel, LatentModel, build_model
 from daf.planning.config import PlannerConfig
 from daf.planning.policy import Planner, PlannerPolicy
 from daf.planning.shooting import ShootingPlanner
+from daf.training.buffer import Episode
 from daf.training.checkpoint import PolicyFile, load_policy, load_weights
 from daf.training.collector import Collector, SerialCollector
 from daf.training.config import ConfigError, eval_planner_config
@@ -71,16 +72,18 @@ def evaluate(
 
 def evaluate_planner(
     planner: Planner, env: SkillEnv, tasks: Sequence[str], episodes: int, seed: int,
-    collector: Collector | None = None,
+    collector: Collector | None = None, progress: Callable[[Episode], object] | None = None,
 ) -> EvalResult:
     """The evaluation protocol (greedy MPC, fixed held-out seeds, one planner generator
-    seeded with ``seed`` per task) with any method's planner."""
+    seeded with ``seed`` per task) with any method's planner; ``progress`` is told of each
+    episode as it ends."""
     collector = collector or SerialCollector(env, record_goal_step=False)
     seeds = [seed + j for j in range(episodes)]
     success, per_episode = {}, {}
+    told = {} if progress is None else {"progress": progress}
     for task in tasks:
         policy = PlannerPolicy(planner, env.library, torch.Generator().manual_seed(seed))
-        eps = collector.collect(policy, seeds, task=task)
+        eps = collector.collect(policy, seeds, task=task, **told)
         per_episode[task] = tuple(bool(e.success) for e in eps)
         success[task] = float(np.mean(per_episode[task])) if eps else 0.0
     return EvalResult(success=success, episodes=episodes, seed=seed,
@@ -94,7 +97,8 @@ checkpoint is refused rather than silently ignored."""
 
 def evaluate_checkpoint(path: Path, episodes: int, seed: int,
                         planner_overrides: Mapping[str, Any] | None = None,
-                        tasks: Sequence[str] | None = None) -> EvalResult:
+                        tasks: Sequence[str] | None = None,
+                        progress: Callable[[Episode], object] | None = None) -> EvalResult:
     """Success per task of the model in checkpoint ``path`` on seeds ``seed..seed+episodes-1``.
 
     ``path`` is a full training checkpoint or a model-only policy file, of either method
@@ -129,7 +133,7 @@ def evaluate_checkpoint(path: Path, episodes: int, seed: int,
             run_tasks = tuple(dict.fromkeys(tasks))
         planner = make_planner(ckpt.config.method, load_model(ckpt, path), env.library,
                                planner_cfg)
-        result = evaluate_planner(planner, env, run_tasks, episodes, seed)
+        result = evaluate_planner(planner, env, run_tasks, episodes, seed, progress=progress)
         return replace(result, model_episodes=ckpt.episodes)
     finally:
         env.close()
