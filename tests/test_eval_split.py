@@ -23,9 +23,9 @@ def played(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     collect = SerialCollector.collect
 
     def spy(self: SerialCollector, policy: Any, batch: Sequence[int],
-            task: str | None = None) -> Any:
+            task: str | None = None, progress: Any = None) -> Any:
         seeds.extend(batch)
-        return collect(self, policy, batch, task)
+        return collect(self, policy, batch, task, progress)
 
     monkeypatch.setattr(SerialCollector, "collect", spy)
     return seeds
