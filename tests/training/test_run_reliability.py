@@ -428,3 +428,11 @@ def test_daf_train_resume_takes_a_larger_budget_and_refuses_other_overrides(
     assert capsys.readouterr().err == ("daf train: error: optim.lr must be a finite number, "
                                        "got inf\n")
     assert not (tmp_path / "inf").exists()
+
+
+def test_a_buffer_too_small_for_an_episode_is_one_line(tmp_path: Path) -> None:
+    cfg = tiny()
+    cfg = replace(cfg, loop=replace(cfg.loop, buffer_capacity=3))
+    with pytest.raises(ConfigError, match=r"loop.buffer_capacity \(3 rows\) is smaller than "
+                                          "one episode"):
+        train(cfg, tmp_path / "run")

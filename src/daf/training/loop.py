@@ -247,6 +247,11 @@ class Trainer:
         drawn with the run's generator; returns the mean of each logged loss term.
         Public so that a script can refit a restored run without collecting."""
         o = self.cfg.optim
+        if len(self.buffer) == 0:
+            raise ConfigError(f"the replay buffer holds no episode to train on: "
+                              f"loop.buffer_capacity ({self.cfg.loop.buffer_capacity} rows) is "
+                              "smaller than one episode; raise it (an episode takes up to a "
+                              "few times the step budget in rows)")
         sums: dict[str, float] = {}
         self.model.train()
         for _ in range(o.updates_per_iter):
