@@ -50,15 +50,21 @@ class RolloutSummary:
         return d
 
 
-def run_episode(env: SkillEnv, agent: Agent, seed: int,
-                task: str | None = None) -> EpisodeResult:
+def run_episode(env: SkillEnv, agent: Agent, seed: int, task: str | None = None,
+                on_step: Callable[[dict[str, Any], dict[str, Any]], object] | None = None,
+                ) -> EpisodeResult:
+    """One episode of ``agent`` from ``reset(seed=seed)``; ``on_step(action, info)`` is
+    told of every step taken (``info["feasible"]``: whether the skill was afforded)."""
     t0 = time.perf_counter()
     obs, info = env.reset(seed=seed, options={"task": task} if task else None)
     agent.reset(env, obs, info)
     feasible = 0
     done = False
     while not done:
-        obs, _, terminated, truncated, info = env.step(agent.act(obs, info))
+        action = agent.act(obs, info)
+        obs, _, terminated, truncated, info = env.step(action)
+        if on_step is not None:
+            on_step(action, info)
         feasible += int(info["feasible"])
         done = terminated or truncated
     return EpisodeResult(seed, info["task"], bool(info["success"]), env.steps, feasible,

@@ -43,3 +43,29 @@ def test_demo_with_a_foreign_checkpoint_is_one_line(tmp_path: Path,
     assert "corrupt checkpoint" in capsys.readouterr().err
 
 
+
+
+def packaged_names() -> tuple[str, ...]:
+    import daf
+
+    env = daf.make("tool-use")
+    try:
+        return env.library.names
+    finally:
+        env.close()
+
+
+def test_demo_marks_the_skills_the_env_refused(capsys: pytest.CaptureFixture[str]) -> None:
+    import re
+
+    assert main(["demo", "--episodes", "2", "--video", "None"]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("episode")]
+    assert len(lines) == 2
+    for line in lines:
+        steps = int(re.search(r" in (\d+) steps: ", line).group(1))  # type: ignore[union-attr]
+        tried = line.split(" steps: ", 1)[1].rsplit(" (", 1)[0].split(" -> ")
+        assert len(tried) == steps  # every step's skill, feasible or not
+        names = set(packaged_names())
+        assert all(t.removesuffix(" (infeasible)") in names for t in tried), tried
+    # the shipped model's first blue episode (seed 0) tries grasps the env refuses
+    assert "(infeasible)" in lines[0]

@@ -130,7 +130,8 @@ class Demo:
 
 
 class _Narrated:
-    """Wraps an agent and remembers the skill names it chose this episode."""
+    """Wraps an agent and remembers the skills it tried this episode, each marked
+    infeasible where the env refused it."""
 
     name = "daf"
 
@@ -146,9 +147,13 @@ class _Narrated:
     def act(self, obs: Any, info: Any) -> Any:
         if self.frames is not None:
             self.frames.append(self.env.render())
-        action = self.agent.act(obs, info)
-        self.log.append(self.names[action["skill"]])
-        return action
+        return self.agent.act(obs, info)
+
+    def step_taken(self, action: Any, info: Any) -> None:
+        """Log the skill with whether the env found it feasible (an infeasible attempt costs
+        a step and changes nothing)."""
+        mark = "" if info["feasible"] else " (infeasible)"
+        self.log.append(f"{self.names[action['skill']]}{mark}")
 
 
 def packaged_checkpoint() -> Path:
@@ -182,7 +187,7 @@ def run_demo(cmd: Demo) -> int:
             if cmd.video is not None and ep == 0:
                 narrated.frames = None if hasattr(env, "frame_sink") else frames  # 1 per skill
                 env_any.frame_sink, env_any.frame_every = frames.append, 16
-            res = run_episode(env, narrated, cmd.seed + ep)
+            res = run_episode(env, narrated, cmd.seed + ep, on_step=narrated.step_taken)
             if narrated.frames is not None:
                 frames.append(env.render())  # the episode's last state
             narrated.frames = env_any.frame_sink = None
