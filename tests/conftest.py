@@ -1,13 +1,20 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
+from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 import daf
+from daf.configs import get_config
 from daf.envs.base import SkillEnv
 from daf.envs.tool_use import ToolUseEnv
+from daf.models import DAFModel
+from daf.training.checkpoint import PolicyFile, save_policy
+from daf.training.envs import make_env, obs_shape
 
 
 @pytest.fixture
@@ -81,3 +88,22 @@ def state_trace() -> StateTrace:
         return np.stack(out)
 
     return trace
+
+
+@pytest.fixture
+def tiny_snapshot() -> Callable[[Path, str, int], Path]:
+    """Write an untrained, small model of a named configuration as a model file (its
+    weights seeded by the episode count it is labelled with) and return its path."""
+    def make(path: Path, name: str, episodes: int) -> Path:
+        cfg = get_config(name)
+        cfg = replace(cfg, model=replace(cfg.model, hidden_dim=32, rnn_dim=32, latent_dim=16),
+                      planner=replace(cfg.planner, num_samples=64))
+        env = make_env(cfg.env)
+        torch.manual_seed(episodes)
+        model = DAFModel(env.library, obs_shape(env), cfg.model)
+        save_policy(path, PolicyFile(cfg, env.library, obs_shape(env), model.state_dict(),
+                                     episodes))
+        env.close()
+        return path
+
+    return make

@@ -2,7 +2,7 @@ from __future__ import annotations
 
 import json
 import shutil
-from dataclasses import replace
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +25,6 @@ from daf.experiments.figures import (
 from daf.experiments.sweeps import EXPERIMENTS, nearest_snapshots
 from daf.models import DAFModel
 from daf.training.checkpoint import PolicyFile, save_policy
-from daf.training.envs import make_env, obs_shape
 
 RESULTS = Path(__file__).resolve().parents[2] / "results"
 
@@ -132,19 +131,8 @@ def test_committed_figures_redraw_from_logs_and_caches_alone(
         RESULTS / name / "calibration.json").read_bytes()
 
 
-def _tool_use_snapshot(path: Path, name: str, episodes: int) -> Path:
-    cfg = preset(name)
-    cfg = replace(cfg, model=replace(cfg.model, hidden_dim=32, rnn_dim=32, latent_dim=16),
-                  planner=replace(cfg.planner, num_samples=64))
-    env = make_env(cfg.env)
-    torch.manual_seed(episodes)
-    model = DAFModel(env.library, obs_shape(env), cfg.model)
-    save_policy(path, PolicyFile(cfg, env.library, obs_shape(env), model.state_dict(), episodes))
-    env.close()
-    return path
-
-
 def test_caches_are_recomputed_only_from_named_runs(
+        tiny_snapshot: Callable[[Path, str, int], Path],
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import daf.experiments.calibration as C
@@ -152,9 +140,9 @@ def test_caches_are_recomputed_only_from_named_runs(
     folder = _results(tmp_path)
     runs = tmp_path / "runs" / "tool-use"
     for n in (150, 210, 400, 1000):
-        _tool_use_snapshot(runs / "daf-seed0" / "checkpoints" / f"model_{n:06d}.pt",
+        tiny_snapshot(runs / "daf-seed0" / "checkpoints" / f"model_{n:06d}.pt",
                            "tool-use-paper", n)
-    _tool_use_snapshot(runs / "daf-seed1" / "checkpoints" / "model_000210.pt",
+    tiny_snapshot(runs / "daf-seed1" / "checkpoints" / "model_000210.pt",
                        "tool-use-paper", 210)
     (runs / "gc-planet-seed0" / "checkpoints").mkdir(parents=True)  # not started yet
     replayed: list[Path] = []

@@ -10,7 +10,6 @@ import pytest
 import torch
 
 import daf
-from daf.configs import get_config as preset
 from daf.experiments.heatmaps import (
     HeatmapConfig,
     cell_corners_world,
@@ -18,10 +17,7 @@ from daf.experiments.heatmaps import (
     plan_score_heatmaps,
     plan_scores,
 )
-from daf.models import DAFModel
 from daf.planning import PlannerConfig
-from daf.training.checkpoint import PolicyFile, save_policy
-from daf.training.envs import make_env, obs_shape
 
 BIG = 30.0
 
@@ -92,23 +88,12 @@ def test_grasp_grid_maps_to_world_through_the_tool_yaw() -> None:
     env.close()
 
 
-def _snapshot(path: Path, name: str, episodes: int) -> Path:
-    cfg = preset(name)
-    cfg = replace(cfg, model=replace(cfg.model, hidden_dim=32, rnn_dim=32, latent_dim=16),
-                  planner=replace(cfg.planner, num_samples=64))
-    env = make_env(cfg.env)
-    torch.manual_seed(episodes)
-    model = DAFModel(env.library, obs_shape(env), cfg.model)
-    save_policy(path, PolicyFile(cfg, env.library, obs_shape(env), model.state_dict(), episodes))
-    env.close()
-    return path
-
-
-def test_heatmaps_of_both_methods_are_written(tmp_path: Path) -> None:
+def test_heatmaps_of_both_methods_are_written(
+        tiny_snapshot: Callable[[Path, str, int], Path], tmp_path: Path) -> None:
     snaps = {
-        "DAF": [_snapshot(tmp_path / "d400.pt", "tool-use-paper", 400),
-                _snapshot(tmp_path / "d200.pt", "tool-use-paper", 200)],
-        "GC-PlaNet": [_snapshot(tmp_path / "g200.pt", "tool-use-gcplanet", 200)],
+        "DAF": [tiny_snapshot(tmp_path / "d400.pt", "tool-use-paper", 400),
+                tiny_snapshot(tmp_path / "d200.pt", "tool-use-paper", 200)],
+        "GC-PlaNet": [tiny_snapshot(tmp_path / "g200.pt", "tool-use-gcplanet", 200)],
     }
     out = plan_score_heatmaps(snaps, tmp_path / "fig" / "plan_scores.png",
                               HeatmapConfig(grid=6, continuations=4))
@@ -116,11 +101,12 @@ def test_heatmaps_of_both_methods_are_written(tmp_path: Path) -> None:
 
 
 def test_heatmaps_redraw_from_their_cache_until_a_snapshot_changes(
+        tiny_snapshot: Callable[[Path, str, int], Path],
     tmp_path: Path, count_calls: Callable[[object, str], list[int]]
 ) -> None:
     import daf.experiments.heatmaps as H
 
-    snaps = {"DAF": [_snapshot(tmp_path / "d200.pt", "tool-use-paper", 200)]}
+    snaps = {"DAF": [tiny_snapshot(tmp_path / "d200.pt", "tool-use-paper", 200)]}
     cfg = HeatmapConfig(grid=4, continuations=2)
     cache = tmp_path / "plan_scores.npz"
     real = H._panels
@@ -147,7 +133,7 @@ def test_heatmaps_redraw_from_their_cache_until_a_snapshot_changes(
     assert len(calls) == 2
     plan_score_heatmaps(snaps, tmp_path / "c.png", replace(cfg, continuations=3), cache=cache)
     assert len(calls) == 3 and H.load_panels(cache, key) is None
-    _snapshot(tmp_path / "d200.pt", "tool-use-paper", 201)
+    tiny_snapshot(tmp_path / "d200.pt", "tool-use-paper", 201)
     plan_score_heatmaps(snaps, tmp_path / "c.png", cfg, cache=cache)
     assert len(calls) == 4
     cache.write_bytes(cache.read_bytes()[:100])

@@ -38,7 +38,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -73,6 +73,7 @@ from daf.training.evaluate import EvalResult, evaluate, evaluate_planner
 from daf.training.logger import ScalarLogger
 from daf.training.overshooting import TensorBatch
 from daf.training.parts import Parts, build, minibatch, objective, training_policy
+from daf.training.runfolder import atomic_write_text
 from daf.training.validation import validate
 
 
@@ -99,6 +100,11 @@ def part_prefixes(model: torch.nn.Module, parts: tuple[str, ...]) -> tuple[str, 
     ("proposal."): a part is a module of the model itself, not any submodule of that name
     (the recurrent f_trans has its own "decoder")."""
     return tuple(f"{name}." for name in parts if getattr(model, name, None) is not None)
+
+
+def write_run_config(cfg: RunConfig, run_dir: Path) -> None:
+    """``run_dir/config.json``, written atomically."""
+    atomic_write_text(run_dir / CONFIG_FILE, json.dumps(config_to_dict(cfg), indent=2) + "\n")
 
 
 class Trainer:
@@ -161,9 +167,7 @@ class Trainer:
         torch.set_num_threads(loop.torch_threads if threads is None else threads)
         fresh = c["episodes"] == 0
         if fresh and not (self.run_dir / CONFIG_FILE).exists():  # a run started from Python
-            self.run_dir.mkdir(parents=True, exist_ok=True)
-            (self.run_dir / CONFIG_FILE).write_text(
-                json.dumps(config_to_dict(self.cfg), indent=2) + "\n")
+            write_run_config(self.cfg, self.run_dir)
         logger = ScalarLogger(self.run_dir, resume_step=None if fresh else c["episodes"])
         bar = tqdm(total=loop.total_episodes, initial=c["episodes"], unit="ep", disable=None,
                    desc="daf train")
@@ -258,7 +262,7 @@ class Trainer:
             self._update_step(sums)
         self.counters["updates"] += o.updates_per_iter
         self.model.eval()
-        for name, weight in self._named_weights():
+        for name, weight in self.model.named_parameters():
             if not bool(torch.isfinite(weight).all()):
                 self._diverged(f"weight {name} became non-finite", self.counters["updates"])
         return {key: value / o.updates_per_iter for key, value in sums.items()}
@@ -279,9 +283,6 @@ class Trainer:
     def _loss(self, model: DAFModel, batch: TensorBatch
               ) -> tuple[torch.Tensor, dict[str, torch.Tensor]]:
         return objective(self.cfg, model, batch)
-
-    def _named_weights(self) -> Iterator[tuple[str, torch.Tensor]]:
-        yield from self.model.named_parameters()
 
     def _diverged(self, what: str, update: int) -> None:
         """Raise :class:`TrainingDiverged`: ``what`` happened at the ``update``-th update."""

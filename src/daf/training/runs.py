@@ -29,11 +29,10 @@ from daf.training.config import (
     RunConfig,
     config_differences,
     config_from_dict,
-    config_to_dict,
 )
 from daf.training.logger import TB_DIR, clear_logs
-from daf.training.loop import Trainer, TrainSummary
-from daf.training.runfolder import atomic_write_text, remove_temporaries, run_lock, write_error
+from daf.training.loop import Trainer, TrainSummary, write_run_config
+from daf.training.runfolder import remove_temporaries, run_lock, write_error
 from daf.training.validation import validate
 
 WRITE_ERRNOS = (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES, errno.EPERM, errno.EIO)
@@ -62,10 +61,6 @@ def read_run_config(run_dir: Path) -> RunConfig:
                               "daf train and must not be edited") from None
 
 
-def _write_config(cfg: RunConfig, run_dir: Path) -> None:
-    atomic_write_text(run_dir / CONFIG_FILE, json.dumps(config_to_dict(cfg), indent=2) + "\n")
-
-
 def _new_trainer(cfg: RunConfig, run_dir: Path, env: SkillEnv | None = None) -> Trainer:
     """The trainer of a run started afresh (``cfg.init_from``'s weights loaded); ``env``:
     an env object to train in instead of building ``cfg.env`` (the trainer's config then
@@ -78,7 +73,7 @@ def _new_trainer(cfg: RunConfig, run_dir: Path, env: SkillEnv | None = None) -> 
 
 def _start(trainer: Trainer, stop_after: int | None, threads: int | None) -> TrainSummary:
     """Run ``trainer`` from its start in its folder (locked, without checkpoint or logs)."""
-    _write_config(trainer.cfg, trainer.run_dir)
+    write_run_config(trainer.cfg, trainer.run_dir)
     return _running(lambda: trainer.run(stop_after=stop_after, threads=threads),
                     trainer.run_dir)
 
@@ -160,7 +155,7 @@ def resume(run_dir: Path, stop_after: int | None = None, threads: int | None = N
         if run_cfg.loop.eval_every == 0:  # evaluated at the end, the end moved
             trainer.counters["next_eval"] = budget
         if run_cfg != cfg:
-            _write_config(run_cfg, run_dir)
+            write_run_config(run_cfg, run_dir)
         if not trainer.snapshot_path.is_file():  # killed as it wrote them, or deleted
             trainer.save_model_snapshot()
         return _running(lambda: trainer.run(stop_after=stop_after, threads=threads), run_dir)
